@@ -1,0 +1,32 @@
+"""triggering: earthquake-triggering experiments on the STZ model of sheared
+granular fault gouge (Lieou, Elbanna, Langer & Carlson, Phys. Rev. E 92,
+022209, 2015).
+
+    >>> import triggering
+    >>> result = triggering.run("experiments/paper/fig3-frictional-60MPa.yaml")
+    >>> result.events.head()
+
+Heavy dependencies (ObsPy, matplotlib, Dask) are imported only where used.
+"""
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+__all__ = ["run", "load", "Experiment", "Material", "SpecError", "__version__"]
+
+
+def __getattr__(name):
+    # Lazy: `import triggering` stays cheap; numba and pandas load on first use.
+    if name == "run":
+        from .runner import run
+        return run
+    if name in ("load", "SpecError"):
+        from .experiment import load as _load
+        return getattr(_load, name)
+    if name == "Experiment":
+        from .experiment.spec import Experiment
+        return Experiment
+    if name == "Material":
+        from .model.parameters import Material
+        return Material
+    raise AttributeError(f"module 'triggering' has no attribute {name!r}")

@@ -1,0 +1,1 @@
+"""Tables built from a run: slip-event catalogs and trajectories."""

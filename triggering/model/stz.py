@@ -1,0 +1,281 @@
+"""The STZ equations of motion for a sheared, vibrated granular layer.
+
+Lieou, Elbanna, Langer & Carlson, "Stick-slip instabilities in sheared
+granular flow: the role of friction and acoustic vibrations",
+Phys. Rev. E 92, 022209 (2015).  Equation labels are the paper's.
+
+State ``y = (mu, chi, gamma_pl)``: stress ratio mu = s/p, dimensionless
+compactivity chi, accumulated plastic strain gamma_pl.  Time in seconds.
+
+    d mu/dt      = (G/p) (gdot - gdot_pl)                          eq:sdot
+    d chi/dt     = 2 eps0 mu0 e^{-1/chi} / (tau eps1)
+                     [Gamma (1 - chi/chi_hat) - xi chi/chi_hat]
+                   + A0 rho / (tau eps1) [1 - e^{-q^2/rho} chi/chi_tilde]   eq:xdot
+    d gamma_pl/dt = gdot_pl                                        eq:v_pl
+
+Every function is a pure scalar function compiled with numba; each returns
+its value together with the partial derivatives the analytic Jacobian needs.
+Two numerical precautions run through the module:
+
+* ``e^{1/chi}`` is never formed: mu0 only appears as mu0 e^{-1/chi} =
+  mu1 e^{-1/chi} + mu2 and as mu/mu0 = mu e^{-1/chi} / (mu1 e^{-1/chi} + mu2),
+  both finite for any chi > 0.
+* T - m_eq, the driving term of eq:v_pl, is computed in a form free of
+  cancellation (see :func:`bias_deficit`), so the creep rate below yield and
+  with rho > 0 keeps full relative precision.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .parameters import (I_A, I_A0, I_CHI0, I_CHI1, I_CHIA, I_EPS0, I_EPS1, I_G_OVER_P,
+                         I_K_T, I_MU1, I_MU2, I_Q0, I_R0, I_TAU, I_TAU_F, I_XI0)
+
+# Forcing of one loading segment, packed like the material parameters.
+F_SHEAR_RATE, F_RHO, F_CHI_TILDE, N_FORCING = range(4)
+
+_SMALLEST_S = 1e-300
+
+
+@njit(cache=True)
+def mu_0_boltzmann(chi, mu1, mu2):
+    """mu_0(chi) e^{-1/chi} = mu1 e^{-1/chi} + mu2 (eq:mu_0), and its
+    chi-derivative.  Returns (value, d/dchi, e^{-1/chi})."""
+    e = math.exp(-1.0 / chi)
+    de = e / (chi * chi)
+    return mu1 * e + mu2, mu1 * de, e
+
+
+@njit(cache=True)
+def mu_0(chi, mu1, mu2):
+    """Yield-stress parameter mu_0 = mu1 + mu2 e^{1/chi} (eq:mu_0).  For
+    display only: the equations of motion use :func:`mu_0_boltzmann`."""
+    return mu1 + mu2 * math.exp(1.0 / chi)
+
+
+@njit(cache=True)
+def calT(mu, chi, kT):
+    """T(mu, chi) = tanh(eps0 mu / (epsZ chi)) (Sec. IV, from eq:calT and the
+    second law), with kT = eps0/epsZ.  Returns (T, dT/dmu, dT/dchi)."""
+    a = kT * mu / chi
+    T = math.tanh(a)
+    sech2 = 1.0 - T * T
+    return T, kT / chi * sech2, -a / chi * sech2
+
+
+@njit(cache=True)
+def bias_deficit(y, c):
+    """phi = (T - m_eq)/T from eq:m_eq, with y = (mu/mu0) T and c = rho/(2 R0).
+
+    eq:m_eq rationalised: m_eq = 2T/(B + S), B = 1 + y + c,
+    S = sqrt((1-y)^2 + 2c(1+y) + c^2)  (a sum of non-negative terms), so
+    phi = (B + S - 2)/(B + S).  The numerator B + S - 2 = (y - 1 + c) + S
+    cancels when y < 1 - c; there it equals 4c / (S + 1 - y - c) exactly.
+    For c = 0 this reduces to the paper's m_eq = T below yield (phi = 0) and
+    m_eq = mu0/mu above.  Returns (phi, dphi/dy).
+    """
+    B = 1.0 + y + c
+    S = math.sqrt((1.0 - y) * (1.0 - y) + 2.0 * c * (1.0 + y) + c * c)
+    a = y - 1.0 + c
+    if a >= 0.0:
+        D = a + S
+    else:
+        D = 4.0 * c / (S - a)
+    BS = B + S
+    phi = D / BS
+    dphi = 2.0 * D / (S * BS * BS) if S > _SMALLEST_S else 0.0
+    return phi, dphi
+
+
+@njit(cache=True)
+def chi_hat(q, chi0, chi1, chiA, A, q0, s_guess):
+    """Inverse of eq:vft: the chi_hat with 1/q = (1/q0) exp[A/chi_hat + alpha_eff(chi_hat)],
+    alpha_eff from eq:alphaeff.
+
+    Solved by Newton's method for s = ln(chi_hat - chi_hat0): in that variable
+    both limits (chi_hat -> chi_hat0 as q -> 0, chi_hat ~ A/ln(q0/q) -> inf as
+    q -> q0) are tame and the residual is monotone.  ``s_guess`` warm-starts
+    the iteration (pass the previous call's ``s``, or NaN for a cold start
+    from the two asymptotes).  Iterations stop once the Newton step is below
+    1e-8, after which the quadratic convergence leaves a relative error near
+    1e-16.
+
+    Returns (chi_hat, q dchi_hat/dq, s).  q <= 0 gives chi_hat0 (the limit);
+    q >= q0 gives +inf (shear-rate dilation diverges).
+    """
+    if q <= 0.0:
+        return chi0, 0.0, -math.inf
+    if q >= q0:
+        return math.inf, 0.0, s_guess
+    if q < 0.5 * q0:
+        L = math.log(q0 / q)
+    else:
+        L = -math.log1p((q - q0) / q0)
+    w = chiA - chi0
+    s = s_guess
+    if not math.isfinite(s):
+        lim = A / chi0 if chi0 > 0.0 else math.inf
+        if L > lim + 1.0:
+            u = chi1 / (L - lim)
+        else:
+            u = max(A / L - chi0, 1e-3)
+        s = math.log(u)
+    Fs = -1.0
+    for _ in range(60):
+        u = math.exp(s)
+        chi = chi0 + u
+        ex = math.exp(-3.0 * u / w)
+        F = A / chi + chi1 * ex / u - L
+        Fs = -A * u / (chi * chi) - chi1 * ex * (1.0 / u + 3.0 / w)
+        ds = -F / Fs
+        if ds > 3.0:
+            ds = 3.0
+        elif ds < -3.0:
+            ds = -3.0
+        s += ds
+        if abs(ds) < 1e-8:
+            break
+    u = math.exp(s)
+    # dL/dq = -1/q and dF/ds = Fs, so q dchi/dq = q u ds/dq = -u / Fs
+    return chi0 + u, -u / Fs, s
+
+
+@njit(cache=True)
+def xi_friction(gdot_pl, xi0, tau_f):
+    """Frictional noise strength xi = xi0 tanh[(tau_f gdot_pl)^2] (eq:xi).
+    Returns (xi, dxi/dgdot_pl)."""
+    if xi0 == 0.0:
+        return 0.0, 0.0
+    z = tau_f * gdot_pl
+    t = math.tanh(z * z)
+    return xi0 * t, xi0 * (1.0 - t * t) * 2.0 * tau_f * z
+
+
+@njit(cache=True)
+def plastic_strain_rate(mu, chi, P, rho):
+    """gdot_pl = (4 eps0 / tau) e^{-1/chi} R0 [T - m_eq] (eq:v_pl), in 1/s.
+    Cheap (no chi_hat): used to locate slip events on the dense output."""
+    if not chi > 0.0:
+        return math.nan
+    M, _, e = mu_0_boltzmann(chi, P[I_MU1], P[I_MU2])
+    T = math.tanh(P[I_K_T] * mu / chi)
+    phi, _ = bias_deficit(mu * e / M * T, 0.5 * rho / P[I_R0])
+    return 4.0 * P[I_EPS0] * P[I_R0] / P[I_TAU] * e * T * phi
+
+
+@njit(cache=True)
+def stz_rates(t, y, P, F, ws, f, J, ft, want_jac):
+    """Right-hand side f = dy/dt of eq:sdot, eq:xdot, eq:v_pl and, if
+    ``want_jac``, its Jacobian J (3x3, row = equation, column = variable).
+
+    Within a loading segment the forcing F is constant, so ft = df/dt = 0.
+    ``ws[0]`` carries the warm start of :func:`chi_hat` between calls.
+    Returns False (and leaves NaN in f) where the state is outside the
+    model's domain (chi <= 0 or non-finite), so the integrator can reject
+    the step rather than propagate NaN.
+    """
+    mu = y[0]
+    chi = y[1]
+    if not (chi > 0.0 and math.isfinite(mu) and math.isfinite(chi)):
+        f[:] = math.nan
+        return False
+    tau = P[I_TAU]
+    R0 = P[I_R0]
+    gdot = F[F_SHEAR_RATE]
+    rho = F[F_RHO]
+
+    # yield-stress parameter and STZ density, eq:mu_0 and Lambda_eq = 2 e^{-1/chi}
+    M, M_chi, e = mu_0_boltzmann(chi, P[I_MU1], P[I_MU2])   # M = mu0 e^{-1/chi}
+    de = e / (chi * chi)
+    x = mu * e / M                                          # mu / mu0
+    # orientational bias and its deficit T - m_eq, eq:calT, eq:m_eq
+    T, T_mu, T_chi = calT(mu, chi, P[I_K_T])
+    yv = x * T
+    phi, phi_y = bias_deficit(yv, 0.5 * rho / R0)
+    Dl = T * phi                                            # T - m_eq
+    # plastic strain rate, eq:v_pl
+    K = 4.0 * P[I_EPS0] * R0 / tau
+    g = K * e * Dl
+    # mechanical noise, eq:Gamma (second form)
+    Gam = 2.0 * R0 * x * Dl
+    # shear-rate dilation chi_hat(q), q = tau gdot_pl, eq:vft
+    q = tau * abs(g)
+    ch, ch_lnq, ws[0] = chi_hat(q, P[I_CHI0], P[I_CHI1], P[I_CHIA], P[I_A], P[I_Q0], ws[0])
+    h = chi / ch
+    # frictional noise, eq:xi
+    xi, xi_g = xi_friction(g, P[I_XI0], P[I_TAU_F])
+
+    C1 = 2.0 * P[I_EPS0] / (tau * P[I_EPS1])
+    Q = Gam - (Gam + xi) * h
+    chidot = C1 * M * Q
+    vib = rho > 0.0   # no vibration terms when rho = 0 (Sec. II: r = 0)
+    if vib:
+        C2 = P[I_A0] / (tau * P[I_EPS1])
+        ct = F[F_CHI_TILDE]
+        r = math.exp(-q * q / rho)
+        chidot += C2 * rho * (1.0 - r * chi / ct)
+
+    Gp = P[I_G_OVER_P]
+    f[0] = Gp * (gdot - g)
+    f[1] = chidot
+    f[2] = g
+    if not want_jac:
+        return True
+
+    x_mu = e / M
+    x_chi = mu * P[I_MU2] * de / (M * M)
+    y_mu = x_mu * T + x * T_mu
+    y_chi = x_chi * T + x * T_chi
+    D_mu = T_mu * phi + T * phi_y * y_mu
+    D_chi = T_chi * phi + T * phi_y * y_chi
+    g_mu = K * e * D_mu
+    g_chi = K * (de * Dl + e * D_chi)
+    G_mu = 2.0 * R0 * (x_mu * Dl + x * D_mu)
+    G_chi = 2.0 * R0 * (x_chi * Dl + x * D_chi)
+    # d(ln q)/dvar; q = 0 exactly only on the jammed branch where g' = 0 too
+    if g != 0.0:
+        lq_mu = g_mu / g
+        lq_chi = g_chi / g
+    else:
+        lq_mu = 0.0
+        lq_chi = 0.0
+    hc = h / ch * ch_lnq if math.isfinite(ch) else 0.0     # (chi/ch^2) q dch/dq
+    h_mu = -hc * lq_mu
+    h_chi = (1.0 / ch) - hc * lq_chi
+    Q_mu = G_mu * (1.0 - h) - (Gam + xi) * h_mu - xi_g * g_mu * h
+    Q_chi = G_chi * (1.0 - h) - (Gam + xi) * h_chi - xi_g * g_chi * h
+    cd_mu = C1 * M * Q_mu
+    cd_chi = C1 * (M_chi * Q + M * Q_chi)
+    if vib:
+        # r = exp(-q^2/rho): dr/dvar = -2 r q^2 / rho * dlnq/dvar
+        rq = -2.0 * r * q * q / rho
+        cd_mu += C2 * rho * (-(chi / ct) * rq * lq_mu)
+        cd_chi += C2 * rho * (-(r / ct) - (chi / ct) * rq * lq_chi)
+    J[0, 0] = -Gp * g_mu
+    J[0, 1] = -Gp * g_chi
+    J[0, 2] = 0.0
+    J[1, 0] = cd_mu
+    J[1, 1] = cd_chi
+    J[1, 2] = 0.0
+    J[2, 0] = g_mu
+    J[2, 1] = g_chi
+    J[2, 2] = 0.0
+    ft[:] = 0.0
+    return True
+
+
+@njit(cache=True)
+def event_rate(y, P, F):
+    """Observable the integrator watches for slip events: gdot_pl (1/s)."""
+    return plastic_strain_rate(y[0], y[1], P, F[F_RHO])
+
+
+def pack_forcing(shear_rate: float, rho: float = 0.0, chi_tilde: float = 0.2) -> np.ndarray:
+    F = np.empty(N_FORCING)
+    F[F_SHEAR_RATE] = shear_rate
+    F[F_RHO] = rho
+    F[F_CHI_TILDE] = chi_tilde
+    return F

@@ -1,0 +1,51 @@
+"""The outcome of one run, and writing it to disk."""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from .experiment.spec import Experiment, to_dict
+
+
+@dataclass
+class RunResult:
+    experiment: Experiment
+    events: pd.DataFrame
+    summary: dict
+    trajectory: pd.DataFrame | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.summary["status"] == "success"
+
+    def write(self, outdir: str | Path) -> list[Path]:
+        """Write the outputs the spec asks for, and the spec as run."""
+        import yaml
+
+        outdir = Path(outdir)
+        outdir.mkdir(parents=True, exist_ok=True)
+        written = []
+        if self.trajectory is not None:
+            p = outdir / "trajectory.parquet"
+            self.trajectory.to_parquet(p, index=False)
+            written.append(p)
+        if self.experiment.wants("events"):
+            p = outdir / "events.csv"
+            self.events.to_csv(p, index=False, float_format="%.10g")
+            written.append(p)
+        if self.experiment.wants("summary"):
+            p = outdir / "summary.json"
+            p.write_text(json.dumps(self.summary, indent=2) + "\n")
+            written.append(p)
+        p = outdir / "spec.yaml"
+        p.write_text(yaml.safe_dump(to_dict(self.experiment), sort_keys=False))
+        written.append(p)
+        return written
+
+    def __repr__(self) -> str:
+        s = self.summary
+        return (f"<RunResult {s['name']!r}: {s['status']}, {s['n_events']} events, "
+                f"{s['solver']['steps_accepted']} steps in {s['solver']['wall_time_s'] * 1e3:.1f} ms>")

@@ -1,0 +1,497 @@
+"""Rodas4: a compiled, L-stable Rosenbrock method of order 4(3).
+
+The method of Hairer & Wanner, *Solving Ordinary Differential Equations II*
+(2nd ed., Springer 1996), Sec. IV.7, in the form of their code ``rodas.f``:
+six stages, one Jacobian and one LU decomposition per step, stiffly
+accurate (the last stage is the error estimate), a third-order continuous
+extension for dense output, and the step-size controller of Sec. IV.8 with
+Gustafsson's predictive correction.
+
+Around the step this module adds what the slip experiments need:
+
+* a segment [t0, t1] is integrated up to t1 exactly, so forcing may jump at
+  t1 (a breakpoint) without the step straddling it;
+* a scalar observable ``obs(y)`` (here the plastic strain rate) is watched
+  for three threshold crossings, located by Illinois root-finding on the
+  dense output: ``on`` (upward; opens an event), ``off`` (downward, while an
+  event is open; closes it), and ``ext`` (either way, no hysteresis; here
+  obs = imposed rate, i.e. the stress extrema).  Each crossing writes a row
+  to a log, together with the extremes of ``y[0]`` and ``obs`` over the
+  accepted steps since the previous row, so event tables can be built
+  exactly without storing a trajectory;
+* failures return a status code instead of NaN: too many steps, a step size
+  below round-off, or a state outside the model's domain that no step
+  reduction cures.
+
+The right-hand side is any compiled function with the signature
+``fun(t, y, P, F, ws, f, J, ft, want_jac) -> bool`` that fills ``f = dy/dt``
+and, if ``want_jac``, the Jacobian ``J`` and ``ft = df/dt``; it returns False
+where ``y`` is outside its domain.  ``obs(y, P, F)`` must return NaN there:
+it is also the domain check of each new step point.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# Coefficients of RODAS (Hairer & Wanner 1996, Sec. IV.7; rodas.f, method 1).
+GAMMA = 0.25
+C2, C3, C4 = 0.386, 0.21, 0.63
+D1, D2, D3, D4 = 0.25, -0.1043, 0.1035, -0.0362
+A21 = 1.544
+A31, A32 = 0.9466785280815826, 0.2557011698983284
+A41, A42, A43 = 3.314825187068521, 2.896124015972201, 0.9986419139977817
+A51, A52, A53, A54 = 1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950
+G21 = -5.6688
+G31, G32 = -2.430093356833875, -0.2063599157091915
+G41, G42, G43 = -0.1073529058151375, -9.594562251023355, -20.47028614809616
+G51, G52, G53, G54 = 7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160
+G61, G62, G63, G64, G65 = (8.083246795921522, -7.981132988064893, -31.52159432874371,
+                           16.31930543123136, -6.058818238834054)
+H21, H22, H23, H24, H25 = (10.12623508344586, -7.487995877610167, -34.80091861555747,
+                           -7.992771707568823, 1.025137723295662)
+H31, H32, H33, H34, H35 = (-0.6762803392801253, 6.087714651680015, 16.43084320892478,
+                           24.76722511418386, -6.594389125716872)
+
+# Step-size controller (rodas.f defaults): 0.2 <= h_new/h <= 6, safety 0.9.
+FAC_MIN, FAC_MAX, SAFE = 0.2, 6.0, 0.9
+
+# Status codes; messages live in solvers.base.
+SUCCESS, MAX_STEPS, STEP_UNDERFLOW, DOMAIN_ERROR, SINGULAR = 0, 1, 2, 3, 4
+
+# Kinds of log rows.
+ROW_START, ROW_ON, ROW_OFF, ROW_EXT_UP, ROW_EXT_DOWN, ROW_SEGMENT_END = 0, 1, 2, 3, 4, 5
+# Log columns: kind, t, y[0..2], obs, then extremes since the previous row.
+L_KIND, L_T, L_Y0, L_Y1, L_Y2, L_OBS, L_MAX_Y0, L_MIN_Y0, L_MAX_OBS, N_LOG = range(10)
+# Trajectory columns: t, y[0..2], obs.
+N_TRAJ = 5
+# Carried between segments: open-event flag, running extremes, next step size.
+K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, K_MAX_OBS, K_H, N_CARRY = range(6)
+# Counters.
+S_ACCEPTED, S_REJECTED, S_FUN, S_JAC, S_LU, S_ROOT, N_STATS = range(7)
+
+
+def new_carry(h0: float = 0.0) -> np.ndarray:
+    c = np.empty(N_CARRY)
+    c[K_IN_EVENT] = 0.0
+    c[K_MAX_Y0] = -np.inf
+    c[K_MIN_Y0] = np.inf
+    c[K_MAX_OBS] = -np.inf
+    c[K_H] = h0
+    return c
+
+
+@njit(cache=True)
+def _lu(A, piv):
+    """In-place LU with partial pivoting of a small dense matrix.
+    Returns False if singular."""
+    n = A.shape[0]
+    for k in range(n):
+        p = k
+        amax = abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > amax:
+                amax = abs(A[i, k])
+                p = i
+        piv[k] = p
+        if amax == 0.0 or not math.isfinite(amax):
+            return False
+        if p != k:
+            for j in range(n):
+                tmp = A[k, j]
+                A[k, j] = A[p, j]
+                A[p, j] = tmp
+        inv = 1.0 / A[k, k]
+        for i in range(k + 1, n):
+            A[i, k] *= inv
+            lik = A[i, k]
+            if lik != 0.0:
+                for j in range(k + 1, n):
+                    A[i, j] -= lik * A[k, j]
+    return True
+
+
+@njit(cache=True)
+def _lu_solve(LU, piv, b):
+    n = LU.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            tmp = b[k]
+            b[k] = b[p]
+            b[p] = tmp
+    for i in range(1, n):
+        s = b[i]
+        for j in range(i):
+            s -= LU[i, j] * b[j]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= LU[i, j] * b[j]
+        b[i] = s / LU[i, i]
+
+
+@njit(cache=True)
+def dense_eval(theta, y0, y1, cd1, cd2, out):
+    """Continuous extension of rodas.f: y(t0 + theta h)."""
+    for i in range(y0.shape[0]):
+        out[i] = (1.0 - theta) * y0[i] + theta * (y1[i] + (1.0 - theta) * (cd1[i] + theta * cd2[i]))
+
+
+@njit(cache=True)
+def _grow(a, n_used):
+    b = np.empty((2 * a.shape[0] + 16, a.shape[1]))
+    b[:n_used] = a[:n_used]
+    return b
+
+
+@njit(cache=True)
+def _locate(obs, P, F, thr, ga, gb, y0, y1, cd1, cd2, t, h, ytmp, stats):
+    """Illinois (modified regula falsi) for obs(y(theta)) = thr on [0, 1],
+    ga and gb being obs - thr at the ends, of opposite signs."""
+    a = 0.0
+    b = 1.0
+    fa = ga
+    fb = gb
+    side = 0
+    tol = 4.0 * 2.220446049250313e-16 * max(abs(t), abs(t + h)) / h
+    c = 1.0
+    for _ in range(100):
+        c = (a * fb - b * fa) / (fb - fa)
+        if not (a < c < b):
+            c = 0.5 * (a + b)
+        dense_eval(c, y0, y1, cd1, cd2, ytmp)
+        fc = obs(ytmp, P, F) - thr
+        stats[S_ROOT] += 1
+        if fc == 0.0 or not math.isfinite(fc):
+            break
+        if (fc > 0.0) == (fb > 0.0):
+            b = c
+            fb = fc
+            if side == -1:
+                fa *= 0.5
+            side = -1
+        else:
+            a = c
+            fa = fc
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        if b - a <= tol:
+            c = b   # the first point past the threshold
+            break
+    return c
+
+
+@njit(cache=True)
+def _log_row(log, nlog, kind, t, y, g, carry):
+    if nlog >= log.shape[0]:
+        log = _grow(log, nlog)
+    log[nlog, L_KIND] = kind
+    log[nlog, L_T] = t
+    log[nlog, L_Y0] = y[0]
+    log[nlog, L_Y1] = y[1]
+    log[nlog, L_Y2] = y[2]
+    log[nlog, L_OBS] = g
+    log[nlog, L_MAX_Y0] = max(carry[K_MAX_Y0], y[0])
+    log[nlog, L_MIN_Y0] = min(carry[K_MIN_Y0], y[0])
+    log[nlog, L_MAX_OBS] = max(carry[K_MAX_OBS], g)
+    carry[K_MAX_Y0] = y[0]
+    carry[K_MIN_Y0] = y[0]
+    carry[K_MAX_OBS] = g
+    return log, nlog + 1
+
+
+@njit(cache=True)
+def _traj_row(traj, ntraj, t, y, g):
+    if ntraj >= traj.shape[0]:
+        traj = _grow(traj, ntraj)
+    traj[ntraj, 0] = t
+    traj[ntraj, 1] = y[0]
+    traj[ntraj, 2] = y[1]
+    traj[ntraj, 3] = y[2]
+    traj[ntraj, 4] = g
+    return traj, ntraj + 1
+
+
+@njit(cache=True)
+def _initial_step(t0, t1, y0, f0, rtol, atol):
+    """Starting step from the scaled norms of y0 and f0 (Hairer, Norsett &
+    Wanner, Vol. I, Sec. II.4), capped at 1e-3 of the segment."""
+    n = y0.shape[0]
+    d0 = 0.0
+    d1 = 0.0
+    for i in range(n):
+        sk = atol[i] + rtol * abs(y0[i])
+        d0 += (y0[i] / sk) ** 2
+        d1 += (f0[i] / sk) ** 2
+    d0 = math.sqrt(d0 / n)
+    d1 = math.sqrt(d1 / n)
+    if d0 < 1e-5 or d1 < 1e-5:
+        h = 1e-6 * (t1 - t0)
+    else:
+        h = 0.01 * d0 / d1
+    return min(h, 1e-3 * (t1 - t0))
+
+
+@njit(cache=True)
+def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
+              thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats):
+    """Advance ``y`` (in place) from t0 to t1 with constant forcing ``F``.
+
+    Returns (status, t, traj, ntraj, log, nlog): the time reached, the
+    (possibly reallocated) trajectory and log arrays and their fill counts.
+    ``carry`` holds the open-event flag, running extremes and the next
+    step size across calls; ``stats`` accumulates the counters.
+    """
+    n = y.shape[0]
+    f0 = np.empty(n)
+    fs = np.empty(n)
+    ft = np.empty(n)
+    J = np.empty((n, n))
+    W = np.empty((n, n))
+    piv = np.empty(n, dtype=np.int64)
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    k5 = np.empty(n)
+    k6 = np.empty(n)
+    u = np.empty(n)
+    ynew = np.empty(n)
+    cd1 = np.empty(n)
+    cd2 = np.empty(n)
+    ytmp = np.empty(n)
+    ystar = np.empty(n)
+
+    t = t0
+    g_prev = obs(y, P, F)
+    if not fun(t, y, P, F, ws, f0, J, ft, True):
+        return DOMAIN_ERROR, t, traj, ntraj, log, nlog
+    stats[S_FUN] += 1
+    stats[S_JAC] += 1
+    have_jac = True
+    h = carry[K_H]
+    if not h > 0.0:
+        h = _initial_step(t0, t1, y, f0, rtol, atol)
+    h = min(h, hmax)
+    reject = False
+    n_accepted_here = 0
+    h_acc = h
+    err_acc = 1.0
+    status = SUCCESS
+    n_domain = 0
+
+    while t < t1:
+        if stats[S_ACCEPTED] + stats[S_REJECTED] >= max_steps:
+            status = MAX_STEPS
+            break
+        hmin = 16.0 * 2.220446049250313e-16 * max(abs(t), 1e-300)
+        if h < hmin:
+            status = STEP_UNDERFLOW if n_domain == 0 else DOMAIN_ERROR
+            break
+        last = False
+        if t + 1.0001 * h >= t1:
+            h = t1 - t
+            last = True
+        if not have_jac:
+            if not fun(t, y, P, F, ws, f0, J, ft, True):
+                return DOMAIN_ERROR, t, traj, ntraj, log, nlog
+            stats[S_FUN] += 1
+            stats[S_JAC] += 1
+            have_jac = True
+
+        # W = I/(gamma h) - J
+        fac = 1.0 / (h * GAMMA)
+        for i in range(n):
+            for j in range(n):
+                W[i, j] = -J[i, j]
+            W[i, i] += fac
+        stats[S_LU] += 1
+        if not _lu(W, piv):
+            h *= 0.25
+            stats[S_REJECTED] += 1
+            continue
+
+        ok = True
+        for i in range(n):
+            k1[i] = f0[i] + h * D1 * ft[i]
+        _lu_solve(W, piv, k1)
+        # stage 2
+        for i in range(n):
+            u[i] = y[i] + A21 * k1[i]
+        ok = fun(t + C2 * h, u, P, F, ws, fs, J, ft, False) and ok
+        for i in range(n):
+            k2[i] = fs[i] + h * D2 * ft[i] + (G21 / h) * k1[i]
+        _lu_solve(W, piv, k2)
+        # stage 3
+        for i in range(n):
+            u[i] = y[i] + A31 * k1[i] + A32 * k2[i]
+        ok = fun(t + C3 * h, u, P, F, ws, fs, J, ft, False) and ok
+        for i in range(n):
+            k3[i] = fs[i] + h * D3 * ft[i] + (G31 * k1[i] + G32 * k2[i]) / h
+        _lu_solve(W, piv, k3)
+        # stage 4
+        for i in range(n):
+            u[i] = y[i] + A41 * k1[i] + A42 * k2[i] + A43 * k3[i]
+        ok = fun(t + C4 * h, u, P, F, ws, fs, J, ft, False) and ok
+        for i in range(n):
+            k4[i] = fs[i] + h * D4 * ft[i] + (G41 * k1[i] + G42 * k2[i] + G43 * k3[i]) / h
+        _lu_solve(W, piv, k4)
+        # stage 5
+        for i in range(n):
+            u[i] = y[i] + A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]
+        ok = fun(t + h, u, P, F, ws, fs, J, ft, False) and ok
+        for i in range(n):
+            k5[i] = fs[i] + (G51 * k1[i] + G52 * k2[i] + G53 * k3[i] + G54 * k4[i]) / h
+        _lu_solve(W, piv, k5)
+        # stage 6: embedded solution u + k5, error estimate k6
+        for i in range(n):
+            u[i] += k5[i]
+        ok = fun(t + h, u, P, F, ws, fs, J, ft, False) and ok
+        for i in range(n):
+            k6[i] = fs[i] + (G61 * k1[i] + G62 * k2[i] + G63 * k3[i] + G64 * k4[i] + G65 * k5[i]) / h
+        _lu_solve(W, piv, k6)
+        stats[S_FUN] += 5
+        # after the J-evaluation at the step start the stage calls must not
+        # have overwritten J: they were called with want_jac=False.
+
+        err = 0.0
+        for i in range(n):
+            ynew[i] = u[i] + k6[i]
+            sk = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
+            err += (k6[i] / sk) ** 2
+        err = math.sqrt(err / n)
+        # obs doubles as the domain check of the new point (NaN outside)
+        g_new = obs(ynew, P, F)
+        if not ok or not math.isfinite(err) or not math.isfinite(g_new):
+            # outside the domain in some stage: shrink hard and retry
+            n_domain += 1
+            stats[S_REJECTED] += 1
+            h *= 0.25
+            reject = True
+            continue
+        n_domain = 0
+
+        facq = max(1.0 / FAC_MAX, min(1.0 / FAC_MIN, err ** 0.25 / SAFE))
+        hnew = h / facq
+        if err <= 1.0:
+            # accepted
+            stats[S_ACCEPTED] += 1
+            n_accepted_here += 1
+            if n_accepted_here > 1:
+                facgus = (h_acc / h) * (err * err / err_acc) ** 0.25 / SAFE
+                facgus = max(1.0 / FAC_MAX, min(1.0 / FAC_MIN, facgus))
+                facq = max(facq, facgus)
+                hnew = h / facq
+            h_acc = h
+            err_acc = max(1e-2, err)
+            for i in range(n):
+                cd1[i] = H21 * k1[i] + H22 * k2[i] + H23 * k3[i] + H24 * k4[i] + H25 * k5[i]
+                cd2[i] = H31 * k1[i] + H32 * k2[i] + H33 * k3[i] + H34 * k4[i] + H35 * k5[i]
+
+            # threshold crossings inside the step, in time order
+            th_on = 2.0
+            th_off = 2.0
+            th_up = 2.0
+            th_dn = 2.0
+            in_event = carry[K_IN_EVENT] != 0.0
+            if (not in_event) and g_prev < thr_on <= g_new:
+                th_on = _locate(obs, P, F, thr_on, g_prev - thr_on, g_new - thr_on,
+                                y, ynew, cd1, cd2, t, h, ytmp, stats)
+            if in_event and g_prev > thr_off >= g_new:
+                th_off = _locate(obs, P, F, thr_off, g_prev - thr_off, g_new - thr_off,
+                                 y, ynew, cd1, cd2, t, h, ytmp, stats)
+            if thr_ext > 0.0:
+                if g_prev < thr_ext <= g_new:
+                    th_up = _locate(obs, P, F, thr_ext, g_prev - thr_ext, g_new - thr_ext,
+                                    y, ynew, cd1, cd2, t, h, ytmp, stats)
+                elif g_prev > thr_ext >= g_new:
+                    th_dn = _locate(obs, P, F, thr_ext, g_prev - thr_ext, g_new - thr_ext,
+                                    y, ynew, cd1, cd2, t, h, ytmp, stats)
+            while True:
+                th = min(th_on, th_off, th_up, th_dn)
+                if th > 1.0:
+                    break
+                if th == th_on:
+                    kind = ROW_ON
+                    th_on = 2.0
+                    carry[K_IN_EVENT] = 1.0
+                elif th == th_off:
+                    kind = ROW_OFF
+                    th_off = 2.0
+                    carry[K_IN_EVENT] = 0.0
+                elif th == th_up:
+                    kind = ROW_EXT_UP
+                    th_up = 2.0
+                else:
+                    kind = ROW_EXT_DOWN
+                    th_dn = 2.0
+                dense_eval(th, y, ynew, cd1, cd2, ystar)
+                g_star = obs(ystar, P, F)
+                ts = t + th * h
+                log, nlog = _log_row(log, nlog, kind, ts, ystar, g_star, carry)
+                if store:
+                    traj, ntraj = _traj_row(traj, ntraj, ts, ystar, g_star)
+
+            t = t1 if last else t + h
+            for i in range(n):
+                y[i] = ynew[i]
+            g_prev = g_new
+            carry[K_MAX_Y0] = max(carry[K_MAX_Y0], y[0])
+            carry[K_MIN_Y0] = min(carry[K_MIN_Y0], y[0])
+            carry[K_MAX_OBS] = max(carry[K_MAX_OBS], g_new)
+            if store:
+                traj, ntraj = _traj_row(traj, ntraj, t, y, g_new)
+            have_jac = False
+            if reject:
+                hnew = min(hnew, h)
+            reject = False
+            if not last:
+                carry[K_H] = min(hnew, hmax)
+            h = min(hnew, hmax)
+        else:
+            stats[S_REJECTED] += 1
+            reject = True
+            h = hnew
+    return status, t, traj, ntraj, log, nlog
+
+
+def solve(fun, obs, y0, P, intervals, *, rtol, atol, max_steps, max_step=None,
+          first_step=None, store=True):
+    """Integrate through ``intervals`` (see :class:`.base.Interval`) with
+    Rodas4; returns a :class:`.base.SolverOutput`."""
+    from .base import SolverOutput
+
+    y = np.array(y0, dtype=float)
+    n = y.shape[0]
+    ws = np.array([np.nan])
+    atol_v = np.full(n, float(atol))
+    hmax = np.inf if max_step is None else float(max_step)
+    carry = new_carry(0.0 if first_step is None else float(first_step))
+    traj = np.empty((4096 if store else 1, N_TRAJ))
+    log = np.empty((64, N_LOG))
+    stats = np.zeros(N_STATS, dtype=np.int64)
+    ntraj = nlog = 0
+    first = intervals[0]
+    g0 = obs(y, P, first.F)
+    log, nlog = _log_row(log, nlog, ROW_START, first.t0, y, g0, carry)
+    if store:
+        traj, ntraj = _traj_row(traj, ntraj, first.t0, y, g0)
+    status, t = SUCCESS, first.t0
+    for iv in intervals:
+        status, t, traj, ntraj, log, nlog = integrate(
+            fun, obs, iv.t0, iv.t1, y, P, iv.F, ws, float(rtol), atol_v, hmax, int(max_steps),
+            iv.thr_on, iv.thr_off, iv.thr_ext, carry, store, traj, ntraj, log, nlog, stats)
+        log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, obs(y, P, iv.F), carry)
+        if status != SUCCESS:
+            break
+    return SolverOutput(
+        log=log[:nlog].copy(), trajectory=traj[:ntraj].copy() if store else None,
+        status=int(status), t_reached=float(t), y_reached=y,
+        stats={"steps_accepted": int(stats[S_ACCEPTED]), "steps_rejected": int(stats[S_REJECTED]),
+               "rhs_evaluations": int(stats[S_FUN]), "jacobian_evaluations": int(stats[S_JAC]),
+               "lu_decompositions": int(stats[S_LU]), "event_root_evaluations": int(stats[S_ROOT])})
