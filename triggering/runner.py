@@ -1,6 +1,7 @@
 """Run one experiment: schedule, integrate, tabulate."""
 from __future__ import annotations
 
+import functools
 import time
 from pathlib import Path
 
@@ -15,9 +16,13 @@ from .model.parameters import pack
 from .model.stz import F_RHO, event_rate, stz_rates
 from .results import RunResult
 from .solvers import radau, rodas
+from .solvers.bound import integrate_stz, warm_up
 from .solvers.base import STATUS_NAMES, STATUS_WHY, SUCCESS
 
-BACKENDS = {"rodas": rodas.solve, "scipy-radau": radau.solve}
+BACKENDS = {
+    "rodas": functools.partial(rodas.solve, kernel=integrate_stz),
+    "scipy-radau": radau.solve,
+}
 
 TRAJECTORY_COLUMNS = ["time_s", "strain", "shear_stress_MPa", "mu", "chi",
                       "plastic_strain_rate", "plastic_strain", "rho"]
@@ -33,6 +38,7 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
     opts = exp.solver
     y0 = np.array([exp.initial.mu, exp.initial.chi, 0.0])
     backend = BACKENDS[opts.method]
+    warm_up()
     wall = time.perf_counter()
     out = backend(stz_rates, event_rate, y0, P, schedule.intervals, rtol=opts.rtol,
                   atol=opts.atol_value, max_steps=opts.max_steps, max_step=opts.max_step,

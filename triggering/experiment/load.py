@@ -173,9 +173,11 @@ def _material(ctx: _Ctx, v: Any) -> tuple[Material, str]:
     base_name = d.get("preset", "angular-quartz-sand")
     if not isinstance(base_name, str) or base_name not in PRESETS:
         raise ctx.error("material.preset", f"expected one of {', '.join(PRESETS)}, got {_describe(base_name)}")
+    base = PRESETS[base_name]
     changes = {k: _number(ctx, d, k, "material") for k in names if k in d}
+    changes = {k: x for k, x in changes.items() if x != getattr(base, k)}
     try:
-        mat = PRESETS[base_name].replace(**changes)
+        mat = base.replace(**changes)
     except ValueError as exc:
         raise ctx.error("material", str(exc)) from None
     label = base_name + ("" if not changes else " (" + ", ".join(f"{k}={x:g}" for k, x in changes.items()) + ")")

@@ -89,7 +89,7 @@ class EventOptions:
 class Experiment:
     name: str
     material: Material
-    material_name: str
+    material_name: str = field(compare=False)    # a label: preset and changes
     pressure: float
     loading: tuple[LoadingSegment, ...]
     initial: InitialState = InitialState()

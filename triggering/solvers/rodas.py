@@ -148,7 +148,7 @@ def _grow(a, n_used):
     return b
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _locate(obs, P, F, thr, ga, gb, y0, y1, cd1, cd2, t, h, ytmp, stats):
     """Illinois (modified regula falsi) for obs(y(theta)) = thr on [0, 1],
     ga and gb being obs - thr at the ends, of opposite signs."""
@@ -237,7 +237,7 @@ def _initial_step(t0, t1, y0, f0, rtol, atol):
     return min(h, 1e-3 * (t1 - t0))
 
 
-@njit(cache=True)
+@njit(inline="always")
 def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
               thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats):
     """Advance ``y`` (in place) from t0 to t1 with constant forcing ``F``.
@@ -461,10 +461,17 @@ def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
 
 
 def solve(fun, obs, y0, P, intervals, *, rtol, atol, max_steps, max_step=None,
-          first_step=None, store=True):
+          first_step=None, store=True, kernel=None):
     """Integrate through ``intervals`` (see :class:`.base.Interval`) with
-    Rodas4; returns a :class:`.base.SolverOutput`."""
+    Rodas4; returns a :class:`.base.SolverOutput`.
+
+    ``kernel``, if given, is a cached binding of :func:`integrate` to
+    ``fun`` and ``obs`` (see :mod:`.bound`) and is called instead."""
     from .base import SolverOutput
+
+    if kernel is None:
+        def kernel(*args):
+            return integrate(fun, obs, *args)
 
     y = np.array(y0, dtype=float)
     n = y.shape[0]
@@ -483,8 +490,8 @@ def solve(fun, obs, y0, P, intervals, *, rtol, atol, max_steps, max_step=None,
         traj, ntraj = _traj_row(traj, ntraj, first.t0, y, g0)
     status, t = SUCCESS, first.t0
     for iv in intervals:
-        status, t, traj, ntraj, log, nlog = integrate(
-            fun, obs, iv.t0, iv.t1, y, P, iv.F, ws, float(rtol), atol_v, hmax, int(max_steps),
+        status, t, traj, ntraj, log, nlog = kernel(
+            iv.t0, iv.t1, y, P, iv.F, ws, float(rtol), atol_v, hmax, int(max_steps),
             iv.thr_on, iv.thr_off, iv.thr_ext, carry, store, traj, ntraj, log, nlog, stats)
         log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, obs(y, P, iv.F), carry)
         if status != SUCCESS:

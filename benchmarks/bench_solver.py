@@ -1,0 +1,716 @@
+"""Run time against accuracy: this project's Rodas4 solver versus scipy.
+
+What is measured
+----------------
+One scene, the paper's Fig. 3 (Lieou, Elbanna, Langer & Carlson, Phys. Rev.
+E 92, 022209 (2015)): frictional angular quartz sand (Sec. V.C parameters)
+at p = 60 MPa, sheared at 100/s from strain 0 to 10 (t = 0 .. 0.1 s), from
+mu = 1e-4, chi = 0.18, without vibration (rho = 0).  It has 19 slip events.
+
+Two ways of computing it are timed at a ladder of relative tolerances
+``rtol`` (``atol = 1e-3 rtol`` throughout, the project's default):
+
+1. ``rodas`` -- ``triggering.run(spec)`` with ``solver: {method: rodas}``
+   and ``outputs: [events, summary]`` (no trajectory stored).  The time is
+   the best of N repeats after one warm-up run, so numba compilation and
+   cache loading are excluded.  Separately, the wall time of a fresh
+   ``python -c "import triggering; triggering.run(...)"`` subprocess is
+   measured: the first-run cost of a user, with numba's on-disk cache warm.
+2. ``Radau``, ``BDF``, ``LSODA`` -- ``scipy.integrate.solve_ivp`` on a plain
+   Python right-hand side written below from the paper's equations with
+   ``math`` only, the way a user without this package would write it:
+   chi_hat(q) (the inverse of eq:vft) by ``scipy.optimize.brentq`` at every
+   call, and the Jacobian by solve_ivp's default finite differences.  Slip
+   events come from solve_ivp ``events=`` (see :func:`baseline_events`).
+   The time is the best of 1-3 repeats (fewer for slow runs); tolerances
+   whose predicted run time is excessive are skipped and reported.
+
+Accuracy is measured against a reference: ``triggering.run`` with
+``solver: {method: scipy-radau, rtol: 1e-12}`` (scipy's Radau IIA on the
+project's compiled right-hand side and analytic Jacobian -- a different
+method from Rodas4), computed once and cached in ``benchmarks/.cache/``.
+For every run, events are matched to the reference one by one (k-th with
+k-th); reported are
+
+* the max relative error of the slip onset times, and
+* the max relative error of the stress drops (peak stress between the end
+  of the previous event and the onset, minus the minimum stress between
+  the onset and the next onset),
+
+or ``inf`` for both when the number of events differs from the reference.
+
+Outputs: a table of run time, steps and errors; a table of speed ratios
+(for each rodas point and each baseline method, the cheapest baseline run
+whose onset error is <= the rodas run's onset error, divided by the rodas
+time); one line checking the performance targets.  All of it is printed
+and written to ``benchmarks/results/bench_solver.md`` with machine info.
+
+Usage::
+
+    python benchmarks/bench_solver.py            # full run, ~ 5 min
+    python benchmarks/bench_solver.py --quick    # fewer tolerances, ~ 1 min
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import hashlib
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+HERE = Path(__file__).resolve().parent
+CACHE_DIR = HERE / ".cache"
+RESULTS_FILE = HERE / "results" / "bench_solver.md"
+
+# ---------------------------------------------------------------------------
+# The scene
+# ---------------------------------------------------------------------------
+
+PRESSURE = 60.0          # MPa
+SHEAR_RATE = 100.0       # imposed gdot, 1/s
+FINAL_STRAIN = 10.0
+T_END = FINAL_STRAIN / SHEAR_RATE   # 0.1 s
+MU_INIT, CHI_INIT = 1e-4, 0.18
+EVENT_ON, EVENT_OFF = 10.0, 2.0     # event thresholds, multiples of SHEAR_RATE
+EXPECTED_EVENTS = 19
+
+REFERENCE_SOLVER = {"method": "scipy-radau", "rtol": 1e-12}
+
+# ---------------------------------------------------------------------------
+# Plain-Python physics, written from the paper (no numba, nothing from
+# triggering.model).  Parameters: Sec. V.C and Sec. III of the paper.
+# ---------------------------------------------------------------------------
+
+GRAIN_SIZE = 350e-6      # a, m
+GRAIN_DENSITY = 1600.0   # rho_G, kg/m^3
+SHEAR_MODULUS = 109.0    # G, MPa
+R0 = 1.0
+EPS0, EPS_Z, EPS1 = 1.5, 0.5, 0.3
+MU1, MU2 = 0.3, 3.7e-3                       # eq:mu_0
+XI0, TAU_F = 4e-3, 0.013                     # eq:xi (tau_f in s)
+CHI_HAT0, CHI_HAT1, CHI_HATA = 0.3, 0.02, 0.33   # eq:alphaeff
+VFT_A, Q0 = 2.0, 2.0                         # eq:vft
+TAU = GRAIN_SIZE * math.sqrt(GRAIN_DENSITY / (PRESSURE * 1e6))   # tau = a sqrt(rho_G/p), s
+
+
+def mu_0(chi):
+    """Yield-stress parameter mu_0 = mu_1 + mu_2 exp(1/chi), eq:mu_0."""
+    return MU1 + MU2 * math.exp(1.0 / chi)
+
+
+def orientational_bias(mu, chi):
+    """T(mu, chi) = tanh(eps0 mu / (epsZ chi)), Sec. IV."""
+    return math.tanh(EPS0 * mu / (EPS_Z * chi))
+
+
+def m_eq(mu, T, mu0):
+    """Stationary STZ orientation, eq:m_eq at rho = 0 (the paper's two-case
+    form): T below yield, mu_0/mu at and above it."""
+    return T if (mu / mu0) * T < 1.0 else mu0 / mu
+
+
+def plastic_strain_rate(mu, chi):
+    """gdot_pl = (4 eps0 / tau) e^{-1/chi} R0 (T - m_eq), eq:v_pl, in 1/s."""
+    mu0 = mu_0(chi)
+    T = orientational_bias(mu, chi)
+    return 4.0 * EPS0 / TAU * math.exp(-1.0 / chi) * R0 * (T - m_eq(mu, T, mu0))
+
+
+def vft_residual(chi_h, log_q0_over_q):
+    """A/chi_hat + alpha_eff(chi_hat) - ln(q0/q): zero at chi_hat(q), from
+    eq:vft and eq:alphaeff.  Decreasing in chi_hat on (chi_hat0, inf)."""
+    u = chi_h - CHI_HAT0
+    alpha = CHI_HAT1 / u * math.exp(-3.0 * u / (CHI_HATA - CHI_HAT0))
+    return VFT_A / chi_h + alpha - log_q0_over_q
+
+
+def chi_hat(q):
+    """Steady-state compactivity chi_hat(q): the root of eq:vft, by brentq.
+
+    Bracket: chi_hat0 + 1e-5 (where alpha_eff > 2000 exceeds any ln(q0/q)
+    a double can produce) and an upper end doubled until the residual is
+    negative.  q <= 0 gives chi_hat0 (the q -> 0 limit; it only multiplies
+    a vanishing noise there), q >= q0 gives +inf (eq:vft diverges).
+    """
+    if q <= 0.0:
+        return CHI_HAT0
+    if q >= Q0:
+        return math.inf
+    L = math.log(Q0 / q)
+    lo, hi = CHI_HAT0 + 1e-5, CHI_HAT0 + 1.0
+    while vft_residual(hi, L) > 0.0:
+        lo, hi = hi, 2.0 * hi
+    return brentq(vft_residual, lo, hi, args=(L,), xtol=1e-14, rtol=4 * np.finfo(float).eps)
+
+
+def friction_noise(gdot_pl):
+    """xi = xi0 tanh[(tau_f gdot_pl)^2], eq:xi."""
+    return XI0 * math.tanh((TAU_F * gdot_pl) ** 2)
+
+
+def rhs(t, y):
+    """dy/dt for y = (mu, chi, gamma_pl): eq:sdot, eq:xdot (rho = 0, so the
+    vibration term vanishes) and eq:v_pl; mechanical noise Gamma from
+    eq:Gamma (second form), q = tau gdot_pl.  NaN outside chi > 0, which
+    makes the implicit solvers reject the step."""
+    mu, chi = y[0], y[1]
+    if not chi > 0.0:
+        return np.full(3, np.nan)
+    mu0 = mu_0(chi)
+    T = orientational_bias(mu, chi)
+    deficit = T - m_eq(mu, T, mu0)                              # T - m_eq
+    boltz = math.exp(-1.0 / chi)
+    gdot_pl = 4.0 * EPS0 / TAU * boltz * R0 * deficit            # eq:v_pl
+    gamma = 2.0 * mu / mu0 * R0 * deficit                        # eq:Gamma
+    ratio = chi / chi_hat(TAU * gdot_pl)
+    xi = friction_noise(gdot_pl)
+    chidot = 2.0 * EPS0 * mu0 * boltz / (TAU * EPS1) * (gamma * (1.0 - ratio) - xi * ratio)
+    mudot = SHEAR_MODULUS / PRESSURE * (SHEAR_RATE - gdot_pl)   # eq:sdot
+    return np.array([mudot, chidot, gdot_pl])
+
+
+# ---------------------------------------------------------------------------
+# Runs
+# ---------------------------------------------------------------------------
+
+@dataclass
+class Run:
+    """One timed integration of the scene."""
+    method: str
+    rtol: float
+    wall_s: float = math.nan       # best over the repeats
+    repeats: int = 0
+    steps: int | None = None       # accepted steps
+    rhs_evals: int | None = None   # incl. Jacobian evaluations (analytic or finite-difference)
+    events: pd.DataFrame | None = None
+    onset_err: float = math.nan
+    drop_err: float = math.nan
+    note: str = ""
+
+    @property
+    def done(self) -> bool:
+        return self.events is not None
+
+
+def project_spec(method: str, rtol: float) -> dict:
+    """The scene as a triggering spec (events and summary only)."""
+    return {
+        "name": "bench-fig3-frictional-60MPa",
+        "material": "angular-quartz-sand",
+        "friction": True,
+        "pressure": PRESSURE,
+        "initial": {"mu": MU_INIT, "chi": CHI_INIT},
+        "loading": [{"shear_rate": SHEAR_RATE, "until_strain": FINAL_STRAIN}],
+        "events": {"on": EVENT_ON, "off": EVENT_OFF},
+        "solver": {"method": method, "rtol": rtol},
+        "outputs": ["events", "summary"],
+    }
+
+
+def best_time(fn, repeats: int):
+    """Call ``fn`` ``repeats`` times; return (best wall time in s, last result).
+
+    ``repeats`` may be a callable of the first call's time, for runs whose
+    cost is not known in advance."""
+    t0 = time.perf_counter()
+    out = fn()
+    best = time.perf_counter() - t0
+    n = repeats(best) if callable(repeats) else repeats
+    for _ in range(n - 1):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out, n
+
+
+def run_project(rtol: float, repeats: int) -> Run:
+    """``triggering.run`` with Rodas4: one warm-up run (numba compilation or
+    cache loading), then the best of ``repeats`` timed runs of the whole
+    ``triggering.run`` call (spec parsing, integration, event table)."""
+    import triggering
+
+    spec = project_spec("rodas", rtol)
+    triggering.run(spec)
+    wall, res, repeats = best_time(lambda: triggering.run(spec), repeats)
+    s = res.summary["solver"]
+    if res.summary["status"] != "success":
+        return Run("rodas", rtol, wall, repeats, note=res.summary["message"])
+    return Run("rodas", rtol, wall, repeats, steps=s["steps_accepted"],
+               rhs_evals=s["rhs_evaluations"], events=res.events)
+
+
+def first_run_cost(rtol: float = 1e-6, runs: int = 3) -> list[float]:
+    """Wall times (s) of fresh ``python -c "import triggering;
+    triggering.run(spec)"`` processes, measured from outside: interpreter
+    start, imports, loading numba's on-disk cache, one run.  Call after
+    :func:`run_project` so the cache exists."""
+    code = f"import triggering; triggering.run({project_spec('rodas', rtol)!r})"
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code], check=True, cwd=HERE.parent)
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+class CountingRHS:
+    """:func:`rhs` with a call counter (solve_ivp's ``nfev`` leaves out the
+    finite-difference Jacobian's calls for Radau and BDF)."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def __call__(self, t, y):
+        self.calls += 1
+        return rhs(t, y)
+
+
+def rate_crossing(multiple: float, direction: float):
+    """solve_ivp event function: gdot_pl - multiple * gdot."""
+    def g(t, y):
+        return plastic_strain_rate(y[0], y[1]) - multiple * SHEAR_RATE
+    g.direction = direction
+    return g
+
+
+def integrate_baseline(method: str, rtol: float):
+    """solve_ivp on the plain-Python right-hand side, finite-difference
+    Jacobian, with three crossings of gdot_pl watched: 10 gdot upward
+    (onset candidates), 2 gdot downward (end candidates), gdot either way
+    (d mu/dt = 0: the exact stress extrema).  Returns (solution, rhs calls)."""
+    f = CountingRHS()
+    events = [rate_crossing(EVENT_ON, 1.0), rate_crossing(EVENT_OFF, -1.0),
+              rate_crossing(1.0, 0.0)]
+    sol = solve_ivp(f, (0.0, T_END), [MU_INIT, CHI_INIT, 0.0], method=method,
+                    rtol=rtol, atol=1e-3 * rtol, events=events)
+    return sol, f.calls
+
+
+def baseline_events(sol) -> pd.DataFrame:
+    """Slip events from a solve_ivp solution, as the project defines them.
+
+    The step points and the located crossings are merged in time order.
+    With hysteresis, an onset (10 gdot upward) counts only when no event is
+    open, and an end (2 gdot downward) only when one is: an onset needs the
+    rate to have fallen below 2 gdot since the previous onset.  Peak stress:
+    the largest mu p over the points between the previous end (or t = 0)
+    and the onset; minimum stress: the smallest between the onset and the
+    next onset (or the end of the run).  The stress extrema between step
+    points are exact because the gdot crossings (mu_dot = 0) are points.
+    """
+    marks = [(t, -1, y[0]) for t, y in zip(sol.t, sol.y.T)]
+    for kind, (te, ye) in enumerate(zip(sol.t_events, sol.y_events)):
+        marks += [(t, kind, y[0]) for t, y in zip(te, ye)]
+    marks.sort(key=lambda m: m[0])
+    onsets, peaks, lows = [], [], []
+    in_event = False
+    peak, low = -math.inf, math.inf
+    for t, kind, mu in marks:
+        peak, low = max(peak, mu), min(low, mu)
+        if kind == 0 and not in_event:
+            if onsets:
+                lows.append(low)
+            onsets.append(t)
+            peaks.append(peak)
+            low, in_event = mu, True
+        elif kind == 1 and in_event:
+            peak, in_event = mu, False
+    if onsets:
+        lows.append(low)
+    peak_s, low_s = np.array(peaks) * PRESSURE, np.array(lows) * PRESSURE
+    return pd.DataFrame({"onset_time_s": np.array(onsets), "peak_stress_MPa": peak_s,
+                         "min_stress_MPa": low_s, "stress_drop_MPa": peak_s - low_s})
+
+
+def baseline_repeats(first_s: float) -> int:
+    """Best of 3 for runs under 1 s, of 2 under 3 s, else a single run."""
+    return 3 if first_s < 1.0 else 2 if first_s < 3.0 else 1
+
+
+def run_baseline(method: str, rtol: float) -> Run:
+    """Time :func:`integrate_baseline` plus :func:`baseline_events` (the
+    analogue of the whole ``triggering.run`` call), best of 1-3 repeats.
+
+    numpy overflow warnings are silenced: scipy's finite-difference
+    Jacobian grows its step for the gamma_pl column without bound, because
+    no equation depends on gamma_pl (that column is identically zero, so
+    the overflow is harmless)."""
+    def once():
+        with np.errstate(over="ignore"):
+            sol, calls = integrate_baseline(method, rtol)
+        return sol, calls, baseline_events(sol) if sol.status == 0 else None
+
+    wall, (sol, calls, events), n = best_time(once, baseline_repeats)
+    if sol.status != 0:
+        return Run(method, rtol, wall, n, note=f"solve_ivp failed: {sol.message}")
+    return Run(method, rtol, wall, n, steps=len(sol.t) - 1, rhs_evals=calls, events=events)
+
+
+# ---------------------------------------------------------------------------
+# Reference and errors
+# ---------------------------------------------------------------------------
+
+def reference_key() -> str:
+    """Cache key: the reference spec (scene + solver) and the source of the
+    package's model, so an edit of the physics invalidates the cache."""
+    import triggering
+
+    h = hashlib.sha256(json.dumps(project_spec(**REFERENCE_SOLVER), sort_keys=True).encode())
+    for src in sorted((Path(triggering.__file__).parent / "model").glob("*.py")):
+        h.update(src.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def reference_events() -> tuple[pd.DataFrame, dict]:
+    """Events of the reference run (scipy Radau, rtol 1e-12, on the
+    project's compiled RHS), from ``benchmarks/.cache/`` or computed and
+    cached there (a few tens of seconds).  Returns (events, info)."""
+    import triggering
+
+    path = CACHE_DIR / f"reference-{reference_key()}.json"
+    if path.exists():
+        data = json.loads(path.read_text())
+        info = dict(data["info"], cache=f"{path.relative_to(HERE.parent)} (cached)")
+        return pd.DataFrame(data["events"]), info
+    print(f"computing the reference ({REFERENCE_SOLVER}) ...", file=sys.stderr, flush=True)
+    res = triggering.run(project_spec(**REFERENCE_SOLVER))
+    if res.summary["status"] != "success":
+        raise RuntimeError(f"reference run failed: {res.summary['message']}")
+    s = res.summary["solver"]
+    info = {"solver": REFERENCE_SOLVER, "wall_s": s["wall_time_s"],
+            "steps": s["steps_accepted"], "n_events": len(res.events)}
+    CACHE_DIR.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"spec": project_spec(**REFERENCE_SOLVER), "info": info,
+                                "events": res.events.to_dict(orient="list")}, indent=1))
+    return res.events, dict(info, cache=f"{path.relative_to(HERE.parent)} (computed now)")
+
+
+def event_errors(events: pd.DataFrame, ref: pd.DataFrame) -> tuple[float, float]:
+    """(max relative error of onset times, of stress drops), events matched
+    in order; (inf, inf) if the event counts differ."""
+    if len(events) != len(ref) or len(ref) == 0:
+        return math.inf, math.inf
+
+    def rel(col):
+        a, b = events[col].to_numpy(float), ref[col].to_numpy(float)
+        return float(np.max(np.abs(a - b) / np.abs(b)))
+
+    return rel("onset_time_s"), rel("stress_drop_MPa")
+
+
+def score(runs: list[Run], ref: pd.DataFrame) -> None:
+    """Fill in the errors of the completed runs."""
+    for r in runs:
+        if r.done:
+            r.onset_err, r.drop_err = event_errors(r.events, ref)
+
+
+# ---------------------------------------------------------------------------
+# Sweeps
+# ---------------------------------------------------------------------------
+
+def progress(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def sweep_project(rtols: list[float], repeats: int) -> list[Run]:
+    runs = []
+    for rtol in rtols:
+        runs.append(run_project(rtol, repeats))
+        progress(f"  rodas  rtol={rtol:.0e}: {1e3 * runs[-1].wall_s:.2f} ms")
+    return runs
+
+
+def predicted_time(done: list[Run]) -> float:
+    """Next rung's run time extrapolated geometrically from the last two
+    rungs (one decade of rtol apart); 0 if fewer than two are known."""
+    done = [r for r in done if r.done]
+    if len(done) < 2:
+        return 0.0
+    a, b = done[-2].wall_s, done[-1].wall_s
+    return b * max(b / a, 1.0)
+
+
+def sweep_baselines(methods: list[str], rtols: list[float], optional: list[float],
+                    skip_over_s: float, optional_budget_s: float) -> list[Run]:
+    """Run every method at every rtol in ``rtols``, then at the ``optional``
+    rungs only if the sweep's summed single-run time (measured plus
+    predicted) stays within ``optional_budget_s``.  A point whose predicted
+    time exceeds ``skip_over_s`` is skipped (recorded with a note)."""
+    runs: list[Run] = []
+    spent = 0.0
+
+    def mine(m):
+        return [r for r in runs if r.method == m]
+
+    for rtol in rtols + optional:
+        plan = {m: predicted_time(mine(m)) for m in methods}
+        if rtol in optional and spent + sum(plan.values()) > optional_budget_s:
+            for m in methods:
+                runs.append(Run(m, rtol, note=f"skipped: sweep would exceed {optional_budget_s:.0f} s "
+                                              f"(predicted {plan[m]:.1f} s for this point)"))
+            continue
+        for m in methods:
+            if any(not r.done and r.note.startswith("skipped") for r in mine(m)) or plan[m] > skip_over_s:
+                runs.append(Run(m, rtol, note=f"skipped: predicted {plan[m]:.0f} s > {skip_over_s:.0f} s"))
+                continue
+            r = run_baseline(m, rtol)
+            runs.append(r)
+            spent += r.wall_s
+            progress(f"  {m:6s} rtol={rtol:.0e}: {r.wall_s:.2f} s (best of {r.repeats}) {r.note}")
+    return runs
+
+
+# ---------------------------------------------------------------------------
+# Comparison
+# ---------------------------------------------------------------------------
+
+def cheapest_within(baselines: list[Run], error: float) -> Run | None:
+    """The fastest completed baseline run whose onset error is <= ``error``."""
+    ok = [b for b in baselines if b.done and b.onset_err <= error]
+    return min(ok, key=lambda b: b.wall_s) if ok else None
+
+
+def speed_ratios(rodas: list[Run], baselines: list[Run], methods: list[str]) -> list[dict]:
+    """For each rodas run and each method: the pairing of
+    :func:`cheapest_within` and the time ratio baseline/rodas."""
+    rows = []
+    for r in rodas:
+        row = {"rodas": r}
+        for m in methods:
+            b = cheapest_within([x for x in baselines if x.method == m], r.onset_err) if r.done else None
+            row[m] = (b, b.wall_s / r.wall_s) if b else None
+        rows.append(row)
+    return rows
+
+
+@dataclass
+class Targets:
+    rodas_1e6_ms: float
+    radau_ratio: float | None          # at the rodas rtol = 1e-6 point
+    radau_ratio_min: float | None      # over all paired rodas points
+    first_run_s: float
+
+    def line(self) -> str:
+        def verdict(ok):
+            return "PASS" if ok else "FAIL"
+        rr = ("not reached" if self.radau_ratio is None else f"{self.radau_ratio:.0f}x")
+        rmin = ("" if self.radau_ratio_min is None
+                else f"; min over all paired rodas points {self.radau_ratio_min:.0f}x")
+        return (f"Targets: rodas at rtol 1e-6 = {self.rodas_1e6_ms:.2f} ms <= 10 ms: "
+                f"{verdict(self.rodas_1e6_ms <= 10)} | Radau time / rodas time at equal or smaller "
+                f"onset error, rodas rtol 1e-6 = {rr} >= 300x: "
+                f"{verdict(self.radau_ratio is not None and self.radau_ratio >= 300)}{rmin} | "
+                f"first-run subprocess = {self.first_run_s:.2f} s < 2 s: "
+                f"{verdict(self.first_run_s < 2)}")
+
+
+def targets(rodas: list[Run], ratios: list[dict], first_run: list[float]) -> Targets:
+    at6 = next(row for row in ratios if math.isclose(row["rodas"].rtol, 1e-6))
+    radau = [row["Radau"][1] for row in ratios if row.get("Radau")]
+    return Targets(rodas_1e6_ms=1e3 * at6["rodas"].wall_s,
+                   radau_ratio=at6["Radau"][1] if at6.get("Radau") else None,
+                   radau_ratio_min=min(radau) if radau else None,
+                   first_run_s=min(first_run))
+
+
+def physics_check(baselines: list[Run], tol: float = 1e-6) -> str:
+    """Does the plain-Python RHS reproduce the reference (computed on the
+    project's RHS) at the tightest baseline tolerance reached?"""
+    done = [b for b in baselines if b.done]
+    if not done:
+        return "Physics check: no baseline run completed."
+    tight = min(b.rtol for b in done)
+    best = min((b for b in done if b.rtol == tight), key=lambda b: max(b.onset_err, b.drop_err))
+    worst = max(best.onset_err, best.drop_err)
+    verdict = "agrees" if worst <= tol else "DISAGREES"
+    return (f"Physics check: plain-Python RHS ({best.method}, rtol {tight:.0e}) vs reference: "
+            f"onset error {best.onset_err:.1e}, stress-drop error {best.drop_err:.1e} -> "
+            f"{verdict} (threshold {tol:.0e}).")
+
+
+# ---------------------------------------------------------------------------
+# Report
+# ---------------------------------------------------------------------------
+
+def fmt_err(x: float) -> str:
+    return "n/a" if math.isnan(x) else "inf" if math.isinf(x) else f"{x:.2e}"
+
+
+def fmt_ms(s: float) -> str:
+    ms = 1e3 * s
+    return f"{ms:.3g}" if ms < 1000 else f"{ms:.0f}"
+
+
+def runs_table(runs: list[Run]) -> str:
+    lines = ["| method | rtol | wall time (ms) | best of | steps | RHS evals | events | "
+             "onset-time rel. error | stress-drop rel. error | note |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for r in runs:
+        if r.done:
+            lines.append(f"| {r.method} | {r.rtol:.0e} | {fmt_ms(r.wall_s)} | {r.repeats} | {r.steps} | "
+                         f"{r.rhs_evals} | {len(r.events)} | {fmt_err(r.onset_err)} | "
+                         f"{fmt_err(r.drop_err)} | {r.note} |")
+        else:
+            wall = fmt_ms(r.wall_s) if math.isfinite(r.wall_s) else "-"
+            lines.append(f"| {r.method} | {r.rtol:.0e} | {wall} | - | - | - | - | - | - | {r.note} |")
+    return "\n".join(lines)
+
+
+def ratios_table(ratios: list[dict], methods: list[str]) -> str:
+    head = "| rodas rtol | rodas onset error | rodas time (ms) | " + " | ".join(
+        f"{m} / rodas" for m in methods) + " |"
+    lines = [head, "|---|---:|---:|" + "---|" * len(methods)]
+    for row in ratios:
+        r = row["rodas"]
+        cells = []
+        for m in methods:
+            pair = row[m]
+            cells.append("not reached" if pair is None else
+                         f"{pair[1]:.0f}x ({m} rtol {pair[0].rtol:.0e}, {fmt_ms(pair[0].wall_s)} ms)")
+        lines.append(f"| {r.rtol:.0e} | {fmt_err(r.onset_err)} | {fmt_ms(r.wall_s)} | "
+                     + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+PAIRING_RULE = ("Pairing rule: for each rodas point, the cheapest run of the baseline method whose "
+                "onset-time rel. error is <= the rodas point's onset-time rel. error (and whose event "
+                "count matches the reference); ratio = that run's wall time / the rodas wall time. "
+                "\"not reached\" if no run of that method is accurate enough.")
+
+
+def machine_info() -> dict:
+    import numba
+    import scipy
+
+    import triggering
+
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        commit = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=HERE.parent,
+                                capture_output=True, text=True).stdout.strip() or "unknown"
+    except OSError:
+        commit = "unknown"
+    return {
+        "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+        "cpu": f"{cpu} ({os.cpu_count()} logical CPUs)",
+        "load average (1/5/15 min, at start)": " ".join(f"{x:.2f}" for x in os.getloadavg()),
+        "python": platform.python_version(),
+        "numpy": np.__version__, "scipy": scipy.__version__, "numba": numba.__version__,
+        "pandas": pd.__version__, "triggering": f"{triggering.__version__} (git {commit})",
+    }
+
+
+def report(info: dict, ref_info: dict, runs: list[Run], ratio_table: str, first_run: list[float],
+           target_line: str, physics_line: str, total_s: float, quick: bool) -> str:
+    first = ", ".join(f"{t:.2f}" for t in first_run)
+    parts = [
+        "# Solver benchmark: run time against error",
+        "",
+        "Scene: paper Fig. 3 -- frictional angular quartz sand (Sec. V.C), p = 60 MPa, "
+        "shear rate 100/s, strain 0..10 (t = 0..0.1 s), mu0 = 1e-4, chi0 = 0.18, rho = 0. "
+        f"atol = 1e-3 rtol. {'Quick run (--quick).' if quick else 'Full run.'}",
+        "",
+        "Machine: " + "; ".join(f"{k}: {v}" for k, v in info.items()),
+        "",
+        f"Reference: triggering.run with solver {ref_info['solver']} ({ref_info['n_events']} events, "
+        f"{ref_info['steps']} steps, {ref_info['wall_s']:.1f} s when computed); {ref_info['cache']}.",
+        "",
+        "rodas: triggering.run(spec) (whole call), best of N after a warm-up. "
+        "Radau/BDF/LSODA: solve_ivp on a plain-Python RHS with brentq chi_hat and "
+        "finite-difference Jacobian, plus event extraction; steps = accepted steps; "
+        "RHS evals include Jacobian evaluations.",
+        "",
+        runs_table(runs),
+        "",
+        PAIRING_RULE,
+        "",
+        ratio_table,
+        "",
+        f"First-run cost (fresh `python -c 'import triggering; triggering.run(spec)'`, rtol 1e-6, "
+        f"numba cache warm), wall times of separate processes: {first} s (best {min(first_run):.2f} s).",
+        "",
+        target_line,
+        "",
+        physics_line,
+        "",
+        f"Total benchmark time: {total_s:.0f} s.",
+    ]
+    return "\n".join(parts) + "\n"
+
+
+# ---------------------------------------------------------------------------
+# Main
+# ---------------------------------------------------------------------------
+
+@dataclass
+class Plan:
+    rodas_rtols: list[float]
+    rodas_repeats: int
+    baseline_rtols: list[float]
+    baseline_optional: list[float] = field(default_factory=list)
+    first_runs: int = 3
+    methods: list[str] = field(default_factory=lambda: ["Radau", "BDF", "LSODA"])
+    skip_over_s: float = 30.0          # per baseline point, predicted
+    optional_budget_s: float = 60.0    # summed baseline single-run time incl. optional rungs
+
+
+FULL = Plan(rodas_rtols=[10.0 ** -k for k in range(4, 11)], rodas_repeats=5,
+            baseline_rtols=[10.0 ** -k for k in range(4, 9)], baseline_optional=[1e-9])
+QUICK = Plan(rodas_rtols=[1e-4, 1e-6, 1e-8], rodas_repeats=5,
+             baseline_rtols=[1e-4, 1e-6], first_runs=2)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer tolerances (~1 min)")
+    args = ap.parse_args(argv)
+    plan = QUICK if args.quick else FULL
+    t_start = time.perf_counter()
+    info = machine_info()
+
+    ref, ref_info = reference_events()
+    if len(ref) != EXPECTED_EVENTS:
+        progress(f"warning: the reference has {len(ref)} events, expected {EXPECTED_EVENTS}")
+    progress("project solver (rodas):")
+    rodas = sweep_project(plan.rodas_rtols, plan.rodas_repeats)
+    first_run = first_run_cost(runs=plan.first_runs)
+    progress(f"  first-run subprocess: {', '.join(f'{t:.2f}' for t in first_run)} s")
+    progress("plain-Python baselines (solve_ivp):")
+    baselines = sweep_baselines(plan.methods, plan.baseline_rtols, plan.baseline_optional,
+                                plan.skip_over_s, plan.optional_budget_s)
+    score(rodas + baselines, ref)
+
+    ratios = speed_ratios(rodas, baselines, plan.methods)
+    target_line = targets(rodas, ratios, first_run).line()
+    physics_line = physics_check(baselines)
+    text = report(info, ref_info, rodas + baselines, ratios_table(ratios, plan.methods), first_run,
+                  target_line, physics_line, time.perf_counter() - t_start, args.quick)
+    print(text)
+    RESULTS_FILE.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS_FILE.write_text(text)
+    progress(f"written to {RESULTS_FILE.relative_to(HERE.parent)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,155 @@
+"""Specs: the shipped experiments, bad input, the CLI and the Python API."""
+from __future__ import annotations
+
+import json
+import textwrap
+
+import pandas as pd
+import pytest
+
+import triggering
+from triggering.cli import main
+from triggering.experiment.load import SpecError, load, parse
+
+from conftest import PAPER, ROOT
+
+GOOD = """\
+name: t
+material: angular-quartz-sand
+friction: true
+pressure: 60
+initial: {mu: 1.0e-4, chi: 0.18}
+loading:
+  - {shear_rate: 100, until_strain: 1}
+vibration:
+  - {kind: window, rho: 5.0e-4, chi_tilde: 0.18, start_strain: 0.2, end_strain: 0.4}
+solver: {method: rodas, rtol: 1.0e-6}
+outputs: [trajectory, events, summary]
+"""
+
+
+@pytest.mark.parametrize("path", sorted(PAPER.glob("*.yaml")), ids=lambda p: p.stem)
+def test_shipped_experiments_are_valid(path):
+    exp = load(path)
+    assert exp.name == path.stem
+
+
+def test_the_issue_example_parses():
+    exp = parse(GOOD, "good.yaml")
+    assert exp.pressure == 60 and exp.loading[0].shear_rate == 100
+    assert exp.vibration[0].rho == 5e-4 and exp.solver.method == "rodas"
+
+
+def _bad(replace_from, replace_to):
+    assert replace_from in GOOD
+    return GOOD.replace(replace_from, replace_to)
+
+
+BAD = [
+    # (spec text, key path in the message, words in the message, line)
+    (_bad("pressure: 60", "pressure: -60"), "pressure", "> 0 (MPa), got -60", 4),
+    (_bad("pressure: 60", "pressure: sixty"), "pressure", "expected a number", 4),
+    (_bad("pressure: 60\n", ""), "pressure", "required key is missing", None),
+    (_bad("pressure: 60", "presure: 60"), "presure", "did you mean 'pressure'", 4),
+    (_bad("friction: true", "friction: yes please"), "friction", "true or false", 3),
+    (_bad("material: angular-quartz-sand", "material: sand"), "material", "unknown preset 'sand'", 2),
+    (_bad("material: angular-quartz-sand", "material: {preset: angular-quartz-sand, xi_0: 1}"),
+     "material.xi_0", "did you mean 'xi0'", 2),
+    (_bad("material: angular-quartz-sand", "material: {shear_modulus: -5}"),
+     "material", "shear_modulus", 2),
+    (_bad("{shear_rate: 100, until_strain: 1}", "{shear_rate: -100, until_strain: 1}"),
+     "loading[0].shear_rate", "> 0 (1/s)", 7),
+    (_bad("{shear_rate: 100, until_strain: 1}", "{shear_rate: 100}"),
+     "loading[0].until_strain", "required key is missing", 7),
+    (_bad("  - {shear_rate: 100, until_strain: 1}", "  - {shear_rate: 100, until_strain: 1}\n  - {shear_rate: 50, until_strain: 0.5}"),
+     "loading[1].until_strain", "> 1", 8),
+    (_bad("loading:\n  - {shear_rate: 100, until_strain: 1}", "loading: []"), "loading", "non-empty list", 6),
+    (_bad("start_strain: 0.2, end_strain: 0.4", "start_strain: 0.4, end_strain: 0.2"),
+     "vibration[0].end_strain", "> 0.4", 9),
+    (_bad("rho: 5.0e-4", "rho: -5.0e-4"), "vibration[0].rho", ">= 0", 9),
+    (_bad("kind: window", "kind: gaussian"), "vibration[0].kind", "expected 'window'", 9),
+    (_bad("method: rodas", "method: rodas5"), "solver.method", "did you mean 'rodas'", 10),
+    (_bad("rtol: 1.0e-6", "rtol: 2"), "solver.rtol", "<= 0.1", 10),
+    (_bad("outputs: [trajectory, events, summary]", "outputs: [trajectroy]"),
+     "outputs[0]", "did you mean 'trajectory'", 11),
+    (_bad("initial: {mu: 1.0e-4, chi: 0.18}", "initial: {mu: 1.0e-4, chi: 0}"), "initial.chi", "> 0", 5),
+    (_bad("name: t", "name: [t]"), "name", "expected a string", 1),
+    ("pressure: [60\n", "", "not valid YAML", 2),
+    ("- just\n- a list\n", "", "expected a mapping", None),
+]
+
+
+@pytest.mark.parametrize("text,key,words,line", BAD, ids=[b[1] + "|" + b[2][:20] for b in BAD])
+def test_bad_input_is_named(text, key, words, line):
+    with pytest.raises(SpecError) as info:
+        parse(text, "bad.yaml")
+    msg = str(info.value)
+    assert msg.startswith("bad.yaml"), msg
+    assert f": {key or '<top>'}: " in msg, msg
+    assert words in msg, msg
+    if line is not None:
+        assert info.value.line == line, msg
+
+
+def test_missing_file_is_named(tmp_path):
+    with pytest.raises(SpecError, match="nope.yaml.*cannot read"):
+        load(tmp_path / "nope.yaml")
+
+
+def test_cli_invalid_spec_exits_2(tmp_path, capsys):
+    p = tmp_path / "bad.yaml"
+    p.write_text(_bad("pressure: 60", "pressure: -1"))
+    assert main(["run", str(p), "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "bad.yaml:4: pressure: expected a number > 0 (MPa), got -1" in err
+    assert not (tmp_path / "out").exists()
+    assert main(["validate", str(p)]) == 2
+
+
+def test_cli_run_writes_outputs(tmp_path, capsys):
+    spec = tmp_path / "t.yaml"
+    spec.write_text(GOOD)
+    out = tmp_path / "out"
+    assert main(["run", str(spec), "-o", str(out)]) == 0
+    tr = pd.read_parquet(out / "trajectory.parquet")
+    assert list(tr.columns) == ["time_s", "strain", "shear_stress_MPa", "mu", "chi",
+                                "plastic_strain_rate", "plastic_strain", "rho"]
+    assert tr.rho.max() == 5e-4 and tr.rho.iloc[0] == 0 and tr.strain.iloc[-1] == 1.0
+    ev = pd.read_csv(out / "events.csv")
+    assert {"event", "onset_time_s", "onset_strain", "end_time_s", "peak_stress_MPa",
+            "min_stress_MPa", "stress_drop_MPa", "peak_plastic_strain_rate",
+            "recurrence_s"} <= set(ev.columns)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["n_events"] == len(ev) == 1
+    for k in ("method", "steps_accepted", "steps_rejected", "rhs_evaluations",
+              "jacobian_evaluations", "wall_time_s", "status"):
+        assert k in summary["solver"]
+    # the spec as run reads back to the same experiment
+    assert load(out / "spec.yaml") == load(spec)
+    assert "1 slip events" in capsys.readouterr().out
+
+
+def test_outputs_select_what_is_written(tmp_path):
+    spec = tmp_path / "t.yaml"
+    spec.write_text(_bad("outputs: [trajectory, events, summary]", "outputs: [events]"))
+    assert main(["run", str(spec), "-o", str(tmp_path / "o"), "-q"]) == 0
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["events.csv", "spec.yaml"]
+
+
+def test_python_api_takes_path_dict_or_experiment():
+    path = PAPER / "fig3-frictionless-60MPa.yaml"
+    a = triggering.run(path)
+    b = triggering.run(str(path))
+    c = triggering.run(load(path))
+    assert a.summary["n_events"] == b.summary["n_events"] == c.summary["n_events"] == 1
+    d = triggering.run({"pressure": 60, "loading": {"shear_rate": 100, "until_strain": 2}})
+    assert isinstance(d.events, pd.DataFrame) and isinstance(d.trajectory, pd.DataFrame)
+
+
+def test_import_is_light():
+    import subprocess
+    import sys
+    code = ("import sys, triggering; heavy = {'numba', 'pandas', 'obspy', 'matplotlib', 'dask'}"
+            " & set(sys.modules); print(sorted(heavy))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr

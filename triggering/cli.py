@@ -1,0 +1,71 @@
+"""Command line: ``triggering run SPEC.yaml -o OUTDIR``, ``triggering validate SPEC.yaml``.
+
+Exit codes: 0 success; 1 the integration failed (what was computed is
+still written, and summary.json says where and why); 2 invalid spec.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="triggering", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run one experiment and write its outputs")
+    r.add_argument("spec", help="experiment spec (YAML)")
+    r.add_argument("-o", "--outdir", help="output folder (default: results/<name>)")
+    r.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    v = sub.add_parser("validate", help="check a spec and print it as it would run")
+    v.add_argument("spec", nargs="+", help="experiment spec(s) (YAML)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    from .experiment.load import SpecError, load
+
+    if args.command == "validate":
+        import yaml
+        from .experiment.spec import to_dict
+        status = 0
+        for spec in args.spec:
+            try:
+                exp = load(spec)
+            except SpecError as exc:
+                print(f"error: {exc}", file=sys.stderr)
+                status = 2
+                continue
+            print(f"# {spec}: valid")
+            print(yaml.safe_dump(to_dict(exp), sort_keys=False), end="")
+        return status
+
+    try:
+        exp = load(args.spec)
+    except SpecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    from .runner import run
+
+    result = run(exp)
+    outdir = Path(args.outdir) if args.outdir else Path("results") / exp.name
+    written = result.write(outdir)
+    s = result.summary
+    if not result.ok:
+        print(f"error: {exp.source}: integration failed: {s['message']}", file=sys.stderr)
+    if not args.quiet or not result.ok:
+        sv = s["solver"]
+        print(f"{exp.name}: {s['status']}, {s['n_events']} slip events to strain {s['final_strain']:.6g}"
+              f" ({sv['method']}, rtol {sv['rtol']:g}: {sv['steps_accepted']} steps, "
+              f"{sv['wall_time_s'] * 1e3:.1f} ms)")
+        if s["n_events"]:
+            ev = result.events
+            print(f"  mean recurrence {s['mean_recurrence_s'] or float('nan'):.6g} s, mean stress drop "
+                  f"{s['mean_stress_drop_MPa']:.4g} MPa, peak stress {ev['peak_stress_MPa'].max():.4g} MPa")
+        print("  wrote " + ", ".join(str(p) for p in written))
+    return 0 if result.ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
