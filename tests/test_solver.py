@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 import triggering
-from triggering.model.parameters import pack
 from triggering.solvers.rodas import L_KIND, L_T, ROW_SEGMENT_END
 
 from conftest import FIG3_SCENES
@@ -93,11 +92,10 @@ def test_radau_and_rodas_logs_have_same_segments():
     from triggering.experiment.schedule import build_schedule
     from triggering.model.stz import event_rate, stz_rates
     from triggering.solvers import radau, rodas
-    exp = from_dict(d)
-    sched = build_schedule(exp)
-    P = pack(exp.material, exp.pressure)
+    from triggering.solvers.bound import pressure_jump
+    sched = build_schedule(from_dict(d))
     y0 = np.array([1e-4, 0.18, 0.0])
-    logs = [b(stz_rates, event_rate, y0, P, sched.intervals, rtol=1e-8, atol=1e-11,
+    logs = [b(stz_rates, event_rate, pressure_jump, y0, sched.table, rtol=1e-8, atol=1e-11,
               max_steps=10**6, store=False).log for b in (rodas.solve, radau.solve)]
     ends = [lg[lg[:, L_KIND] == ROW_SEGMENT_END][:, L_T] for lg in logs]
     assert np.array_equal(ends[0], ends[1])

@@ -45,10 +45,21 @@ def _bad(replace_from, replace_to):
     return GOOD.replace(replace_from, replace_to)
 
 
+def _vib(line):
+    """GOOD with its vibration pulse replaced by ``line``."""
+    return _bad("  - {kind: window, rho: 5.0e-4, chi_tilde: 0.18, start_strain: 0.2, end_strain: 0.4}",
+                "  - " + line)
+
+
+def _seg(line):
+    return _bad("  - {shear_rate: 100, until_strain: 1}", "  - " + line)
+
+
 BAD = [
     # (spec text, key path in the message, words in the message, line)
     (_bad("pressure: 60", "pressure: -60"), "pressure", "> 0 (MPa), got -60", 4),
-    (_bad("pressure: 60", "pressure: sixty"), "pressure", "expected a number", 4),
+    (_bad("pressure: 60", "pressure: sixty"), "pressure", "or a quantity with units", 4),
+    (_bad("pressure: 60", "pressure: 60 m/s"), "pressure", "not a quantity in MPa", 4),
     (_bad("pressure: 60\n", ""), "pressure", "required key is missing", None),
     (_bad("pressure: 60", "presure: 60"), "presure", "did you mean 'pressure'", 4),
     (_bad("friction: true", "friction: yes please"), "friction", "true or false", 3),
@@ -57,26 +68,76 @@ BAD = [
      "material.xi_0", "did you mean 'xi0'", 2),
     (_bad("material: angular-quartz-sand", "material: {shear_modulus: -5}"),
      "material", "shear_modulus", 2),
-    (_bad("{shear_rate: 100, until_strain: 1}", "{shear_rate: -100, until_strain: 1}"),
-     "loading[0].shear_rate", "> 0 (1/s)", 7),
-    (_bad("{shear_rate: 100, until_strain: 1}", "{shear_rate: 100}"),
-     "loading[0].until_strain", "required key is missing", 7),
-    (_bad("  - {shear_rate: 100, until_strain: 1}", "  - {shear_rate: 100, until_strain: 1}\n  - {shear_rate: 50, until_strain: 0.5}"),
-     "loading[1].until_strain", "> 1", 8),
+    (_seg("{shear_rate: -100, until_strain: 1}"), "loading[0].shear_rate", ">= 0 (1/s)", 7),
+    (_seg("{shear_rate: 100}"), "loading[0]", "exactly one of until_strain, until_time, duration", 7),
+    (_seg("{shear_rate: 100, until_strain: 1, duration: 2}"), "loading[0].duration",
+     "exactly one of until_strain, until_time, duration", 7),
+    (_seg("{shear_rate: 100, until_strain: 1}\n  - {shear_rate: 50, until_strain: 0.5}"),
+     "loading[1].until_strain", "beyond the 1 reached before", 8),
+    (_seg("{shear_rate: 100, until_strain: 1}\n  - {shear_rate: 0, until_strain: 2}"),
+     "loading[1].until_strain", "a hold (shear rate 0) never reaches a strain", 8),
+    (_seg("{shear_rate: 100, until_time: 0.02}\n  - {shear_rate: 10, until_time: 0.01}"),
+     "loading[1].until_time", "after this segment's start (0.02 s)", 8),
+    (_seg("{shear_rate: 100, duration: -1}"), "loading[0].duration", "> 0 (s)", 7),
+    (_seg("{shear_rate: 100, shear_rate_end: -5, until_strain: 1}"), "loading[0].shear_rate_end", ">= 0", 7),
+    (_seg("{shear_rate: 100, until_strain: 1, presure: 50}"), "loading[0].presure", "did you mean 'pressure'", 7),
+    (_seg("{shear_rate: 0, duration: 1}"), "loading", "at least one segment with a shear rate > 0", 6),
     (_bad("loading:\n  - {shear_rate: 100, until_strain: 1}", "loading: []"), "loading", "non-empty list", 6),
     (_bad("start_strain: 0.2, end_strain: 0.4", "start_strain: 0.4, end_strain: 0.2"),
-     "vibration[0].end_strain", "> 0.4", 9),
-    (_bad("rho: 5.0e-4", "rho: -5.0e-4"), "vibration[0].rho", ">= 0", 9),
-    (_bad("kind: window", "kind: gaussian"), "vibration[0].kind", "expected 'window'", 9),
+     "vibration[0].end_strain", "> start_strain (0.4)", 9),
+    (_vib("{kind: window, rho: 5e-4, start_time: 0.004, end_time: 0.001}"),
+     "vibration[0].end_time", "> start_time (0.004)", 9),
+    (_vib("{kind: window, rho: 5e-4, start_strain: 0.4, end_time: 0.001}"),
+     "vibration[0].end_time", "to end after it starts", 9),
+    (_vib("{kind: window, rho: 5e-4, start_strain: 2, end_strain: 3}"),
+     "vibration[0].start_strain", "reached by the loading (up to 1)", 9),
+    (_vib("{kind: window, rho: 5e-4, start_time: 5, duration: 1}"),
+     "vibration[0].start_time", "starts after the loading ends", 9),
+    (_bad("rho: 5.0e-4", "rho: -5.0e-4"), "vibration[0].rho", "> 0", 9),
+    (_bad("kind: window", "kind: gausian"), "vibration[0].kind", "did you mean 'gaussian'", 9),
+    (_vib("{kind: window, rho: 5e-4, start_strain: 0.2}"), "vibration[0]",
+     "exactly one of end_time, end_strain, duration", 9),
+    (_vib("{kind: window, rho: 5e-4, start_strain: 0.2, start_time: 0.01, duration: 0.001}"),
+     "vibration[0].start_strain", "exactly one of start_time, start_strain", 9),
+    (_vib("{kind: window, rho: 5e-4, start_strain: 0.2, duration: 1 ms, sigma: 1}"),
+     "vibration[0].sigma", "unknown key 'sigma'", 9),
+    (_vib("{kind: gaussian, rho: 5e-4, center_strain: 0.5}"), "vibration[0].sigma", "required key is missing", 9),
+    (_vib("{kind: gaussian, rho: 5e-4, center_strain: 0.5, sigma: 0}"), "vibration[0].sigma", "> 0 (s)", 9),
+    (_vib("{kind: tukey, rho: 5e-4, start_strain: 0.2, duration: 1 ms}"), "vibration[0].taper",
+     "required key is missing", 9),
+    (_vib("{kind: tukey, rho: 5e-4, taper: 1.5, start_strain: 0.2, duration: 1 ms}"), "vibration[0].taper",
+     "<= 1", 9),
+    (_vib("{kind: hann, rho: 5e-4, start_strain: 0.2, duration: 1 ms, count: 3}"), "vibration[0].period",
+     "needs a period", 9),
+    (_vib("{kind: hann, rho: 5e-4, start_strain: 0.2, duration: 1 ms, count: 2.5, period: 1 ms}"),
+     "vibration[0].count", "an integer", 9),
+    (_vib("{kind: hann, rho: 5e-4, start_strain: 0.2, duration: 2 kg}"), "vibration[0].duration",
+     "not a quantity in s", 9),
+    (_vib("{kind: hann, rho: 5e-4, chi_tilde: -1, start_strain: 0.2, duration: 1 ms}"),
+     "vibration[0].chi_tilde", "> 0", 9),
+    (_vib("{kind: waveform, rho_peak: 5e-4}"), "vibration[0].file", "required key is missing", 9),
+    (_vib("{kind: waveform, file: nowhere.mseed, rho_peak: 5e-4}"), "vibration[0].file", "no such file: nowhere.mseed", 9),
+    (_vib("{kind: waveform, file: " + __file__ + ", rho_peak: 5e-4, units: gal}"), "vibration[0].units",
+     "expected one of displacement, velocity, acceleration", 9),
+    (_vib("{kind: waveform, file: " + __file__ + ", bandpass: [5, 1], rho_peak: 5e-4}"), "vibration[0].bandpass",
+     "0 < fmin < fmax", 9),
+    (_vib("{kind: waveform, file: " + __file__ + "}"), "vibration[0]", "exactly one of rho_peak, rho_per_m_s2", 9),
     (_bad("method: rodas", "method: rodas5"), "solver.method", "did you mean 'rodas'", 10),
     (_bad("rtol: 1.0e-6", "rtol: 2"), "solver.rtol", "<= 0.1", 10),
+    (_bad("rtol: 1.0e-6", "rtol: 1e-6, max_steps: 0"), "solver.max_steps", ">= 1", 10),
     (_bad("outputs: [trajectory, events, summary]", "outputs: [trajectroy]"),
      "outputs[0]", "did you mean 'trajectory'", 11),
+    (_bad("outputs: [trajectory, events, summary]", "events: {on: 2, off: 5}"), "events.off",
+     "below events.on (2)", 11),
     (_bad("initial: {mu: 1.0e-4, chi: 0.18}", "initial: {mu: 1.0e-4, chi: 0}"), "initial.chi", "> 0", 5),
     (_bad("name: t", "name: [t]"), "name", "expected a string", 1),
     ("pressure: [60\n", "", "not valid YAML", 2),
     ("- just\n- a list\n", "", "expected a mapping", None),
 ]
+
+
+def test_bad_input_suite_is_large():
+    assert len(BAD) >= 30
 
 
 @pytest.mark.parametrize("text,key,words,line", BAD, ids=[b[1] + "|" + b[2][:20] for b in BAD])

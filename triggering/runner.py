@@ -12,11 +12,10 @@ from .analysis.events import event_table
 from .experiment.load import load
 from .experiment.schedule import build_schedule
 from .experiment.spec import Experiment
-from .model.parameters import pack
-from .model.stz import F_RHO, event_rate, stz_rates
+from .model.stz import event_rate, stz_rates
 from .results import RunResult
 from .solvers import radau, rodas
-from .solvers.bound import integrate_stz, warm_up
+from .solvers.bound import integrate_stz, pressure_jump, warm_up
 from .solvers.base import STATUS_NAMES, STATUS_WHY, SUCCESS
 
 BACKENDS = {
@@ -33,34 +32,34 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
     spec, or a spec mapping.  Returns a :class:`RunResult` with
     ``.events``, ``.trajectory`` (if asked for) and ``.summary``."""
     exp = _as_experiment(spec)
-    P = pack(exp.material, exp.pressure)
     schedule = build_schedule(exp)
     opts = exp.solver
     y0 = np.array([exp.initial.mu, exp.initial.chi, 0.0])
     backend = BACKENDS[opts.method]
     warm_up()
     wall = time.perf_counter()
-    out = backend(stz_rates, event_rate, y0, P, schedule.intervals, rtol=opts.rtol,
+    out = backend(stz_rates, event_rate, pressure_jump, y0, schedule.table, rtol=opts.rtol,
                   atol=opts.atol_value, max_steps=opts.max_steps, max_step=opts.max_step,
                   first_step=opts.first_step, store=exp.wants("trajectory"))
     wall = time.perf_counter() - wall
 
-    events = event_table(out.log, schedule.strain_at, exp.pressure)
+    events = event_table(out.log, schedule.strain_at, schedule.pressure_at)
     trajectory = None
     if out.trajectory is not None:
         tr = out.trajectory
+        t = tr[:, 0]
         trajectory = pd.DataFrame({
-            "time_s": tr[:, 0], "strain": schedule.strain_at(tr[:, 0]),
-            "shear_stress_MPa": tr[:, 1] * exp.pressure, "mu": tr[:, 1], "chi": tr[:, 2],
+            "time_s": t, "strain": schedule.strain_at(t),
+            "shear_stress_MPa": tr[:, 1] * schedule.pressure_at(t), "mu": tr[:, 1], "chi": tr[:, 2],
             "plastic_strain_rate": tr[:, 4], "plastic_strain": tr[:, 3],
-            "rho": schedule.forcing_at(tr[:, 0], F_RHO),
+            "rho": schedule.rho_at(t),
         }, columns=TRAJECTORY_COLUMNS)
 
     message = "integrated to the final strain"
     if out.status != SUCCESS:
         t, y = out.t_reached, out.y_reached
         message = (f"{STATUS_WHY[out.status]}: stopped at t = {t:.9g} s (strain "
-                   f"{float(schedule.strain_at(t)):.6g} of {exp.final_strain:g}), state mu = "
+                   f"{float(schedule.strain_at(t)):.6g} of {schedule.timeline.final_strain:.6g}), state mu = "
                    f"{y[0]:.6g}, chi = {y[1]:.6g}, plastic strain = {y[2]:.6g}, after "
                    f"{out.stats['steps_accepted']} accepted steps")
     summary = {

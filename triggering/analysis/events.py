@@ -26,8 +26,13 @@ EVENT_COLUMNS = ["event", "onset_time_s", "onset_strain", "end_time_s", "end_str
                  "peak_plastic_strain_rate", "recurrence_s"]
 
 
-def event_table(log: np.ndarray, strain_at, pressure: float) -> pd.DataFrame:
-    """One row per slip event; ``strain_at(t)`` maps time to total strain."""
+def event_table(log: np.ndarray, strain_at, pressure_at) -> pd.DataFrame:
+    """One row per slip event; ``strain_at(t)`` maps time to total strain
+    and ``pressure_at(t)`` to pressure (MPa) for the stresses s = mu p."""
+    log = log.copy()
+    p = pressure_at(log[:, L_T])
+    for col in (L_Y0, L_MAX_Y0, L_MIN_Y0):
+        log[:, col] *= p            # mu -> shear stress: extremes compare stresses
     events: list[dict] = []
     peak_run = -np.inf
     min_run = np.inf
@@ -52,8 +57,8 @@ def event_table(log: np.ndarray, strain_at, pressure: float) -> pd.DataFrame:
         events[-1]["min_mu"] = min_run
     onset = np.array([e["onset"] for e in events], dtype=float)
     end = np.array([e["end"] for e in events], dtype=float)
-    peak = np.array([e["peak_mu"] for e in events], dtype=float) * pressure
-    low = np.array([e["min_mu"] for e in events], dtype=float) * pressure
+    peak = np.array([e["peak_mu"] for e in events], dtype=float)
+    low = np.array([e["min_mu"] for e in events], dtype=float)
     return pd.DataFrame({
         "event": np.arange(1, len(events) + 1),
         "onset_time_s": onset,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
@@ -17,8 +18,8 @@ from typing import Any
 import yaml
 
 from ..model.parameters import PRESETS, Material
-from .spec import (METHODS, OUTPUTS, EventOptions, Experiment, InitialState, LoadingSegment,
-                   SolverOptions, VibrationWindow, default_chi_tilde)
+from .spec import (METHODS, OUTPUTS, PULSE_KINDS, EventOptions, Experiment, InitialState,
+                   LoadingSegment, Pulse, SolverOptions, WaveformPulse, default_chi_tilde)
 
 __all__ = ["SpecError", "load", "parse", "from_dict"]
 
@@ -38,8 +39,9 @@ class SpecError(ValueError):
 class _Ctx:
     """Source name and the line of every key path, for error messages."""
 
-    def __init__(self, source: str, lines: dict[str, int]):
+    def __init__(self, source: str, lines: dict[str, int], base: Path | None = None):
         self.source, self.lines = source, lines
+        self.base = base if base is not None else Path.cwd()   # relative paths resolve here
 
     def error(self, key: str, message: str) -> SpecError:
         line = self.lines.get(key)
@@ -62,8 +64,25 @@ def _line_map(node, path: str, out: dict[str, int]) -> None:
             _line_map(v, f"{path}[{i}]", out)
 
 
-def parse(text: str, source: str = "<string>") -> Experiment:
-    loader = yaml.SafeLoader(text)
+class _SpecLoader(yaml.SafeLoader):
+    """YAML with the YAML 1.2 core schema's scalars where 1.1 surprises:
+    ``5e-4`` is a float (1.1 wants ``5.0e-4``), and only true/false are
+    booleans (1.1 also reads on/off/yes/no, and ``events: {on: 10}``
+    would lose its key)."""
+
+
+_SpecLoader.yaml_implicit_resolvers = {
+    k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:bool"]
+    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_SpecLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF"))
+_SpecLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"), list("-+0123456789"))
+
+
+def parse(text: str, source: str = "<string>", base: Path | None = None) -> Experiment:
+    loader = _SpecLoader(text)
     try:
         node = loader.get_single_node()
         data = loader.construct_document(node) if node is not None else None
@@ -76,7 +95,7 @@ def parse(text: str, source: str = "<string>") -> Experiment:
     lines: dict[str, int] = {}
     if node is not None:
         _line_map(node, "", lines)
-    return from_dict(data, source, lines)
+    return from_dict(data, source, lines, base)
 
 
 def load(path: str | Path) -> Experiment:
@@ -85,7 +104,7 @@ def load(path: str | Path) -> Experiment:
         text = path.read_text()
     except OSError as exc:
         raise SpecError(str(path), "", f"cannot read the spec file: {exc.strerror}") from None
-    exp = parse(text, str(path))
+    exp = parse(text, str(path), path.resolve().parent)
     if exp.name == "":
         exp = _with_name(exp, path.stem)
     return exp
@@ -129,6 +148,13 @@ def _number(ctx: _Ctx, d: dict, k: str, key: str, *, unit: str = "", default=Non
             raise ctx.error(path, f"required key is missing (a number{' in ' + unit if unit else ''})")
         return default
     v = d[k]
+    if isinstance(v, str) and not integer:
+        from .units import to_canonical
+        try:
+            v = to_canonical(v, unit if unit in ("MPa", "1/s", "s") else "")
+        except ValueError as exc:
+            raise ctx.error(path, f"expected a number{' in ' + unit if unit else ''} or a quantity "
+                            f"with units, got {exc}") from None
     bound = ""
     if lo is not None:
         bound = f" {'>' if lo_open else '>='} {lo:g}"
@@ -184,40 +210,163 @@ def _material(ctx: _Ctx, v: Any) -> tuple[Material, str]:
     return mat, label
 
 
+def _one_of(ctx: _Ctx, d: dict, key: str, names: tuple[str, ...], what: str) -> str:
+    given = [n for n in names if d.get(n) is not None]
+    if len(given) != 1:
+        found = f"got {', '.join(given)}" if given else "got none"
+        raise ctx.error(key if not given else f"{key}.{given[-1]}",
+                        f"expected exactly one of {', '.join(names)} ({what}), {found}")
+    return given[0]
+
+
+SEGMENT_KEYS = ("shear_rate", "shear_rate_end", "until_strain", "until_time", "duration", "pressure")
+
+
 def _loading(ctx: _Ctx, v: Any) -> tuple[LoadingSegment, ...]:
     if v is None:
-        raise ctx.error("loading", "required key is missing (a list of {shear_rate, until_strain} segments)")
+        raise ctx.error("loading", "required key is missing (a list of segments such as "
+                        "{shear_rate: 100, until_strain: 10})")
     segs = []
-    prev = 0.0
     for i, item in enumerate(_list(ctx, v, "loading")):
         key = f"loading[{i}]"
         d = _mapping(ctx, item, key)
-        _check_keys(ctx, d, ("shear_rate", "until_strain"), key, required=("shear_rate", "until_strain"))
-        rate = _number(ctx, d, "shear_rate", key, unit="1/s", lo=0.0, lo_open=True, required=True)
-        until = _number(ctx, d, "until_strain", key, lo=prev, lo_open=True, required=True)
-        segs.append(LoadingSegment(rate, until))
-        prev = until
+        _check_keys(ctx, d, SEGMENT_KEYS, key, required=("shear_rate",))
+        _one_of(ctx, d, key, ("until_strain", "until_time", "duration"), "where the segment ends")
+        seg = LoadingSegment(
+            shear_rate=_number(ctx, d, "shear_rate", key, unit="1/s", lo=0.0, required=True),
+            shear_rate_end=_number(ctx, d, "shear_rate_end", key, unit="1/s", lo=0.0),
+            until_strain=_number(ctx, d, "until_strain", key, lo=0.0, lo_open=True),
+            until_time=_number(ctx, d, "until_time", key, unit="s", lo=0.0, lo_open=True),
+            duration=_number(ctx, d, "duration", key, unit="s", lo=0.0, lo_open=True),
+            pressure=_number(ctx, d, "pressure", key, unit="MPa", lo=0.0, lo_open=True),
+        )
+        segs.append(seg)
     return tuple(segs)
 
 
-def _vibration(ctx: _Ctx, v: Any, final_strain: float) -> tuple[VibrationWindow, ...]:
+PULSE_KEYS = {
+    "window": ("rho", "chi_tilde", "start_time", "start_strain", "end_time", "end_strain",
+               "duration", "count", "period"),
+    "hann": ("rho", "chi_tilde", "start_time", "start_strain", "end_time", "end_strain",
+             "duration", "count", "period"),
+    "tukey": ("rho", "chi_tilde", "start_time", "start_strain", "end_time", "end_strain",
+              "duration", "taper", "count", "period"),
+    "gaussian": ("rho", "chi_tilde", "center_time", "center_strain", "sigma", "count", "period"),
+    "waveform": ("file", "seed_id", "response", "bandpass", "units", "rho_peak", "rho_per_m_s2",
+                 "time_scale", "start_time", "start_strain", "chi_tilde"),
+}
+UNITS_IN = ("displacement", "velocity", "acceleration")
+
+
+def _path(ctx: _Ctx, d: dict, k: str, key: str, required: bool = False) -> str | None:
+    v = d.get(k)
+    if v is None:
+        if required:
+            raise ctx.error(f"{key}.{k}", "required key is missing (a file path)")
+        return None
+    if not isinstance(v, str):
+        raise ctx.error(f"{key}.{k}", f"expected a file path, got {_describe(v)}")
+    p = Path(v).expanduser()
+    p = p if p.is_absolute() else ctx.base / p
+    if not p.is_file():
+        raise ctx.error(f"{key}.{k}", f"no such file: {v} (looked for {p})")
+    return str(p)
+
+
+def _pulse(ctx: _Ctx, d: dict, key: str, kind: str) -> Pulse:
+    rho = _number(ctx, d, "rho", key, lo=0.0, lo_open=True, required=True)
+    if kind == "gaussian":
+        _one_of(ctx, d, key, ("center_time", "center_strain"), "where the pulse peaks")
+    else:
+        _one_of(ctx, d, key, ("start_time", "start_strain"), "where the pulse starts")
+        _one_of(ctx, d, key, ("end_time", "end_strain", "duration"), "where the pulse ends")
+    for a, b in (("start_strain", "end_strain"), ("start_time", "end_time")):
+        if isinstance(d.get(a), (int, float)) and isinstance(d.get(b), (int, float)) and d[b] <= d[a]:
+            raise ctx.error(f"{key}.{b}", f"expected a value > {a} ({d[a]:g}), got {d[b]:g}")
+    count = _number(ctx, d, "count", key, lo=1, integer=True, default=1)
+    period = _number(ctx, d, "period", key, unit="s", lo=0.0, lo_open=True)
+    if count > 1 and period is None:
+        raise ctx.error(f"{key}.period", "required key is missing: a train (count > 1) needs a period (s)")
+    p = Pulse(
+        kind=kind, rho=rho,
+        chi_tilde=_number(ctx, d, "chi_tilde", key, lo=0.0, lo_open=True, default=default_chi_tilde(rho)),
+        start_time=_number(ctx, d, "start_time", key, unit="s"),
+        start_strain=_number(ctx, d, "start_strain", key, lo=0.0),
+        end_time=_number(ctx, d, "end_time", key, unit="s"),
+        end_strain=_number(ctx, d, "end_strain", key, lo=0.0),
+        duration=_number(ctx, d, "duration", key, unit="s", lo=0.0, lo_open=True),
+        taper=_number(ctx, d, "taper", key, lo=0.0, hi=1.0, required=kind == "tukey"),
+        sigma=_number(ctx, d, "sigma", key, unit="s", lo=0.0, lo_open=True, required=kind == "gaussian"),
+        center_time=_number(ctx, d, "center_time", key, unit="s"),
+        center_strain=_number(ctx, d, "center_strain", key, lo=0.0),
+        count=count, period=period)
+    if count > 1:
+        length = (2 * 8.0 * p.sigma) if kind == "gaussian" else None
+        if length is not None and period < length:
+            raise ctx.error(f"{key}.period", f"expected a period >= the pulse length ({length:g} s), got {period:g}")
+    return p
+
+
+def _waveform(ctx: _Ctx, d: dict, key: str) -> WaveformPulse:
+    file = _path(ctx, d, "file", key, required=True)
+    response = _path(ctx, d, "response", key)
+    seed_id = d.get("seed_id")
+    if seed_id is not None and not isinstance(seed_id, str):
+        raise ctx.error(f"{key}.seed_id", f"expected a SEED id NET.STA.LOC.CHA, got {_describe(seed_id)}")
+    units = d.get("units")
+    if units is not None and units not in UNITS_IN:
+        raise ctx.error(f"{key}.units", f"expected one of {', '.join(UNITS_IN)}, got {_describe(units)}")
+    bp = d.get("bandpass")
+    if bp is not None:
+        if not (isinstance(bp, list) and len(bp) == 2 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in bp)
+                and 0 < bp[0] < bp[1]):
+            raise ctx.error(f"{key}.bandpass", f"expected [fmin, fmax] in Hz with 0 < fmin < fmax, got {_describe(bp) if not isinstance(bp, list) else bp}")
+        bp = (float(bp[0]), float(bp[1]))
+    _one_of(ctx, d, key, ("rho_peak", "rho_per_m_s2"), "how the intensity is scaled to rho")
+    if d.get("start_time") is not None and d.get("start_strain") is not None:
+        raise ctx.error(f"{key}.start_strain", "expected one of start_time, start_strain, got both")
+    w = WaveformPulse(
+        file=file, chi_tilde=0.0, seed_id=seed_id, response=response, bandpass=bp, units=units,
+        rho_peak=_number(ctx, d, "rho_peak", key, lo=0.0, lo_open=True),
+        rho_per_m_s2=_number(ctx, d, "rho_per_m_s2", key, unit="", lo=0.0, lo_open=True),
+        time_scale=_number(ctx, d, "time_scale", key, lo=0.0, lo_open=True, default=1.0),
+        start_time=_number(ctx, d, "start_time", key, unit="s", default=None),
+        start_strain=_number(ctx, d, "start_strain", key, lo=0.0))
+    if w.start_time is None and w.start_strain is None:
+        import dataclasses
+        w = dataclasses.replace(w, start_time=0.0)
+    # read it now: a bad trace id or response is a spec error, found before running
+    from .schedule import read_record
+    from .waveform import WaveformError
+    try:
+        rec = read_record(w.file, w.seed_id, w.response, w.bandpass, w.units)
+    except WaveformError as exc:
+        raise ctx.error(f"{key}.{exc.key}", str(exc.args[0])) from None
+    if w.rho_peak is not None:
+        peak = w.rho_peak
+    else:
+        import math
+        peak = w.rho_per_m_s2 * 4 * math.pi ** 2 * float(rec.intensity.max())
+    ct = _number(ctx, d, "chi_tilde", key, lo=0.0, lo_open=True,
+                 default=default_chi_tilde(peak) if peak > 0 else 0.2)
+    import dataclasses
+    return dataclasses.replace(w, chi_tilde=ct)
+
+
+def _vibration(ctx: _Ctx, v: Any) -> tuple:
     if v is None:
         return ()
     out = []
     for i, item in enumerate(_list(ctx, v, "vibration", allow_empty=True)):
         key = f"vibration[{i}]"
         d = _mapping(ctx, item, key)
-        _check_keys(ctx, d, ("kind", "rho", "chi_tilde", "start_strain", "end_strain"), key,
-                    required=("rho", "start_strain", "end_strain"))
         kind = d.get("kind", "window")
-        if kind != "window":
-            raise ctx.error(f"{key}.kind", f"expected 'window', got {_describe(kind)}")
-        rho = _number(ctx, d, "rho", key, lo=0.0, required=True)
-        ct = _number(ctx, d, "chi_tilde", key, lo=0.0, lo_open=True,
-                     default=default_chi_tilde(rho) if rho > 0 else 0.2)
-        s0 = _number(ctx, d, "start_strain", key, lo=0.0, required=True)
-        s1 = _number(ctx, d, "end_strain", key, lo=s0, lo_open=True, required=True)
-        out.append(VibrationWindow(rho, ct, s0, s1))
+        if kind not in PULSE_KINDS:
+            near = difflib.get_close_matches(str(kind), PULSE_KINDS, n=1)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            raise ctx.error(f"{key}.kind", f"expected one of {', '.join(PULSE_KINDS)}, got {_describe(kind)}{hint}")
+        _check_keys(ctx, d, ("kind", *PULSE_KEYS[kind]), key)
+        out.append(_waveform(ctx, d, key) if kind == "waveform" else _pulse(ctx, d, key, kind))
     return tuple(out)
 
 
@@ -267,8 +416,9 @@ def _outputs(ctx: _Ctx, v: Any) -> tuple[str, ...]:
     return tuple(o for o in OUTPUTS if o in items)
 
 
-def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = None) -> Experiment:
-    ctx = _Ctx(source, lines or {})
+def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = None,
+              base: Path | None = None) -> Experiment:
+    ctx = _Ctx(source, lines or {}, base)
     d = _mapping(ctx, data, "")
     _check_keys(ctx, d, TOP_KEYS, "", required=("pressure", "loading"))
     name = d.get("name", "")
@@ -291,10 +441,31 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         initial = InitialState(_number(ctx, di, "mu", "initial", default=1e-4),
                                _number(ctx, di, "chi", "initial", lo=0.0, lo_open=True, default=0.18))
     loading = _loading(ctx, d.get("loading"))
-    return Experiment(
+    exp = Experiment(
         name=name, material=material, material_name=label, pressure=pressure,
         loading=loading, initial=initial,
-        vibration=_vibration(ctx, d.get("vibration"), loading[-1].until_strain),
+        vibration=_vibration(ctx, d.get("vibration")),
         solver=_solver(ctx, d.get("solver")), events=_events(ctx, d.get("events")),
         outputs=_outputs(ctx, d.get("outputs")), friction=friction, source=source,
     )
+    _check_placement(ctx, exp)
+    return exp
+
+
+def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
+    """Loading that cannot be laid on the time axis, pulses that cannot be
+    placed on it: found here, with their key, rather than during a run."""
+    from .schedule import ScheduleError, build_timeline, pulse_times
+
+    try:
+        tl = build_timeline(exp)
+        for i, v in enumerate(exp.vibration):
+            if isinstance(v, Pulse):
+                times = pulse_times(v, tl, f"vibration[{i}]")
+                if times[0][0] >= tl.t_end:
+                    where = "start_strain" if v.start_strain is not None else "start_time"
+                    where = where if v.kind != "gaussian" else ("center_strain" if v.center_strain is not None else "center_time")
+                    raise ScheduleError(f"vibration[{i}].{where}", f"the pulse starts after the loading "
+                                        f"ends (t = {tl.t_end:.9g} s, strain {tl.final_strain:.6g})")
+    except ScheduleError as exc:
+        raise ctx.error(exc.key, str(exc)) from None

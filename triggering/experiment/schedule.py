@@ -1,80 +1,300 @@
-"""From an experiment's strain-based description to the solver's time axis.
+"""From an experiment's description to the solver's breakpoint table.
 
-The loading segments make total strain a piecewise-linear function of time;
-vibration windows given in strain are mapped through it.  The union of all
-segment and window boundaries are the breakpoints: between two of them the
-forcing (shear rate, rho, chi_tilde) is constant, which is what one
-:class:`~triggering.solvers.base.Interval` holds.
+1. The loading segments give the time axis: total strain, shear rate and
+   pressure as functions of time (:class:`Timeline`).
+2. Pulses placed by strain are mapped to time through it (the first time
+   the strain is reached), trains are expanded, records are read.
+3. Every point where the forcing is not smooth is a breakpoint: segment
+   ends, window edges, taper joints, Gaussian centres and cut points,
+   every sample of a record.  Between two breakpoints the forcing is one
+   row of :mod:`triggering.model.forcing`.
 """
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from ..model.stz import pack_forcing
-from ..solvers.base import Interval
-from .spec import Experiment
+from ..model.forcing import (FT_NPULSE, FT_PULSE0, GAUSS_CUT, KIND_GAUSSIAN, KIND_TUKEY,
+                             PULSE_STRIDE, forcing_at, FT_GDOT, FT_GDOT_SLOPE, FT_RHO,
+                             FT_RHO_SLOPE, FT_T0, FT_TSCALE, FT_W, FT_W_SLOPE)
+from ..model.parameters import N_PARAMS, pack
+from ..solvers.base import IntervalTable
+from .spec import Experiment, Pulse, WaveformPulse
 
-# chi_tilde where no vibration acts; it multiplies rho = 0, so it is inert
-# (paper Sec. V.C: chi_tilde(rho = 0) = 0.2).
-CHI_TILDE_UNVIBRATED = 0.2
+
+class ScheduleError(ValueError):
+    """A loading or pulse that cannot be placed; ``key`` is its spec path."""
+
+    def __init__(self, key: str, message: str):
+        self.key = key
+        super().__init__(message)
 
 
 @dataclass(frozen=True)
-class Schedule:
-    knot_t: np.ndarray          # times of the loading-segment boundaries (s)
-    knot_strain: np.ndarray     # total strain there
-    intervals: tuple[Interval, ...]
-
-    def strain_at(self, t):
-        return np.interp(t, self.knot_t, self.knot_strain)
-
-    def time_at(self, strain):
-        return np.interp(strain, self.knot_strain, self.knot_t)
+class Timeline:
+    """The loading history on the time axis: segment i runs from t[i] to
+    t[i+1] with shear rate rate0[i] + slope[i] (t - t[i]) at pressure[i]."""
+    t: np.ndarray
+    strain: np.ndarray
+    rate0: np.ndarray
+    slope: np.ndarray
+    pressure: np.ndarray
+    ref_rate: np.ndarray      # the rate event thresholds refer to, per segment
 
     @property
-    def breakpoints(self) -> np.ndarray:
-        return np.array([iv.t0 for iv in self.intervals] + [self.intervals[-1].t1])
+    def t_end(self) -> float:
+        return float(self.t[-1])
 
-    def forcing_at(self, t, index: int) -> np.ndarray:
-        """Component ``index`` of the forcing at times ``t`` (right-continuous)."""
-        bp = self.breakpoints
-        k = np.clip(np.searchsorted(bp, t, side="right") - 1, 0, len(self.intervals) - 1)
-        values = np.array([iv.F[index] for iv in self.intervals])
-        return values[k]
+    @property
+    def final_strain(self) -> float:
+        return float(self.strain[-1])
+
+    def segment_of(self, t, ends: bool = True):
+        k = np.searchsorted(self.t, t, side="left" if ends else "right") - 1
+        return np.clip(k, 0, len(self.rate0) - 1)
+
+    def strain_at(self, t):
+        t = np.asarray(t, dtype=float)
+        k = self.segment_of(t)
+        tau = t - self.t[k]
+        return self.strain[k] + self.rate0[k] * tau + 0.5 * self.slope[k] * tau * tau
+
+    def rate_at(self, t, ends: bool = False):
+        k = self.segment_of(t, ends)
+        return self.rate0[k] + self.slope[k] * (np.asarray(t) - self.t[k])
+
+    def pressure_at(self, t, ends: bool = True):
+        return self.pressure[self.segment_of(t, ends)]
+
+    def time_at(self, strain: float) -> float:
+        """First time the total strain reaches ``strain`` (inf if never)."""
+        if strain <= self.strain[0]:
+            return float(self.t[0])
+        k = int(np.searchsorted(self.strain, strain, side="left")) - 1
+        if k >= len(self.rate0):
+            return math.inf
+        d = strain - self.strain[k]
+        r0, s = self.rate0[k], self.slope[k]
+        # 0.5 s tau^2 + r0 tau = d, in the form without cancellation
+        tau = 2.0 * d / (r0 + math.sqrt(r0 * r0 + 2.0 * s * d))
+        return float(self.t[k] + tau)
+
+
+def build_timeline(exp: Experiment) -> Timeline:
+    t, strain, rate0, slope, pressure = [0.0], [0.0], [], [], []
+    p = exp.pressure
+    for i, seg in enumerate(exp.loading):
+        key = f"loading[{i}]"
+        r0 = seg.shear_rate
+        r1 = seg.shear_rate_end if seg.shear_rate_end is not None else r0
+        if seg.pressure is not None:
+            p = seg.pressure
+        if seg.until_strain is not None:
+            d = seg.until_strain - strain[-1]
+            if not d > 0:
+                raise ScheduleError(f"{key}.until_strain", f"expected a strain beyond the {strain[-1]:.6g} "
+                                    f"reached before this segment, got {seg.until_strain:g}")
+            if r0 + r1 <= 0:
+                raise ScheduleError(f"{key}.until_strain", "a hold (shear rate 0) never reaches a strain: "
+                                    "end it with until_time or duration")
+            T = 2.0 * d / (r0 + r1)
+        elif seg.until_time is not None:
+            T = seg.until_time - t[-1]
+            if not T > 0:
+                raise ScheduleError(f"{key}.until_time", f"expected a time after this segment's start "
+                                    f"({t[-1]:.9g} s), got {seg.until_time:g}")
+        else:
+            T = seg.duration
+        rate0.append(r0)
+        slope.append((r1 - r0) / T)
+        pressure.append(p)
+        # the strain a segment ends at is exact, not accumulated
+        strain.append(seg.until_strain if seg.until_strain is not None else strain[-1] + 0.5 * (r0 + r1) * T)
+        t.append(t[-1] + T)
+    ref = np.array([max(a, a + b * (t1 - t0)) for a, b, t0, t1 in zip(rate0, slope, t[:-1], t[1:])])
+    moving = np.flatnonzero(ref > 0)
+    if len(moving) == 0:
+        raise ScheduleError("loading", "expected at least one segment with a shear rate > 0")
+    # holds take the event thresholds of the last moving segment (or the first, if they lead)
+    for k in range(len(ref)):
+        if ref[k] == 0:
+            before = moving[moving < k]
+            ref[k] = ref[before[-1]] if len(before) else ref[moving[0]]
+    return Timeline(np.array(t), np.array(strain), np.array(rate0), np.array(slope),
+                    np.array(pressure), ref)
+
+
+# --- pulses -------------------------------------------------------------
+
+def _start(p, tl: Timeline, key: str) -> float:
+    if p.start_time is not None:
+        return p.start_time
+    t = tl.time_at(p.start_strain)
+    if not math.isfinite(t):
+        raise ScheduleError(f"{key}.start_strain", f"expected a strain reached by the loading "
+                            f"(up to {tl.final_strain:.6g}), got {p.start_strain:g}")
+    return t
+
+
+def pulse_times(p: Pulse, tl: Timeline, key: str) -> list[tuple[float, float]]:
+    """[start, end] in seconds of each repetition of ``p``."""
+    if p.kind == "gaussian":
+        c = p.center_time if p.center_time is not None else tl.time_at(p.center_strain)
+        if not math.isfinite(c):
+            raise ScheduleError(f"{key}.center_strain", f"expected a strain reached by the loading "
+                                f"(up to {tl.final_strain:.6g}), got {p.center_strain:g}")
+        a, b = c - GAUSS_CUT * p.sigma, c + GAUSS_CUT * p.sigma
+    else:
+        a = _start(p, tl, key)
+        if p.end_time is not None:
+            b = p.end_time
+        elif p.end_strain is not None:
+            b = tl.time_at(p.end_strain)
+            if not math.isfinite(b):
+                b = math.inf      # runs to the end of the loading
+        else:
+            b = a + p.duration
+        if not b > a:
+            which = "end_time" if p.end_time is not None else "end_strain"
+            raise ScheduleError(f"{key}.{which}", f"expected the pulse to end after it starts "
+                                f"(t = {a:.9g} s), it ends at t = {b:.9g} s")
+    period = p.period or 0.0
+    if p.count > 1 and not period > 0:
+        raise ScheduleError(f"{key}.period", "a train (count > 1) needs a period > 0 (s)")
+    return [(a + k * period, b + k * period) for k in range(p.count)]
+
+
+@functools.lru_cache(maxsize=32)
+def read_record(file: str, seed_id, response, bandpass, units):
+    """Memoised :func:`.waveform.read_intensity` (validation and the run read
+    the same record)."""
+    from .waveform import read_intensity
+    return read_intensity(file, seed_id=seed_id, response=response, bandpass=bandpass, units=units)
+
+
+def record_rho(w: WaveformPulse, tl: Timeline, key: str) -> tuple[np.ndarray, np.ndarray]:
+    """Model times and rho of every sample of a record."""
+    rec = read_record(w.file, w.seed_id, w.response, w.bandpass, w.units)
+    t = _start(w, tl, key) + w.time_scale * rec.t
+    if w.rho_peak is not None:
+        peak = float(np.max(rec.intensity))
+        rho = w.rho_peak * rec.intensity / peak if peak > 0 else np.zeros_like(rec.intensity)
+    else:
+        # rho per unit acceleration amplitude; I ~ acceleration / (4 pi^2)
+        rho = w.rho_per_m_s2 * 4.0 * math.pi ** 2 * rec.intensity
+    return t, rho
+
+
+# --- the table ----------------------------------------------------------
+
+@dataclass(frozen=True)
+class Schedule:
+    timeline: Timeline
+    table: IntervalTable
+
+    def strain_at(self, t):
+        return self.timeline.strain_at(t)
+
+    def time_at(self, strain):
+        return self.timeline.time_at(strain)
+
+    def rho_at(self, t) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        return _rho_series(t, self.table.interval_of(t), self.table.F)
+
+    def pressure_at(self, t) -> np.ndarray:
+        """Pressure at times t; a time on a breakpoint has the pressure of
+        the interval it ends (the state there is the one before any step)."""
+        return self.timeline.pressure_at(t, ends=True)
+
+
+@njit(cache=True)
+def _rho_series(t, idx, Fs):
+    out = np.empty(t.shape[0])
+    for i in range(t.shape[0]):
+        out[i] = forcing_at(t[i], Fs[idx[i]])[1]
+    return out
 
 
 def build_schedule(exp: Experiment) -> Schedule:
-    strains = [0.0] + [seg.until_strain for seg in exp.loading]
-    times = [0.0]
-    for seg, s0 in zip(exp.loading, strains):
-        times.append(times[-1] + (seg.until_strain - s0) / seg.shear_rate)
-    knot_t, knot_s = np.array(times), np.array(strains)
-
-    def t_of(strain: float) -> float:
-        return float(np.interp(strain, knot_s, knot_t))
-
-    final = knot_s[-1]
-    cuts = set(times)
-    windows = []
-    for w in exp.vibration:
-        s0, s1 = min(w.start_strain, final), min(w.end_strain, final)
-        if s1 > s0:
-            windows.append((t_of(s0), t_of(s1), w))
-            cuts.update((t_of(s0), t_of(s1)))
-    bp = np.array(sorted(cuts))
-    intervals = []
-    for a, b in zip(bp[:-1], bp[1:]):
-        if not b > a:
+    tl = build_timeline(exp)
+    t_end = tl.t_end
+    cuts = [tl.t]
+    windows, pulses, records = [], [], []
+    for i, v in enumerate(exp.vibration):
+        key = f"vibration[{i}]"
+        inv_ct = 1.0 / v.chi_tilde
+        if isinstance(v, WaveformPulse):
+            tr, rr = record_rho(v, tl, key)
+            records.append((tr, rr, inv_ct))
+            cuts.append(tr[(tr > 0) & (tr < t_end)])
             continue
-        mid = 0.5 * (a + b)
-        seg = exp.loading[min(int(np.searchsorted(knot_t, mid)) - 1, len(exp.loading) - 1)]
-        active = [w for (ta, tb, w) in windows if ta <= mid < tb]
-        rho = sum(w.rho for w in active)
-        chi_tilde = max(active, key=lambda w: w.rho).chi_tilde if active else CHI_TILDE_UNVIBRATED
-        rate = seg.shear_rate
-        intervals.append(Interval(
-            t0=float(a), t1=float(b), F=pack_forcing(rate, rho, chi_tilde),
-            thr_on=exp.events.on * rate, thr_off=exp.events.off * rate, thr_ext=rate))
-    return Schedule(knot_t, knot_s, tuple(intervals))
+        for a, b in pulse_times(v, tl, key):
+            if v.kind == "window":
+                windows.append((a, b, v.rho, inv_ct))
+                cuts.append(np.array([a, b]))
+            elif v.kind == "gaussian":
+                pulses.append((KIND_GAUSSIAN, a, b, v.rho, v.sigma, inv_ct, v.sigma))
+                cuts.append(np.array([a, 0.5 * (a + b), b]))
+            else:
+                taper = 1.0 if v.kind == "hann" else v.taper
+                half = 0.5 * taper * (b - a)
+                pulses.append((KIND_TUKEY, a, b, v.rho, taper, inv_ct, half if half > 0 else b - a))
+                cuts.append(np.array([a, a + half, b - half, b]))
+    bp = np.unique(np.concatenate(cuts))
+    bp = bp[(bp >= 0.0) & (bp <= t_end)]
+    # drop breakpoints closer than round-off to a neighbour
+    keep = np.r_[True, np.diff(bp) > 4 * np.finfo(float).eps * np.maximum(1.0, bp[1:])]
+    bp = bp[keep]
+    bp[-1] = t_end
+    a, b = bp[:-1], bp[1:]
+    n = len(a)
+    mid = 0.5 * (a + b)
+
+    seg = tl.segment_of(mid)
+    gdot_a = tl.rate0[seg] + tl.slope[seg] * (a - tl.t[seg])
+    gdot_slope = tl.slope[seg]
+    rho = np.zeros(n)
+    rho_slope = np.zeros(n)
+    w = np.zeros(n)
+    w_slope = np.zeros(n)
+    for (ta, tb, r, inv_ct) in windows:
+        on = (mid > ta) & (mid < tb)
+        rho[on] += r
+        w[on] += r * inv_ct
+    for (tr, rr, inv_ct) in records:
+        on = (mid > tr[0]) & (mid < tr[-1])
+        ra, rb = np.interp(a[on], tr, rr), np.interp(b[on], tr, rr)
+        sl = (rb - ra) / (b[on] - a[on])
+        rho[on] += ra
+        rho_slope[on] += sl
+        w[on] += ra * inv_ct
+        w_slope[on] += sl * inv_ct
+    tscale = b - a
+    overlaps = [((p[1] < b) & (p[2] > a)) for p in pulses]
+    count = np.sum(overlaps, axis=0) if pulses else np.zeros(n, dtype=int)
+    width = FT_PULSE0 + PULSE_STRIDE * int(np.max(count, initial=0))
+    F = np.zeros((n, width))
+    F[:, FT_T0], F[:, FT_GDOT], F[:, FT_GDOT_SLOPE] = a, gdot_a, gdot_slope
+    F[:, FT_RHO], F[:, FT_RHO_SLOPE], F[:, FT_W], F[:, FT_W_SLOPE] = rho, rho_slope, w, w_slope
+    slot = np.zeros(n, dtype=int)
+    for p, on in zip(pulses, overlaps):
+        rows = np.flatnonzero(on)
+        base = FT_PULSE0 + PULSE_STRIDE * slot[rows]
+        for j, value in enumerate(p[:6]):
+            F[rows, base + j] = value
+        tscale[rows] = np.minimum(tscale[rows], p[6])
+        slot[rows] += 1
+    F[:, FT_NPULSE] = slot
+    F[:, FT_TSCALE] = tscale
+
+    Prow = {pr: pack(exp.material, pr) for pr in np.unique(tl.pressure)}
+    P = np.stack([Prow[pr] for pr in tl.pressure[seg]]) if n else np.zeros((0, N_PARAMS))
+    ref = tl.ref_rate[seg]
+    ext = np.where(gdot_slope == 0.0, gdot_a, 0.0)   # stress extrema only at constant rate
+    thr = np.column_stack([exp.events.on * ref, exp.events.off * ref, ext])
+    return Schedule(tl, IntervalTable(bp, F, P, thr))

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from ..model.parameters import Material
 
 OUTPUTS = ("trajectory", "events", "summary")
+PULSE_KINDS = ("window", "hann", "tukey", "gaussian", "waveform")
 METHODS = ("rodas", "scipy-radau")
 
 # Paper, Sec. V.C and the Fig. 8 discussion: chi_tilde = 0.18 at rho = 5e-4,
@@ -42,22 +43,75 @@ class InitialState:
 
 @dataclass(frozen=True)
 class LoadingSegment:
-    """Constant imposed shear rate (1/s) until the total strain reaches
-    ``until_strain``."""
+    """One segment of the loading history, applied after the previous one.
+
+    The imposed shear rate (1/s) is ``shear_rate`` throughout, or, with
+    ``shear_rate_end``, a linear ramp in time from ``shear_rate`` to
+    ``shear_rate_end``; 0 is a hold.  The segment ends at a total strain
+    (``until_strain``), an absolute time (``until_time``, s) or after a
+    ``duration`` (s): exactly one is set.  ``pressure`` (MPa), if set,
+    applies from this segment on (a step at its start).
+    """
     shear_rate: float
-    until_strain: float
+    until_strain: float | None = None
+    until_time: float | None = None
+    duration: float | None = None
+    shear_rate_end: float | None = None
+    pressure: float | None = None
+
+    @property
+    def is_ramp(self) -> bool:
+        return self.shear_rate_end is not None and self.shear_rate_end != self.shear_rate
 
 
 @dataclass(frozen=True)
-class VibrationWindow:
-    """The paper's on/off vibration: constant rho (with its chi_tilde)
-    between two strains.  Overlapping windows add their rho; the chi_tilde
-    of the stronger one applies."""
+class Pulse:
+    """A vibration pulse of peak intensity ``rho`` with its ``chi_tilde``.
+
+    kind: ``window`` (constant rho; the paper's on/off vibration),
+    ``hann`` (sin^2 envelope), ``tukey`` (cosine tapers over the fraction
+    ``taper`` of its length, flat between) or ``gaussian`` (``sigma`` s,
+    centred at ``center_time``/``center_strain``).  Start and end are
+    given by time (s) or by total strain, the end also as a ``duration``
+    (s).  ``count`` > 1 repeats it every ``period`` s (a pulse train).
+    """
+    kind: str
     rho: float
     chi_tilde: float
-    start_strain: float
-    end_strain: float
-    kind: str = "window"
+    start_time: float | None = None
+    start_strain: float | None = None
+    end_time: float | None = None
+    end_strain: float | None = None
+    duration: float | None = None
+    taper: float | None = None
+    sigma: float | None = None
+    center_time: float | None = None
+    center_strain: float | None = None
+    count: int = 1
+    period: float | None = None
+
+
+@dataclass(frozen=True)
+class WaveformPulse:
+    """A real seismogram as vibration: rho(t) follows its intensity
+    (displacement envelope x instantaneous frequency^2, see
+    :mod:`.waveform`), scaled to a peak ``rho_peak`` or physically by
+    ``rho_per_m_s2``.  Record time is mapped onto model time by
+    ``time_scale`` (model seconds per record second); the record's first
+    sample lands at ``start_time`` (s) or ``start_strain``.  rho is zero
+    outside the record."""
+    file: str
+    chi_tilde: float
+    seed_id: str | None = None
+    response: str | None = None
+    bandpass: tuple[float, float] | None = None
+    units: str | None = None
+    rho_peak: float | None = None
+    rho_per_m_s2: float | None = None
+    time_scale: float = 1.0
+    start_time: float | None = None
+    start_strain: float | None = None
+    kind: str = "waveform"
 
 
 @dataclass(frozen=True)
@@ -93,7 +147,7 @@ class Experiment:
     pressure: float
     loading: tuple[LoadingSegment, ...]
     initial: InitialState = InitialState()
-    vibration: tuple[VibrationWindow, ...] = ()
+    vibration: tuple[Pulse | WaveformPulse, ...] = ()
     solver: SolverOptions = SolverOptions()
     events: EventOptions = EventOptions()
     outputs: tuple[str, ...] = OUTPUTS
@@ -103,9 +157,10 @@ class Experiment:
     def wants(self, output: str) -> bool:
         return output in self.outputs
 
-    @property
-    def final_strain(self) -> float:
-        return self.loading[-1].until_strain
+
+
+def _drop_none(d: dict) -> dict:
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items() if v is not None}
 
 
 def to_dict(exp: Experiment) -> dict:
@@ -116,18 +171,21 @@ def to_dict(exp: Experiment) -> dict:
     base = exp.material_name.split(" ")[0]
     material = {"preset": base}
     material.update({f.name: getattr(exp.material, f.name) for f in dc_fields(exp.material)})
-    solver = {k: v for k, v in asdict(exp.solver).items() if v is not None}
+    vibration = []
+    for v in exp.vibration:
+        d = _drop_none(asdict(v))
+        if d.get("count") == 1:
+            d.pop("count")
+        vibration.append({"kind": d.pop("kind"), **d})
     return {
         "name": exp.name,
         "material": material,
         "friction": exp.friction,
         "pressure": exp.pressure,
         "initial": asdict(exp.initial),
-        "loading": [asdict(s) for s in exp.loading],
-        "vibration": [{"kind": w.kind, "rho": w.rho, "chi_tilde": w.chi_tilde,
-                       "start_strain": w.start_strain, "end_strain": w.end_strain}
-                      for w in exp.vibration],
-        "solver": solver,
+        "loading": [_drop_none(asdict(s)) for s in exp.loading],
+        "vibration": vibration,
+        "solver": _drop_none(asdict(exp.solver)),
         "events": asdict(exp.events),
         "outputs": list(exp.outputs),
     }

@@ -102,7 +102,7 @@ def inertial_time(material: Material, pressure_mpa: float) -> float:
 
 # Index of each packed value in the parameter array handed to the compiled core.
 (I_TAU, I_G_OVER_P, I_R0, I_EPS0, I_K_T, I_EPS1, I_A0, I_MU1, I_MU2, I_XI0, I_TAU_F,
- I_CHI0, I_CHI1, I_CHIA, I_A, I_Q0, N_PARAMS) = range(17)
+ I_CHI0, I_CHI1, I_CHIA, I_A, I_Q0, I_PRESSURE, N_PARAMS) = range(18)
 
 
 def pack(material: Material, pressure_mpa: float) -> np.ndarray:
@@ -127,4 +127,5 @@ def pack(material: Material, pressure_mpa: float) -> np.ndarray:
     P[I_CHIA] = material.chi_hatA
     P[I_A] = material.A
     P[I_Q0] = material.q0
+    P[I_PRESSURE] = pressure_mpa
     return P

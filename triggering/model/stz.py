@@ -31,11 +31,9 @@ import math
 import numpy as np
 from numba import njit
 
+from .forcing import FT_TSCALE, forcing_at, forcing_row, is_time_dependent
 from .parameters import (I_A, I_A0, I_CHI0, I_CHI1, I_CHIA, I_EPS0, I_EPS1, I_G_OVER_P,
                          I_K_T, I_MU1, I_MU2, I_Q0, I_R0, I_TAU, I_TAU_F, I_XI0)
-
-# Forcing of one loading segment, packed like the material parameters.
-F_SHEAR_RATE, F_RHO, F_CHI_TILDE, N_FORCING = range(4)
 
 _SMALLEST_S = 1e-300
 
@@ -167,11 +165,12 @@ def plastic_strain_rate(mu, chi, P, rho):
 
 
 @njit(cache=True)
-def stz_rates(t, y, P, F, ws, f, J, ft, want_jac):
-    """Right-hand side f = dy/dt of eq:sdot, eq:xdot, eq:v_pl and, if
-    ``want_jac``, its Jacobian J (3x3, row = equation, column = variable).
+def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac):
+    """Right-hand side f = dy/dt of eq:sdot, eq:xdot, eq:v_pl at imposed
+    shear rate ``gdot``, vibration intensity ``rho`` and w = sum rho_i /
+    chi_tilde_i (see :mod:`.forcing`) and, if ``want_jac``, the Jacobian J
+    (3x3, row = equation, column = variable).
 
-    Within a loading segment the forcing F is constant, so ft = df/dt = 0.
     ``ws[0]`` carries the warm start of :func:`chi_hat` between calls.
     Returns False (and leaves NaN in f) where the state is outside the
     model's domain (chi <= 0 or non-finite), so the integrator can reject
@@ -184,8 +183,6 @@ def stz_rates(t, y, P, F, ws, f, J, ft, want_jac):
         return False
     tau = P[I_TAU]
     R0 = P[I_R0]
-    gdot = F[F_SHEAR_RATE]
-    rho = F[F_RHO]
 
     # yield-stress parameter and STZ density, eq:mu_0 and Lambda_eq = 2 e^{-1/chi}
     M, M_chi, e = mu_0_boltzmann(chi, P[I_MU1], P[I_MU2])   # M = mu0 e^{-1/chi}
@@ -213,10 +210,10 @@ def stz_rates(t, y, P, F, ws, f, J, ft, want_jac):
     chidot = C1 * M * Q
     vib = rho > 0.0   # no vibration terms when rho = 0 (Sec. II: r = 0)
     if vib:
+        # sum_i A0 rho_i [1 - r chi / chi_tilde_i] = A0 [rho - r chi w]
         C2 = P[I_A0] / (tau * P[I_EPS1])
-        ct = F[F_CHI_TILDE]
         r = math.exp(-q * q / rho)
-        chidot += C2 * rho * (1.0 - r * chi / ct)
+        chidot += C2 * (rho - r * chi * w)
 
     Gp = P[I_G_OVER_P]
     f[0] = Gp * (gdot - g)
@@ -252,8 +249,8 @@ def stz_rates(t, y, P, F, ws, f, J, ft, want_jac):
     if vib:
         # r = exp(-q^2/rho): dr/dvar = -2 r q^2 / rho * dlnq/dvar
         rq = -2.0 * r * q * q / rho
-        cd_mu += C2 * rho * (-(chi / ct) * rq * lq_mu)
-        cd_chi += C2 * rho * (-(r / ct) - (chi / ct) * rq * lq_chi)
+        cd_mu += -C2 * chi * w * rq * lq_mu
+        cd_chi += -C2 * w * (r + chi * rq * lq_chi)
     J[0, 0] = -Gp * g_mu
     J[0, 1] = -Gp * g_chi
     J[0, 2] = 0.0
@@ -263,19 +260,51 @@ def stz_rates(t, y, P, F, ws, f, J, ft, want_jac):
     J[2, 0] = g_mu
     J[2, 1] = g_chi
     J[2, 2] = 0.0
-    ft[:] = 0.0
     return True
 
 
 @njit(cache=True)
-def event_rate(y, P, F):
+def stz_rates(t, y, P, F, ws, f, J, ft, want_jac):
+    """The right-hand side at time t with the forcing row F (see
+    :mod:`.forcing`), in the signature of :mod:`triggering.solvers.rodas`.
+
+    ft = df/dt, needed by the Rosenbrock stages when the forcing varies
+    within the interval, is a central difference in t of the forcing alone,
+    with a step of 1e-5 of the forcing's own time scale (truncation and
+    round-off both near 1e-10 relative).
+    """
+    gdot, rho, w = forcing_at(t, F)
+    ok = stz_core(y, P, gdot, rho, w, ws, f, J, want_jac)
+    if want_jac:
+        if ok and is_time_dependent(F):
+            dt = 1e-5 * F[FT_TSCALE]
+            gp, rp, wp = forcing_at(t + dt, F)
+            gm, rm, wm = forcing_at(t - dt, F)
+            fp = np.empty(3)
+            fm = np.empty(3)
+            stz_core(y, P, gp, rp, wp, ws, fp, J, False)
+            stz_core(y, P, gm, rm, wm, ws, fm, J, False)
+            for i in range(3):
+                ft[i] = (fp[i] - fm[i]) / (2.0 * dt)
+        else:
+            ft[:] = 0.0
+    return ok
+
+
+@njit(cache=True)
+def event_rate(t, y, P, F):
     """Observable the integrator watches for slip events: gdot_pl (1/s)."""
-    return plastic_strain_rate(y[0], y[1], P, F[F_RHO])
+    gdot, rho, w = forcing_at(t, F)
+    return plastic_strain_rate(y[0], y[1], P, rho)
 
 
 def pack_forcing(shear_rate: float, rho: float = 0.0, chi_tilde: float = 0.2) -> np.ndarray:
-    F = np.empty(N_FORCING)
-    F[F_SHEAR_RATE] = shear_rate
-    F[F_RHO] = rho
-    F[F_CHI_TILDE] = chi_tilde
-    return F
+    """A constant forcing row (no pulses)."""
+    return forcing_row(0.0, shear_rate, rho=rho, w=rho / chi_tilde if rho > 0 else 0.0)
+
+
+@njit(cache=True)
+def shear_stress_continuous(mu, p_old, p_new):
+    """mu after a pressure step: the elastically stored shear stress
+    s = mu p does not jump, so mu does (our reading; the paper keeps p fixed)."""
+    return mu * p_old / p_new

@@ -1,7 +1,8 @@
 """What every backend takes and returns.
 
-A backend integrates the state through a list of :class:`Interval` (one
-per stretch of constant forcing, so forcing jumps fall on interval ends)
+A backend integrates the state through an :class:`IntervalTable` (one
+row per stretch between breakpoints, so forcing jumps fall on interval
+ends)
 and returns a :class:`SolverOutput`: the crossing log, the optional
 trajectory, the counters and a status.  The log format is the one of
 :mod:`.rodas` (``L_*`` columns, ``ROW_*`` kinds); backends must produce it
@@ -34,15 +35,32 @@ STATUS_WHY = {
 
 
 @dataclass(frozen=True)
-class Interval:
-    """A stretch [t0, t1] of constant forcing ``F`` with its event thresholds
-    on the observable (plastic strain rate, 1/s)."""
-    t0: float
-    t1: float
+class IntervalTable:
+    """Breakpoint intervals: row i runs from ``t_edges[i]`` to
+    ``t_edges[i+1]`` with forcing row ``F[i]`` (layout of
+    :mod:`triggering.model.forcing`), parameter row ``P[i]`` (layout of
+    :func:`triggering.model.parameters.pack`) and event thresholds
+    ``thresholds[i] = (on, off, ext)`` on the observable (1/s; ext = 0
+    disables the extremum crossing)."""
+    t_edges: np.ndarray
     F: np.ndarray
-    thr_on: float
-    thr_off: float
-    thr_ext: float
+    P: np.ndarray
+    thresholds: np.ndarray
+
+    def __post_init__(self):
+        n = len(self.t_edges) - 1
+        assert n >= 1 and self.F.shape[0] == self.P.shape[0] == self.thresholds.shape[0] == n
+        assert np.all(np.diff(self.t_edges) > 0), "breakpoints must increase"
+
+    def __len__(self) -> int:
+        return len(self.t_edges) - 1
+
+    def interval_of(self, t, ends: bool = True) -> np.ndarray:
+        """Index of the interval holding time(s) t; a time on a breakpoint
+        belongs to the interval it ends (``ends``) or starts."""
+        side = "left" if ends else "right"
+        k = np.searchsorted(self.t_edges, t, side=side) - 1
+        return np.clip(k, 0, len(self) - 1)
 
 
 @dataclass

@@ -42,7 +42,7 @@ class _Rows:
         self.max_obs = g
 
 
-def solve(fun, obs, y0, P, intervals, *, rtol, atol, max_steps, max_step=None,
+def solve(fun, obs, jump, y0, table, *, rtol, atol, max_steps, max_step=None,
           first_step=None, store=True):
     from scipy.integrate import solve_ivp
 
@@ -56,43 +56,47 @@ def solve(fun, obs, y0, P, intervals, *, rtol, atol, max_steps, max_step=None,
     traj: list[np.ndarray] = []
     counts = {"steps_accepted": 0, "steps_rejected": None, "rhs_evaluations": 0,
               "jacobian_evaluations": 0, "lu_decompositions": 0}
-    first = intervals[0]
-    g = obs(y, P, first.F)
-    rows.add(ROW_START, first.t0, y, g)
+    t0 = float(table.t_edges[0])
+    g = obs(t0, y, table.P[0], table.F[0])
+    rows.add(ROW_START, t0, y, g)
     if store:
-        traj.append(np.r_[first.t0, y, g])
+        traj.append(np.r_[t0, y, g])
     in_event = False
-    status, t_reached = SUCCESS, first.t0
-    for iv in intervals:
-        F = iv.F
+    status, t_reached = SUCCESS, t0
+    for i in range(len(table)):
+        F, P = table.F[i], table.P[i]
+        thr_on, thr_off, thr_ext = table.thresholds[i]
+        if i > 0 and jump(y, table.P[i - 1], P):
+            rows.max_y0 = rows.min_y0 = y[0]
 
-        def rhs(t, yy, F=F):
+        def rhs(t, yy, F=F, P=P):
             fun(t, yy, P, F, ws, f, J, ft, False)
             return f.copy()
 
-        def jac(t, yy, F=F):
+        def jac(t, yy, F=F, P=P):
             fun(t, yy, P, F, ws, f, J, ft, True)
             return J.copy()
 
-        def crossing(thr, F=F):
-            return lambda t, yy: obs(yy, P, F) - thr
+        def crossing(thr, F=F, P=P):
+            return lambda t, yy: obs(t, yy, P, F) - thr
 
-        ev_on, ev_off, ev_ext = crossing(iv.thr_on), crossing(iv.thr_off), crossing(iv.thr_ext)
+        ev_on, ev_off, ev_ext = crossing(thr_on), crossing(thr_off), crossing(thr_ext)
         ev_on.direction, ev_off.direction = 1.0, -1.0
-        events = [ev_on, ev_off] + ([ev_ext] if iv.thr_ext > 0 else [])
+        events = [ev_on, ev_off] + ([ev_ext] if thr_ext > 0 else [])
         kw = {} if first_step is None else {"first_step": first_step}
-        sol = solve_ivp(rhs, (iv.t0, iv.t1), y, method="Radau", jac=jac, rtol=rtol, atol=atol,
+        t_a, t_b = float(table.t_edges[i]), float(table.t_edges[i + 1])
+        sol = solve_ivp(rhs, (t_a, t_b), y, method="Radau", jac=jac, rtol=rtol, atol=atol,
                         max_step=np.inf if max_step is None else max_step, events=events, **kw)
         counts["steps_accepted"] += len(sol.t) - 1
         counts["rhs_evaluations"] += sol.nfev
         counts["jacobian_evaluations"] += sol.njev
         counts["lu_decompositions"] += sol.nlu
         # merge step points and gated crossings in time order
-        marks = [(tt, which, yy, obs(yy, P, F))
+        marks = [(tt, which, yy, obs(tt, yy, P, F))
                  for which, (te, ye) in enumerate(zip(sol.t_events, sol.y_events))
                  for tt, yy in zip(te, ye)]
-        steps = [(tt, -1, sol.y[:, i], obs(sol.y[:, i], P, F)) for i, tt in enumerate(sol.t[1:], 1)]
-        above_ext = obs(y, P, F) >= iv.thr_ext
+        steps = [(tt, -1, sol.y[:, k], obs(tt, sol.y[:, k], P, F)) for k, tt in enumerate(sol.t[1:], 1)]
+        above_ext = obs(t_a, y, P, F) >= thr_ext
         for tt, which, yy, g_e in sorted(marks + steps, key=lambda m: (m[0], m[1] == -1)):
             if which == -1:
                 rows.see(yy[0], g_e)
@@ -113,7 +117,7 @@ def solve(fun, obs, y0, P, intervals, *, rtol, atol, max_steps, max_step=None,
                 traj.append(np.r_[tt, yy, g_e])
         y = sol.y[:, -1].copy()
         t_reached = float(sol.t[-1])
-        rows.add(ROW_SEGMENT_END, t_reached, y, obs(y, P, F))
+        rows.add(ROW_SEGMENT_END, t_reached, y, obs(t_reached, y, P, F))
         if sol.status != 0:
             # solve_ivp stops with "Required step size is less than spacing between numbers"
             status = DOMAIN_ERROR if not np.all(np.isfinite(y)) else STEP_UNDERFLOW

@@ -9,8 +9,10 @@ Gustafsson's predictive correction.
 
 Around the step this module adds what the slip experiments need:
 
-* a segment [t0, t1] is integrated up to t1 exactly, so forcing may jump at
-  t1 (a breakpoint) without the step straddling it;
+* a table of breakpoint intervals is integrated interval by interval, each
+  up to its end exactly, so forcing may jump there without a step
+  straddling it; where the parameters change between intervals a
+  problem-supplied ``jump(y, P_old, P_new)`` maps the state;
 * a scalar observable ``obs(y)`` (here the plastic strain rate) is watched
   for three threshold crossings, located by Illinois root-finding on the
   dense output: ``on`` (upward; opens an event), ``off`` (downward, while an
@@ -26,8 +28,8 @@ Around the step this module adds what the slip experiments need:
 The right-hand side is any compiled function with the signature
 ``fun(t, y, P, F, ws, f, J, ft, want_jac) -> bool`` that fills ``f = dy/dt``
 and, if ``want_jac``, the Jacobian ``J`` and ``ft = df/dt``; it returns False
-where ``y`` is outside its domain.  ``obs(y, P, F)`` must return NaN there:
-it is also the domain check of each new step point.
+where ``y`` is outside its domain.  ``obs(t, y, P, F)`` must return NaN
+there: it is also the domain check of each new step point.
 """
 from __future__ import annotations
 
@@ -164,7 +166,7 @@ def _locate(obs, P, F, thr, ga, gb, y0, y1, cd1, cd2, t, h, ytmp, stats):
         if not (a < c < b):
             c = 0.5 * (a + b)
         dense_eval(c, y0, y1, cd1, cd2, ytmp)
-        fc = obs(ytmp, P, F) - thr
+        fc = obs(t + c * h, ytmp, P, F) - thr
         stats[S_ROOT] += 1
         if fc == 0.0 or not math.isfinite(fc):
             break
@@ -268,7 +270,7 @@ def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
     ystar = np.empty(n)
 
     t = t0
-    g_prev = obs(y, P, F)
+    g_prev = obs(t, y, P, F)
     if not fun(t, y, P, F, ws, f0, J, ft, True):
         return DOMAIN_ERROR, t, traj, ntraj, log, nlog
     stats[S_FUN] += 1
@@ -366,7 +368,7 @@ def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
             err += (k6[i] / sk) ** 2
         err = math.sqrt(err / n)
         # obs doubles as the domain check of the new point (NaN outside)
-        g_new = obs(ynew, P, F)
+        g_new = obs(t + h, ynew, P, F)
         if not ok or not math.isfinite(err) or not math.isfinite(g_new):
             # outside the domain in some stage: shrink hard and retry
             n_domain += 1
@@ -431,8 +433,8 @@ def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
                     kind = ROW_EXT_DOWN
                     th_dn = 2.0
                 dense_eval(th, y, ynew, cd1, cd2, ystar)
-                g_star = obs(ystar, P, F)
                 ts = t + th * h
+                g_star = obs(ts, ystar, P, F)
                 log, nlog = _log_row(log, nlog, kind, ts, ystar, g_star, carry)
                 if store:
                     traj, ntraj = _traj_row(traj, ntraj, ts, ystar, g_star)
@@ -460,18 +462,38 @@ def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
     return status, t, traj, ntraj, log, nlog
 
 
-def solve(fun, obs, y0, P, intervals, *, rtol, atol, max_steps, max_step=None,
+
+@njit(inline="always")
+def integrate_table(fun, obs, jump, t_edges, Fs, Ps, thr, y, ws, rtol, atol, hmax, max_steps,
+                    carry, store, traj, ntraj, log, nlog, stats):
+    """Integrate through every interval of a breakpoint table: row i runs
+    from t_edges[i] to t_edges[i+1] with forcing Fs[i], parameters Ps[i]
+    and thresholds thr[i] = (on, off, ext).  Each interval's end writes a
+    ROW_SEGMENT_END log row.  Returns (status, t, traj, ntraj, log, nlog)."""
+    status = SUCCESS
+    t = t_edges[0]
+    for i in range(Fs.shape[0]):
+        if i > 0 and jump(y, Ps[i - 1], Ps[i]):
+            carry[K_MAX_Y0] = y[0]
+            carry[K_MIN_Y0] = y[0]
+        status, t, traj, ntraj, log, nlog = integrate(
+            fun, obs, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], ws, rtol, atol, hmax,
+            max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, store, traj, ntraj, log, nlog, stats)
+        log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, obs(t, y, Ps[i], Fs[i]), carry)
+        if status != SUCCESS:
+            break
+    return status, t, traj, ntraj, log, nlog
+
+
+def solve(fun, obs, jump, y0, table, *, rtol, atol, max_steps, max_step=None,
           first_step=None, store=True, kernel=None):
-    """Integrate through ``intervals`` (see :class:`.base.Interval`) with
-    Rodas4; returns a :class:`.base.SolverOutput`.
+    """Integrate through a breakpoint table (:class:`.base.IntervalTable`)
+    with Rodas4; returns a :class:`.base.SolverOutput`.
 
-    ``kernel``, if given, is a cached binding of :func:`integrate` to
-    ``fun`` and ``obs`` (see :mod:`.bound`) and is called instead."""
+    ``kernel``, if given, is a cached binding of :func:`integrate_table` to
+    ``fun``, ``obs`` and ``jump`` (see :mod:`.bound`) and is called
+    instead: the whole run is then one compiled call."""
     from .base import SolverOutput
-
-    if kernel is None:
-        def kernel(*args):
-            return integrate(fun, obs, *args)
 
     y = np.array(y0, dtype=float)
     n = y.shape[0]
@@ -482,20 +504,17 @@ def solve(fun, obs, y0, P, intervals, *, rtol, atol, max_steps, max_step=None,
     traj = np.empty((4096 if store else 1, N_TRAJ))
     log = np.empty((64, N_LOG))
     stats = np.zeros(N_STATS, dtype=np.int64)
-    ntraj = nlog = 0
-    first = intervals[0]
-    g0 = obs(y, P, first.F)
-    log, nlog = _log_row(log, nlog, ROW_START, first.t0, y, g0, carry)
+    t0 = float(table.t_edges[0])
+    log, nlog = _log_row(log, 0, ROW_START, t0, y, obs(t0, y, table.P[0], table.F[0]), carry)
+    ntraj = 0
     if store:
-        traj, ntraj = _traj_row(traj, ntraj, first.t0, y, g0)
-    status, t = SUCCESS, first.t0
-    for iv in intervals:
-        status, t, traj, ntraj, log, nlog = kernel(
-            iv.t0, iv.t1, y, P, iv.F, ws, float(rtol), atol_v, hmax, int(max_steps),
-            iv.thr_on, iv.thr_off, iv.thr_ext, carry, store, traj, ntraj, log, nlog, stats)
-        log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, obs(y, P, iv.F), carry)
-        if status != SUCCESS:
-            break
+        traj, ntraj = _traj_row(traj, ntraj, t0, y, log[0, L_OBS])
+    args = (table.t_edges, table.F, table.P, table.thresholds, y, ws, float(rtol), atol_v, hmax,
+            int(max_steps), carry, bool(store), traj, ntraj, log, nlog, stats)
+    if kernel is not None:
+        status, t, traj, ntraj, log, nlog = kernel(*args)
+    else:
+        status, t, traj, ntraj, log, nlog = integrate_table(fun, obs, jump, *args)
     return SolverOutput(
         log=log[:nlog].copy(), trajectory=traj[:ntraj].copy() if store else None,
         status=int(status), t_reached=float(t), y_reached=y,

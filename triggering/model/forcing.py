@@ -1,0 +1,102 @@
+"""Forcing of the layer between two breakpoints: imposed shear rate and
+vibration intensity as functions of time.
+
+One breakpoint interval is described by a flat ``float64`` row ``F`` (see
+the ``FT_*`` layout) that the compiled right-hand side evaluates at any t:
+
+* the shear rate is linear in t (constant segments, steps, holds, ramps);
+* rho has a part linear in t (on/off windows, and sampled records, whose
+  samples are breakpoints and are joined linearly, so no peak is smeared
+  or stepped over) plus analytic pulses (Tukey/Hann and Gaussian
+  envelopes) that overlap the interval;
+* with several pulses at once their intensities add, and so do their
+  vibrational terms of eq:xdot: sum_i A0 rho_i [1 - r chi/chi_tilde_i]
+  = A0 [rho - r chi w] with w = sum_i rho_i / chi_tilde_i.  The effective
+  chi_tilde is therefore the rho-weighted harmonic mean rho / w, which is
+  each pulse's own value where it acts alone and varies smoothly where
+  pulses overlap.  (r = exp(-q^2/rho) uses the total rho.)
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# Row layout.  Times are absolute (s); slopes per second from FT_T0;
+# FT_TSCALE is the shortest time over which the forcing of the row varies
+# (interval length, taper length, Gaussian sigma), for df/dt.
+(FT_T0, FT_TSCALE, FT_GDOT, FT_GDOT_SLOPE, FT_RHO, FT_RHO_SLOPE, FT_W, FT_W_SLOPE, FT_NPULSE,
+ FT_PULSE0) = range(10)
+# Each analytic pulse: kind, start, end, peak rho, shape parameter, 1/chi_tilde.
+PK_KIND, PK_START, PK_END, PK_AMP, PK_SHAPE, PK_INV_CT, PULSE_STRIDE = range(7)
+KIND_TUKEY, KIND_GAUSSIAN = 1.0, 2.0
+# A Gaussian is cut where it has fallen to exp(-GAUSS_CUT^2/2) = 1.3e-14 of its peak.
+GAUSS_CUT = 8.0
+
+
+@njit(cache=True)
+def tukey_envelope(t, start, end, taper):
+    """Tukey window on [start, end]: cosine tapers over the fraction
+    ``taper`` of the length (half at each end), flat between; taper = 1 is
+    the Hann window sin^2, taper = 0 the rectangular window."""
+    if t < start or t > end:
+        return 0.0
+    x = (t - start) / (end - start)
+    half = 0.5 * taper
+    if x < half:
+        return 0.5 * (1.0 - math.cos(math.pi * x / half))
+    if x > 1.0 - half:
+        return 0.5 * (1.0 - math.cos(math.pi * (1.0 - x) / half))
+    return 1.0
+
+
+@njit(cache=True)
+def gaussian_envelope(t, start, end, sigma):
+    """exp(-(t - c)^2 / (2 sigma^2)), c the midpoint of [start, end] (the
+    cut points c -+ GAUSS_CUT sigma)."""
+    if t < start or t > end:
+        return 0.0
+    z = (t - 0.5 * (start + end)) / sigma
+    return math.exp(-0.5 * z * z)
+
+
+@njit(cache=True)
+def forcing_at(t, F):
+    """(gdot, rho, w) at time t: imposed shear rate (1/s), total vibration
+    intensity rho and w = sum_i rho_i / chi_tilde_i."""
+    dt = t - F[FT_T0]
+    gdot = F[FT_GDOT] + F[FT_GDOT_SLOPE] * dt
+    rho = F[FT_RHO] + F[FT_RHO_SLOPE] * dt
+    w = F[FT_W] + F[FT_W_SLOPE] * dt
+    for k in range(int(F[FT_NPULSE])):
+        b = FT_PULSE0 + k * PULSE_STRIDE
+        kind = F[b + PK_KIND]
+        if kind == KIND_TUKEY:
+            env = tukey_envelope(t, F[b + PK_START], F[b + PK_END], F[b + PK_SHAPE])
+        else:
+            env = gaussian_envelope(t, F[b + PK_START], F[b + PK_END], F[b + PK_SHAPE])
+        r = F[b + PK_AMP] * env
+        rho += r
+        w += r * F[b + PK_INV_CT]
+    # linear pieces of non-negative samples are non-negative; guard round-off
+    return gdot, max(rho, 0.0), max(w, 0.0)
+
+
+@njit(cache=True)
+def is_time_dependent(F):
+    return F[FT_GDOT_SLOPE] != 0.0 or F[FT_RHO_SLOPE] != 0.0 or F[FT_NPULSE] > 0.0
+
+
+def forcing_row(t0: float, gdot: float, gdot_slope: float = 0.0, rho: float = 0.0,
+                rho_slope: float = 0.0, w: float = 0.0, w_slope: float = 0.0,
+                pulses=(), tscale: float = 1.0, width: int | None = None) -> np.ndarray:
+    """Build one row.  ``pulses``: tuples (kind, start, end, amp, shape, inv_ct)."""
+    n = FT_PULSE0 + PULSE_STRIDE * len(pulses)
+    F = np.zeros(max(n, width or 0))
+    F[FT_T0], F[FT_TSCALE], F[FT_GDOT], F[FT_GDOT_SLOPE] = t0, tscale, gdot, gdot_slope
+    F[FT_RHO], F[FT_RHO_SLOPE], F[FT_W], F[FT_W_SLOPE] = rho, rho_slope, w, w_slope
+    F[FT_NPULSE] = len(pulses)
+    for k, p in enumerate(pulses):
+        F[FT_PULSE0 + k * PULSE_STRIDE: FT_PULSE0 + (k + 1) * PULSE_STRIDE] = p
+    return F
