@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from triggering.model.parameters import PRESETS, Material, inertial_time, pack
-from triggering.model.stz import (bias_deficit, chi_hat, mu_0, pack_forcing, plastic_strain_rate,
-                                  stz_rates)
+from triggering.model.stz import (bias_deficit, chi_hat, mu_0, new_workspace, pack_forcing,
+                                  plastic_strain_rate, stz_rates)
 
 mp.mp.dps = 50
 MAT = PRESETS["angular-quartz-sand"]
@@ -67,13 +67,21 @@ def _chi_of_q(q):
                                3e-3, 1e-2, 0.1, 0.5, 1.0, 1.9, 1.999, 2 - 1e-9, 2 - 1e-12])
 def test_chi_hat_inverts_vft_to_1e12(q):
     exact = _chi_of_q(q)
-    for guess in (math.nan, 0.0, -8.0, 5.0):     # cold and badly warm-started
-        c, c_lnq, s = chi_hat(q, CHI0, CHI1, CHIA, A, Q0, guess)
+    for guess in (math.nan, 0.0, 1e-9, 3e-4, 0.5, 80.0):     # cold and badly warm-started
+        c, c_lnq, u, L, dudL = chi_hat(q, CHI0, CHI1, CHIA, A, Q0, guess)
         assert abs(c - float(exact)) <= 1e-12 * float(exact), (q, guess, c, exact)
     # derivative: q dchi/dq against the exact inverse
     dq = mp.mpf(q) * mp.mpf("1e-20")
     d_exact = (_chi_of_q(mp.mpf(q) + dq) - _chi_of_q(mp.mpf(q) - dq)) / (2 * dq) * q
     assert c_lnq == pytest.approx(float(d_exact), rel=1e-6)
+
+
+def test_chi_hat_warm_start_follows_the_tangent():
+    c1, _, u, L, dudL = chi_hat(1e-4, CHI0, CHI1, CHIA, A, Q0, math.nan)
+    for q in (1.001e-4, 1.1e-4, 3e-4, 0.5):
+        warm = chi_hat(q, CHI0, CHI1, CHIA, A, Q0, u, L, dudL)[0]
+        cold = chi_hat(q, CHI0, CHI1, CHIA, A, Q0, math.nan)[0]
+        assert warm == pytest.approx(cold, rel=1e-13)
 
 
 def test_chi_hat_limits():
@@ -129,15 +137,15 @@ def test_small_chi_is_finite(chi):
     f, J, ft = np.empty(3), np.empty((3, 3)), np.empty(3)
     for rho in (0.0, 5e-4):
         ok = stz_rates(0.0, np.array([0.5, chi, 0.0]), P, pack_forcing(100.0, rho, 0.18),
-                       np.array([np.nan]), f, J, ft, True)
+                       new_workspace(), f, J, True)
         assert ok and np.all(np.isfinite(f)) and np.all(np.isfinite(J))
 
 
 def test_outside_domain_reports_false_not_nan_propagation():
     P = pack(MAT, 60.0)
     f, J, ft = np.empty(3), np.empty((3, 3)), np.empty(3)
-    assert not stz_rates(0.0, np.array([0.5, -0.1, 0.0]), P, pack_forcing(100.0), np.array([np.nan]),
-                         f, J, ft, True)
+    assert not stz_rates(0.0, np.array([0.5, -0.1, 0.0]), P, pack_forcing(100.0), new_workspace(),
+                         f, J, True)
     assert math.isnan(plastic_strain_rate(0.5, 0.0, P, 0.0))
 
 
@@ -148,10 +156,10 @@ def test_jacobian_matches_finite_differences(state, rho, friction):
     mat = MAT if friction else PRESETS["frictionless-beads"]
     P = pack(mat, 60.0)
     F = pack_forcing(100.0, rho, 0.18)
-    ws = np.array([np.nan])
+    ws = new_workspace()
     f, J, ft = np.empty(3), np.empty((3, 3)), np.empty(3)
     y = np.array([state[0], state[1], 0.1])
-    stz_rates(0.0, y, P, F, ws, f, J, ft, True)
+    stz_rates(0.0, y, P, F, ws, f, J, True)
     Jn = np.zeros((3, 3))
     for k in range(2):
         d = 1e-6 * abs(y[k])
@@ -159,8 +167,8 @@ def test_jacobian_matches_finite_differences(state, rho, friction):
         yp, ym = y.copy(), y.copy()
         yp[k] += d
         ym[k] -= d
-        stz_rates(0.0, yp, P, F, ws, fp, J.copy(), ft, False)
-        stz_rates(0.0, ym, P, F, ws, fm, J.copy(), ft, False)
+        stz_rates(0.0, yp, P, F, ws, fp, J.copy(), False)
+        stz_rates(0.0, ym, P, F, ws, fm, J.copy(), False)
         Jn[:, k] = (fp - fm) / (2 * d)
     scale = np.abs(Jn).max(axis=1, keepdims=True) + 1e-300
     assert np.all(np.abs(J - Jn) <= 1e-5 * scale), (J, Jn)

@@ -90,12 +90,13 @@ def test_radau_and_rodas_logs_have_same_segments():
     d["vibration"] = [dict(rho=5e-4, start_strain=6.0, end_strain=8.0)]
     from triggering.experiment.load import from_dict
     from triggering.experiment.schedule import build_schedule
-    from triggering.model.stz import event_rate, stz_rates
+    from triggering.model.stz import event_rate, new_workspace, stz_rates
     from triggering.solvers import radau, rodas
     from triggering.solvers.bound import pressure_jump
     sched = build_schedule(from_dict(d))
     y0 = np.array([1e-4, 0.18, 0.0])
-    logs = [b(stz_rates, event_rate, pressure_jump, y0, sched.table, rtol=1e-8, atol=1e-11,
+    logs = [b(stz_rates, event_rate, pressure_jump, y0, sched.table, workspace=new_workspace(),
+              rtol=1e-8, atol=1e-11,
               max_steps=10**6, store=False).log for b in (rodas.solve, radau.solve)]
     ends = [lg[lg[:, L_KIND] == ROW_SEGMENT_END][:, L_T] for lg in logs]
     assert np.array_equal(ends[0], ends[1])

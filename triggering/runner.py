@@ -12,14 +12,17 @@ from .analysis.events import event_table
 from .experiment.load import load
 from .experiment.schedule import build_schedule
 from .experiment.spec import Experiment
-from .model.stz import event_rate, stz_rates
+from .model.stz import event_rate, new_workspace, stz_rates
 from .results import RunResult
 from .solvers import radau, rodas
 from .solvers.bound import integrate_stz, pressure_jump, warm_up
+from .solvers.tableaus import RODAS4, RODAS5P
 from .solvers.base import STATUS_NAMES, STATUS_WHY, SUCCESS
 
 BACKENDS = {
-    "rodas": functools.partial(rodas.solve, kernel=integrate_stz),
+    "rodas": functools.partial(rodas.solve, kernel=integrate_stz, tableau=RODAS4),
+    "rodas4": functools.partial(rodas.solve, kernel=integrate_stz, tableau=RODAS4),
+    "rodas5p": functools.partial(rodas.solve, kernel=integrate_stz, tableau=RODAS5P),
     "scipy-radau": radau.solve,
 }
 
@@ -38,7 +41,8 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
     backend = BACKENDS[opts.method]
     warm_up()
     wall = time.perf_counter()
-    out = backend(stz_rates, event_rate, pressure_jump, y0, schedule.table, rtol=opts.rtol,
+    out = backend(stz_rates, event_rate, pressure_jump, y0, schedule.table,
+                  workspace=new_workspace(), rtol=opts.rtol,
                   atol=opts.atol_value, max_steps=opts.max_steps, max_step=opts.max_step,
                   first_step=opts.first_step, store=exp.wants("trajectory"))
     wall = time.perf_counter() - wall

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..model.forcing import (FT_NPULSE, FT_PULSE0, GAUSS_CUT, KIND_GAUSSIAN, KIND_TUKEY,
-                             PULSE_STRIDE, forcing_at, FT_GDOT, FT_GDOT_SLOPE, FT_RHO,
-                             FT_RHO_SLOPE, FT_T0, FT_TSCALE, FT_W, FT_W_SLOPE)
+from ..model.forcing import (FT_GDOT, FT_GDOT_SLOPE, FT_NPULSE, FT_PULSE0, FT_RHO, FT_RHO_SLOPE,
+                             FT_T0, FT_W, FT_W_SLOPE, GAUSS_CUT, KIND_GAUSSIAN, KIND_TUKEY,
+                             PULSE_STRIDE, forcing_at, is_time_dependent)
 from ..model.parameters import N_PARAMS, pack
 from ..solvers.base import IntervalTable
 from .spec import Experiment, Pulse, WaveformPulse
@@ -290,11 +290,11 @@ def build_schedule(exp: Experiment) -> Schedule:
         tscale[rows] = np.minimum(tscale[rows], p[6])
         slot[rows] += 1
     F[:, FT_NPULSE] = slot
-    F[:, FT_TSCALE] = tscale
+    tscale[~is_time_dependent(F)] = 0.0
 
     Prow = {pr: pack(exp.material, pr) for pr in np.unique(tl.pressure)}
     P = np.stack([Prow[pr] for pr in tl.pressure[seg]]) if n else np.zeros((0, N_PARAMS))
     ref = tl.ref_rate[seg]
     ext = np.where(gdot_slope == 0.0, gdot_a, 0.0)   # stress extrema only at constant rate
     thr = np.column_stack([exp.events.on * ref, exp.events.off * ref, ext])
-    return Schedule(tl, IntervalTable(bp, F, P, thr))
+    return Schedule(tl, IntervalTable(bp, F, P, thr, tscale))

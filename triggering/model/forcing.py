@@ -23,11 +23,9 @@ import math
 import numpy as np
 from numba import njit
 
-# Row layout.  Times are absolute (s); slopes per second from FT_T0;
-# FT_TSCALE is the shortest time over which the forcing of the row varies
-# (interval length, taper length, Gaussian sigma), for df/dt.
-(FT_T0, FT_TSCALE, FT_GDOT, FT_GDOT_SLOPE, FT_RHO, FT_RHO_SLOPE, FT_W, FT_W_SLOPE, FT_NPULSE,
- FT_PULSE0) = range(10)
+# Row layout.  Times are absolute (s); slopes per second from FT_T0.
+(FT_T0, FT_GDOT, FT_GDOT_SLOPE, FT_RHO, FT_RHO_SLOPE, FT_W, FT_W_SLOPE, FT_NPULSE,
+ FT_PULSE0) = range(9)
 # Each analytic pulse: kind, start, end, peak rho, shape parameter, 1/chi_tilde.
 PK_KIND, PK_START, PK_END, PK_AMP, PK_SHAPE, PK_INV_CT, PULSE_STRIDE = range(7)
 KIND_TUKEY, KIND_GAUSSIAN = 1.0, 2.0
@@ -83,18 +81,19 @@ def forcing_at(t, F):
     return gdot, max(rho, 0.0), max(w, 0.0)
 
 
-@njit(cache=True)
-def is_time_dependent(F):
-    return F[FT_GDOT_SLOPE] != 0.0 or F[FT_RHO_SLOPE] != 0.0 or F[FT_NPULSE] > 0.0
+def is_time_dependent(F: np.ndarray) -> np.ndarray:
+    """Rows (or a row) whose forcing varies within the interval."""
+    F = np.atleast_2d(F)
+    return (F[:, FT_GDOT_SLOPE] != 0.0) | (F[:, FT_RHO_SLOPE] != 0.0) | (F[:, FT_NPULSE] > 0.0)
 
 
 def forcing_row(t0: float, gdot: float, gdot_slope: float = 0.0, rho: float = 0.0,
                 rho_slope: float = 0.0, w: float = 0.0, w_slope: float = 0.0,
-                pulses=(), tscale: float = 1.0, width: int | None = None) -> np.ndarray:
+                pulses=(), width: int | None = None) -> np.ndarray:
     """Build one row.  ``pulses``: tuples (kind, start, end, amp, shape, inv_ct)."""
     n = FT_PULSE0 + PULSE_STRIDE * len(pulses)
     F = np.zeros(max(n, width or 0))
-    F[FT_T0], F[FT_TSCALE], F[FT_GDOT], F[FT_GDOT_SLOPE] = t0, tscale, gdot, gdot_slope
+    F[FT_T0], F[FT_GDOT], F[FT_GDOT_SLOPE] = t0, gdot, gdot_slope
     F[FT_RHO], F[FT_RHO_SLOPE], F[FT_W], F[FT_W_SLOPE] = rho, rho_slope, w, w_slope
     F[FT_NPULSE] = len(pulses)
     for k, p in enumerate(pulses):

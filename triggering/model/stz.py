@@ -31,7 +31,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .forcing import FT_TSCALE, forcing_at, forcing_row, is_time_dependent
+from .forcing import forcing_at, forcing_row
 from .parameters import (I_A, I_A0, I_CHI0, I_CHI1, I_CHIA, I_EPS0, I_EPS1, I_G_OVER_P,
                          I_K_T, I_MU1, I_MU2, I_Q0, I_R0, I_TAU, I_TAU_F, I_XI0)
 
@@ -89,56 +89,86 @@ def bias_deficit(y, c):
 
 
 @njit(cache=True)
-def chi_hat(q, chi0, chi1, chiA, A, q0, s_guess):
-    """Inverse of eq:vft: the chi_hat with 1/q = (1/q0) exp[A/chi_hat + alpha_eff(chi_hat)],
-    alpha_eff from eq:alphaeff.
-
-    Solved by Newton's method for s = ln(chi_hat - chi_hat0): in that variable
-    both limits (chi_hat -> chi_hat0 as q -> 0, chi_hat ~ A/ln(q0/q) -> inf as
-    q -> q0) are tame and the residual is monotone.  ``s_guess`` warm-starts
-    the iteration (pass the previous call's ``s``, or NaN for a cold start
-    from the two asymptotes).  Iterations stop once the Newton step is below
-    1e-8, after which the quadratic convergence leaves a relative error near
-    1e-16.
-
-    Returns (chi_hat, q dchi_hat/dq, s).  q <= 0 gives chi_hat0 (the limit);
-    q >= q0 gives +inf (shear-rate dilation diverges).
-    """
-    if q <= 0.0:
-        return chi0, 0.0, -math.inf
-    if q >= q0:
-        return math.inf, 0.0, s_guess
-    if q < 0.5 * q0:
-        L = math.log(q0 / q)
-    else:
-        L = -math.log1p((q - q0) / q0)
+def _chi_hat_cold(L, chi0, chi1, chiA, A):
+    """Newton's method for s = ln(chi_hat - chi_hat0), from the asymptotes:
+    in s both limits (chi_hat -> chi_hat0 as q -> 0, chi_hat ~ A/ln(q0/q)
+    as q -> q0) are tame and the residual is monotone, so it converges
+    from anywhere.  Returns u = chi_hat - chi_hat0."""
     w = chiA - chi0
-    s = s_guess
-    if not math.isfinite(s):
-        lim = A / chi0 if chi0 > 0.0 else math.inf
-        if L > lim + 1.0:
-            u = chi1 / (L - lim)
-        else:
-            u = max(A / L - chi0, 1e-3)
-        s = math.log(u)
-    Fs = -1.0
-    for _ in range(60):
+    lim = A / chi0 if chi0 > 0.0 else math.inf
+    u = chi1 / (L - lim) if L > lim + 1.0 else max(A / L - chi0, 1e-3)
+    s = math.log(u)
+    for _ in range(100):
         u = math.exp(s)
         chi = chi0 + u
         ex = math.exp(-3.0 * u / w)
         F = A / chi + chi1 * ex / u - L
         Fs = -A * u / (chi * chi) - chi1 * ex * (1.0 / u + 3.0 / w)
-        ds = -F / Fs
-        if ds > 3.0:
-            ds = 3.0
-        elif ds < -3.0:
-            ds = -3.0
+        ds = min(3.0, max(-3.0, -F / Fs))
         s += ds
-        if abs(ds) < 1e-8:
+        if abs(ds) < 1e-3:
             break
-    u = math.exp(s)
-    # dL/dq = -1/q and dF/ds = Fs, so q dchi/dq = q u ds/dq = -u / Fs
-    return chi0 + u, -u / Fs, s
+    return math.exp(s)
+
+
+@njit(cache=True)
+def chi_hat(q, chi0, chi1, chiA, A, q0, u_guess, L_guess=math.nan, dudL_guess=0.0):
+    """Inverse of eq:vft: the chi_hat with 1/q = (1/q0) exp[A/chi_hat + alpha_eff(chi_hat)],
+    alpha_eff from eq:alphaeff.
+
+    Halley's method for u = chi_hat - chi_hat0 on
+    F(u) = A/(chi0 + u) + alpha_eff - ln(q0/q) = 0, which is convex and
+    decreasing in u.  The warm start is the previous call's solution
+    ``u_guess`` at ``L_guess`` = ln(q0/q_prev), moved to this q along the
+    tangent ``dudL_guess`` = 1/F'(u): within a step the stages change L by
+    ~1e-3, the predictor is then good to ~1e-6, and one cubically
+    convergent step reaches round-off.  NaN, a non-positive guess or a
+    failed warm iteration fall back to Newton in ln u from the asymptotes
+    (:func:`_chi_hat_cold`).  Iterations stop once the relative Halley
+    step is below 1e-5: the cubic convergence then leaves ~1e-15.
+
+    Returns (chi_hat, q dchi_hat/dq, u, L, 1/F'(u)); the last three are the
+    next call's warm start.  q <= 0 gives chi_hat0 (the limit); q >= q0
+    gives +inf (shear-rate dilation diverges).
+    """
+    if q <= 0.0:
+        return chi0, 0.0, math.nan, math.nan, 0.0
+    if q >= q0:
+        return math.inf, 0.0, math.nan, math.nan, 0.0
+    if q < 0.5 * q0:
+        L = math.log(q0 / q)
+    else:
+        L = -math.log1p((q - q0) / q0)
+    w = chiA - chi0
+    u = u_guess
+    if u > 0.0 and L_guess == L_guess:
+        u += dudL_guess * (L - L_guess)
+    Fu = -1.0
+    for attempt in range(2):
+        if attempt == 1 or not u > 0.0:
+            u = _chi_hat_cold(L, chi0, chi1, chiA, A)
+        done = False
+        for _ in range(12):
+            chi = chi0 + u
+            ex = chi1 * math.exp(-3.0 * u / w)
+            iu = 1.0 / u
+            F = A / chi + ex * iu - L
+            Fu = -A / (chi * chi) - ex * iu * (iu + 3.0 / w)
+            Fuu = 2.0 * A / (chi * chi * chi) + ex * iu * (2.0 * iu * iu + 6.0 / w * iu + 9.0 / (w * w))
+            du = -2.0 * F * Fu / (2.0 * Fu * Fu - F * Fuu)
+            unew = u + du
+            if not unew > 0.0:          # overshoot: halve towards zero instead
+                unew = 0.5 * u
+            du = unew - u
+            u = unew
+            Fu += Fuu * du              # F' at the new u, to O(du^2), for the Jacobian
+            if abs(du) < 1e-5 * u:
+                done = True
+                break
+        if done:
+            break
+    # F(u) = L(q), dL/dq = -1/q: q du/dq = -1/F'(u)
+    return chi0 + u, -1.0 / Fu, u, L, 1.0 / Fu
 
 
 @njit(cache=True)
@@ -164,14 +194,15 @@ def plastic_strain_rate(mu, chi, P, rho):
     return 4.0 * P[I_EPS0] * P[I_R0] / P[I_TAU] * e * T * phi
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac):
     """Right-hand side f = dy/dt of eq:sdot, eq:xdot, eq:v_pl at imposed
     shear rate ``gdot``, vibration intensity ``rho`` and w = sum rho_i /
     chi_tilde_i (see :mod:`.forcing`) and, if ``want_jac``, the Jacobian J
     (3x3, row = equation, column = variable).
 
-    ``ws[0]`` carries the warm start of :func:`chi_hat` between calls.
+    ``ws[0]``, ``ws[2]``, ``ws[3]`` carry the warm start of :func:`chi_hat`
+    (u, L, du/dL) between calls (``ws[1]`` is unused here).
     Returns False (and leaves NaN in f) where the state is outside the
     model's domain (chi <= 0 or non-finite), so the integrator can reject
     the step rather than propagate NaN.
@@ -200,7 +231,8 @@ def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac):
     Gam = 2.0 * R0 * x * Dl
     # shear-rate dilation chi_hat(q), q = tau gdot_pl, eq:vft
     q = tau * abs(g)
-    ch, ch_lnq, ws[0] = chi_hat(q, P[I_CHI0], P[I_CHI1], P[I_CHIA], P[I_A], P[I_Q0], ws[0])
+    ch, ch_lnq, ws[0], ws[2], ws[3] = chi_hat(q, P[I_CHI0], P[I_CHI1], P[I_CHIA], P[I_A], P[I_Q0],
+                                              ws[0], ws[2], ws[3])
     h = chi / ch
     # frictional noise, eq:xi
     xi, xi_g = xi_friction(g, P[I_XI0], P[I_TAU_F])
@@ -263,32 +295,12 @@ def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac):
     return True
 
 
-@njit(cache=True)
-def stz_rates(t, y, P, F, ws, f, J, ft, want_jac):
+@njit(cache=True, inline="always")
+def stz_rates(t, y, P, F, ws, f, J, want_jac):
     """The right-hand side at time t with the forcing row F (see
-    :mod:`.forcing`), in the signature of :mod:`triggering.solvers.rodas`.
-
-    ft = df/dt, needed by the Rosenbrock stages when the forcing varies
-    within the interval, is a central difference in t of the forcing alone,
-    with a step of 1e-5 of the forcing's own time scale (truncation and
-    round-off both near 1e-10 relative).
-    """
+    :mod:`.forcing`), in the signature of :mod:`triggering.solvers.rodas`."""
     gdot, rho, w = forcing_at(t, F)
-    ok = stz_core(y, P, gdot, rho, w, ws, f, J, want_jac)
-    if want_jac:
-        if ok and is_time_dependent(F):
-            dt = 1e-5 * F[FT_TSCALE]
-            gp, rp, wp = forcing_at(t + dt, F)
-            gm, rm, wm = forcing_at(t - dt, F)
-            fp = np.empty(3)
-            fm = np.empty(3)
-            stz_core(y, P, gp, rp, wp, ws, fp, J, False)
-            stz_core(y, P, gm, rm, wm, ws, fm, J, False)
-            for i in range(3):
-                ft[i] = (fp[i] - fm[i]) / (2.0 * dt)
-        else:
-            ft[:] = 0.0
-    return ok
+    return stz_core(y, P, gdot, rho, w, ws, f, J, want_jac)
 
 
 @njit(cache=True)
@@ -296,6 +308,12 @@ def event_rate(t, y, P, F):
     """Observable the integrator watches for slip events: gdot_pl (1/s)."""
     gdot, rho, w = forcing_at(t, F)
     return plastic_strain_rate(y[0], y[1], P, rho)
+
+
+def new_workspace() -> np.ndarray:
+    """Scratch the right-hand side carries between calls (chi_hat's warm
+    start: u, unused, L, du/dL)."""
+    return np.array([np.nan, 0.0, np.nan, 0.0])
 
 
 def pack_forcing(shear_rate: float, rho: float = 0.0, chi_tilde: float = 0.2) -> np.ndarray:

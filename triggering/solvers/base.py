@@ -41,13 +41,22 @@ class IntervalTable:
     :mod:`triggering.model.forcing`), parameter row ``P[i]`` (layout of
     :func:`triggering.model.parameters.pack`) and event thresholds
     ``thresholds[i] = (on, off, ext)`` on the observable (1/s; ext = 0
-    disables the extremum crossing)."""
+    disables the extremum crossing).  ``tscale[i]`` is the shortest time
+    over which the forcing varies inside interval i (its length, a taper,
+    a Gaussian's sigma), 0 where it is constant there (the right-hand
+    side is then autonomous and df/dt = 0)."""
     t_edges: np.ndarray
     F: np.ndarray
     P: np.ndarray
     thresholds: np.ndarray
+    tscale: np.ndarray | None = None
 
     def __post_init__(self):
+        if self.tscale is None:
+            object.__setattr__(self, "tscale", np.zeros(len(self.t_edges) - 1))
+        self._check()
+
+    def _check(self):
         n = len(self.t_edges) - 1
         assert n >= 1 and self.F.shape[0] == self.P.shape[0] == self.thresholds.shape[0] == n
         assert np.all(np.diff(self.t_edges) > 0), "breakpoints must increase"

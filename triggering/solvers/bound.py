@@ -12,7 +12,7 @@ from __future__ import annotations
 from numba import njit
 
 from ..model.parameters import I_PRESSURE
-from ..model.stz import event_rate, shear_stress_continuous, stz_rates
+from ..model.stz import event_rate, new_workspace, shear_stress_continuous, stz_rates
 from .rodas import integrate_table
 
 
@@ -26,11 +26,35 @@ def pressure_jump(y, P_old, P_new):
     return True
 
 
-@njit(cache=True)
-def integrate_stz(t_edges, Fs, Ps, thr, y, ws, rtol, atol, hmax, max_steps, carry, store,
-                  traj, ntraj, log, nlog, stats):
-    return integrate_table(stz_rates, event_rate, pressure_jump, t_edges, Fs, Ps, thr, y, ws,
-                           rtol, atol, hmax, max_steps, carry, store, traj, ntraj, log, nlog, stats)
+def _sources_digest() -> str:
+    """Digest of the sources the kernel compiles in.  numba's cache checks
+    only the stamp of the file that defines a function (this one), not of
+    the functions it inlines; keying the kernel on this digest (through its
+    closure, which numba's cache index hashes) recompiles it whenever the
+    model, the forcing or the integrator change."""
+    import hashlib
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for f in sorted([*here.glob("*.py"), *(here.parent / "model").glob("*.py")]):
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _make_kernel(digest: str):
+    @njit(cache=True)
+    def integrate_stz(tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax, max_steps, carry,
+                      store, traj, ntraj, log, nlog, stats):
+        if len(digest) == 0:     # never true: makes the digest part of the cache key
+            stats[0] = -1
+        return integrate_table(stz_rates, event_rate, pressure_jump, tab, t_edges, Fs, Ps, thr,
+                               tscale, y, ws, rtol, atol, hmax, max_steps, carry, store, traj,
+                               ntraj, log, nlog, stats)
+    return integrate_stz
+
+
+integrate_stz = _make_kernel(_sources_digest())
 
 
 _warm = False
@@ -54,5 +78,5 @@ def warm_up() -> None:
                           pack(Material(), 60.0)[None, :], np.array([[1e3, 2e2, 1e2]]))
     for store in (True, False):
         solve(stz_rates, event_rate, pressure_jump, np.array([1e-4, 0.18, 0.0]), table,
-              rtol=1e-6, atol=1e-9, max_steps=10, store=store, kernel=integrate_stz)
+              workspace=new_workspace(), rtol=1e-6, atol=1e-9, max_steps=10, store=store, kernel=integrate_stz)
     _warm = True

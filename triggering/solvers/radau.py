@@ -42,16 +42,15 @@ class _Rows:
         self.max_obs = g
 
 
-def solve(fun, obs, jump, y0, table, *, rtol, atol, max_steps, max_step=None,
+def solve(fun, obs, jump, y0, table, *, workspace, rtol, atol, max_steps, max_step=None,
           first_step=None, store=True):
     from scipy.integrate import solve_ivp
 
     y = np.array(y0, dtype=float)
     n = y.shape[0]
-    ws = np.array([np.nan])
+    ws = workspace          # the right-hand side's scratch, carried between calls
     f = np.empty(n)
     J = np.empty((n, n))
-    ft = np.empty(n)
     rows = _Rows()
     traj: list[np.ndarray] = []
     counts = {"steps_accepted": 0, "steps_rejected": None, "rhs_evaluations": 0,
@@ -70,11 +69,11 @@ def solve(fun, obs, jump, y0, table, *, rtol, atol, max_steps, max_step=None,
             rows.max_y0 = rows.min_y0 = y[0]
 
         def rhs(t, yy, F=F, P=P):
-            fun(t, yy, P, F, ws, f, J, ft, False)
+            fun(t, yy, P, F, ws, f, J, False)
             return f.copy()
 
         def jac(t, yy, F=F, P=P):
-            fun(t, yy, P, F, ws, f, J, ft, True)
+            fun(t, yy, P, F, ws, f, J, True)
             return J.copy()
 
         def crossing(thr, F=F, P=P):

@@ -1,11 +1,11 @@
-"""Rodas4: a compiled, L-stable Rosenbrock method of order 4(3).
+"""Compiled, L-stable Rosenbrock methods: Rodas4 (order 4) and Rodas5P (order 5).
 
-The method of Hairer & Wanner, *Solving Ordinary Differential Equations II*
-(2nd ed., Springer 1996), Sec. IV.7, in the form of their code ``rodas.f``:
-six stages, one Jacobian and one LU decomposition per step, stiffly
-accurate (the last stage is the error estimate), a third-order continuous
-extension for dense output, and the step-size controller of Sec. IV.8 with
-Gustafsson's predictive correction.
+The methods of :mod:`.tableaus`, in the form of Hairer & Wanner's code
+``rodas.f`` (*Solving Ordinary Differential Equations II*, 2nd ed.,
+Springer 1996, Sec. IV.7): one Jacobian and one LU decomposition per step,
+stiffly accurate stages (the last increment is the error estimate), a
+continuous extension for dense output, and the step-size controller of
+Sec. IV.8 with Gustafsson's predictive correction.
 
 Around the step this module adds what the slip experiments need:
 
@@ -13,23 +13,29 @@ Around the step this module adds what the slip experiments need:
   up to its end exactly, so forcing may jump there without a step
   straddling it; where the parameters change between intervals a
   problem-supplied ``jump(y, P_old, P_new)`` maps the state;
-* a scalar observable ``obs(y)`` (here the plastic strain rate) is watched
-  for three threshold crossings, located by Illinois root-finding on the
-  dense output: ``on`` (upward; opens an event), ``off`` (downward, while an
-  event is open; closes it), and ``ext`` (either way, no hysteresis; here
-  obs = imposed rate, i.e. the stress extrema).  Each crossing writes a row
-  to a log, together with the extremes of ``y[0]`` and ``obs`` over the
-  accepted steps since the previous row, so event tables can be built
-  exactly without storing a trajectory;
+* a scalar observable ``obs(t, y, P, F)`` (here the plastic strain rate) is
+  watched for three threshold crossings, located by Illinois root-finding
+  on the dense output: ``on`` (upward; opens an event), ``off`` (downward,
+  while an event is open; closes it), and ``ext`` (either way, no
+  hysteresis; here obs = imposed rate, i.e. the stress extrema).  Each
+  crossing writes a row to a log, together with the extremes of ``y[0]``
+  and ``obs`` over the accepted steps since the previous row, so event
+  tables can be built exactly without storing a trajectory;
 * failures return a status code instead of NaN: too many steps, a step size
   below round-off, or a state outside the model's domain that no step
   reduction cures.
 
 The right-hand side is any compiled function with the signature
-``fun(t, y, P, F, ws, f, J, ft, want_jac) -> bool`` that fills ``f = dy/dt``
-and, if ``want_jac``, the Jacobian ``J`` and ``ft = df/dt``; it returns False
-where ``y`` is outside its domain.  ``obs(t, y, P, F)`` must return NaN
-there: it is also the domain check of each new step point.
+``fun(t, y, P, F, ws, f, J, want_jac) -> bool`` that fills ``f = dy/dt``
+and, if ``want_jac``, the Jacobian ``J``; it returns False where ``y`` is
+outside its domain.  ``obs`` must return NaN there: it is also the domain
+check of each new step point.  Where the forcing varies inside an interval
+(its ``tscale`` > 0) the stages need df/dt too: a central difference in t
+with step 1e-5 tscale (truncation and round-off near 1e-10 relative).
+
+numba cannot cache functions that take compiled functions as arguments, so
+the generic functions here are ``inline="always"`` and get bound to a
+problem in :mod:`.bound`.
 """
 from __future__ import annotations
 
@@ -37,25 +43,6 @@ import math
 
 import numpy as np
 from numba import njit
-
-# Coefficients of RODAS (Hairer & Wanner 1996, Sec. IV.7; rodas.f, method 1).
-GAMMA = 0.25
-C2, C3, C4 = 0.386, 0.21, 0.63
-D1, D2, D3, D4 = 0.25, -0.1043, 0.1035, -0.0362
-A21 = 1.544
-A31, A32 = 0.9466785280815826, 0.2557011698983284
-A41, A42, A43 = 3.314825187068521, 2.896124015972201, 0.9986419139977817
-A51, A52, A53, A54 = 1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950
-G21 = -5.6688
-G31, G32 = -2.430093356833875, -0.2063599157091915
-G41, G42, G43 = -0.1073529058151375, -9.594562251023355, -20.47028614809616
-G51, G52, G53, G54 = 7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160
-G61, G62, G63, G64, G65 = (8.083246795921522, -7.981132988064893, -31.52159432874371,
-                           16.31930543123136, -6.058818238834054)
-H21, H22, H23, H24, H25 = (10.12623508344586, -7.487995877610167, -34.80091861555747,
-                           -7.992771707568823, 1.025137723295662)
-H31, H32, H33, H34, H35 = (-0.6762803392801253, 6.087714651680015, 16.43084320892478,
-                           24.76722511418386, -6.594389125716872)
 
 # Step-size controller (rodas.f defaults): 0.2 <= h_new/h <= 6, safety 0.9.
 FAC_MIN, FAC_MAX, SAFE = 0.2, 6.0, 0.9
@@ -137,10 +124,15 @@ def _lu_solve(LU, piv, b):
 
 
 @njit(cache=True)
-def dense_eval(theta, y0, y1, cd1, cd2, out):
-    """Continuous extension of rodas.f: y(t0 + theta h)."""
+def dense_eval(theta, y0, y1, cd, out):
+    """Continuous extension: y(t0 + theta h) = (1-theta) y0 + theta (y1 +
+    (1-theta)(cd[0] + theta (cd[1] + theta cd[2] ...)))."""
+    m = cd.shape[0]
     for i in range(y0.shape[0]):
-        out[i] = (1.0 - theta) * y0[i] + theta * (y1[i] + (1.0 - theta) * (cd1[i] + theta * cd2[i]))
+        p = cd[m - 1, i]
+        for k in range(m - 2, -1, -1):
+            p = cd[k, i] + theta * p
+        out[i] = (1.0 - theta) * y0[i] + theta * (y1[i] + (1.0 - theta) * p)
 
 
 @njit(cache=True)
@@ -151,7 +143,7 @@ def _grow(a, n_used):
 
 
 @njit(inline="always")
-def _locate(obs, P, F, thr, ga, gb, y0, y1, cd1, cd2, t, h, ytmp, stats):
+def _locate(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats):
     """Illinois (modified regula falsi) for obs(y(theta)) = thr on [0, 1],
     ga and gb being obs - thr at the ends, of opposite signs."""
     a = 0.0
@@ -165,7 +157,7 @@ def _locate(obs, P, F, thr, ga, gb, y0, y1, cd1, cd2, t, h, ytmp, stats):
         c = (a * fb - b * fa) / (fb - fa)
         if not (a < c < b):
             c = 0.5 * (a + b)
-        dense_eval(c, y0, y1, cd1, cd2, ytmp)
+        dense_eval(c, y0, y1, cd, ytmp)
         fc = obs(t + c * h, ytmp, P, F) - thr
         stats[S_ROOT] += 1
         if fc == 0.0 or not math.isfinite(fc):
@@ -219,6 +211,18 @@ def _traj_row(traj, ntraj, t, y, g):
     return traj, ntraj + 1
 
 
+@njit(inline="always")
+def _dfdt(fun, t, y, P, F, ws, tscale, fp, fm, J, ft, stats):
+    """df/dt by a central difference (J is only read, never written, with
+    want_jac=False)."""
+    dt = 1e-5 * tscale
+    fun(t + dt, y, P, F, ws, fp, J, False)
+    fun(t - dt, y, P, F, ws, fm, J, False)
+    stats[S_FUN] += 2
+    for i in range(y.shape[0]):
+        ft[i] = (fp[i] - fm[i]) / (2.0 * dt)
+
+
 @njit(cache=True)
 def _initial_step(t0, t1, y0, f0, rtol, atol):
     """Starting step from the scaled norms of y0 and f0 (Hairer, Norsett &
@@ -240,41 +244,41 @@ def _initial_step(t0, t1, y0, f0, rtol, atol):
 
 
 @njit(inline="always")
-def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
+def integrate(fun, obs, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
               thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats):
     """Advance ``y`` (in place) from t0 to t1 with constant forcing ``F``.
 
     Returns (status, t, traj, ntraj, log, nlog): the time reached, the
     (possibly reallocated) trajectory and log arrays and their fill counts.
     ``carry`` holds the open-event flag, running extremes and the next
-    step size across calls; ``stats`` accumulates the counters.
+    step size across calls; ``stats`` accumulates the counters.  ``tab``
+    is a :meth:`.tableaus.Tableau.as_tuple`.
     """
+    GAMMA, TA, TC, TCC, TD, TB, TH, err_exp = tab
+    s = TCC.shape[0]
     n = y.shape[0]
     f0 = np.empty(n)
     fs = np.empty(n)
-    ft = np.empty(n)
+    ft = np.zeros(n)
+    fm = np.empty(n)
     J = np.empty((n, n))
     W = np.empty((n, n))
     piv = np.empty(n, dtype=np.int64)
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    k5 = np.empty(n)
-    k6 = np.empty(n)
+    K = np.empty((s, n))
     u = np.empty(n)
     ynew = np.empty(n)
-    cd1 = np.empty(n)
-    cd2 = np.empty(n)
+    cd = np.empty((TH.shape[0], n))
     ytmp = np.empty(n)
     ystar = np.empty(n)
 
     t = t0
     g_prev = obs(t, y, P, F)
-    if not fun(t, y, P, F, ws, f0, J, ft, True):
+    if not fun(t, y, P, F, ws, f0, J, True):
         return DOMAIN_ERROR, t, traj, ntraj, log, nlog
     stats[S_FUN] += 1
     stats[S_JAC] += 1
+    if tscale > 0.0:
+        _dfdt(fun, t, y, P, F, ws, tscale, fs, fm, J, ft, stats)
     have_jac = True
     h = carry[K_H]
     if not h > 0.0:
@@ -300,10 +304,12 @@ def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
             h = t1 - t
             last = True
         if not have_jac:
-            if not fun(t, y, P, F, ws, f0, J, ft, True):
+            if not fun(t, y, P, F, ws, f0, J, True):
                 return DOMAIN_ERROR, t, traj, ntraj, log, nlog
             stats[S_FUN] += 1
             stats[S_JAC] += 1
+            if tscale > 0.0:
+                _dfdt(fun, t, y, P, F, ws, tscale, fs, fm, J, ft, stats)
             have_jac = True
 
         # W = I/(gamma h) - J
@@ -320,52 +326,32 @@ def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
 
         ok = True
         for i in range(n):
-            k1[i] = f0[i] + h * D1 * ft[i]
-        _lu_solve(W, piv, k1)
-        # stage 2
-        for i in range(n):
-            u[i] = y[i] + A21 * k1[i]
-        ok = fun(t + C2 * h, u, P, F, ws, fs, J, ft, False) and ok
-        for i in range(n):
-            k2[i] = fs[i] + h * D2 * ft[i] + (G21 / h) * k1[i]
-        _lu_solve(W, piv, k2)
-        # stage 3
-        for i in range(n):
-            u[i] = y[i] + A31 * k1[i] + A32 * k2[i]
-        ok = fun(t + C3 * h, u, P, F, ws, fs, J, ft, False) and ok
-        for i in range(n):
-            k3[i] = fs[i] + h * D3 * ft[i] + (G31 * k1[i] + G32 * k2[i]) / h
-        _lu_solve(W, piv, k3)
-        # stage 4
-        for i in range(n):
-            u[i] = y[i] + A41 * k1[i] + A42 * k2[i] + A43 * k3[i]
-        ok = fun(t + C4 * h, u, P, F, ws, fs, J, ft, False) and ok
-        for i in range(n):
-            k4[i] = fs[i] + h * D4 * ft[i] + (G41 * k1[i] + G42 * k2[i] + G43 * k3[i]) / h
-        _lu_solve(W, piv, k4)
-        # stage 5
-        for i in range(n):
-            u[i] = y[i] + A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]
-        ok = fun(t + h, u, P, F, ws, fs, J, ft, False) and ok
-        for i in range(n):
-            k5[i] = fs[i] + (G51 * k1[i] + G52 * k2[i] + G53 * k3[i] + G54 * k4[i]) / h
-        _lu_solve(W, piv, k5)
-        # stage 6: embedded solution u + k5, error estimate k6
-        for i in range(n):
-            u[i] += k5[i]
-        ok = fun(t + h, u, P, F, ws, fs, J, ft, False) and ok
-        for i in range(n):
-            k6[i] = fs[i] + (G61 * k1[i] + G62 * k2[i] + G63 * k3[i] + G64 * k4[i] + G65 * k5[i]) / h
-        _lu_solve(W, piv, k6)
-        stats[S_FUN] += 5
-        # after the J-evaluation at the step start the stage calls must not
-        # have overwritten J: they were called with want_jac=False.
+            K[0, i] = f0[i] + h * TD[0] * ft[i]
+        _lu_solve(W, piv, K[0])
+        for st in range(1, s):
+            for i in range(n):
+                acc = y[i]
+                for j in range(st):
+                    acc += TA[st, j] * K[j, i]
+                u[i] = acc
+            ok = fun(t + TCC[st] * h, u, P, F, ws, fs, J, False) and ok
+            for i in range(n):
+                acc = fs[i] + h * TD[st] * ft[i]
+                for j in range(st):
+                    acc += (TC[st, j] / h) * K[j, i]
+                K[st, i] = acc
+            _lu_solve(W, piv, K[st])
+        stats[S_FUN] += s - 1
+        # the stage calls use want_jac=False and leave J (at the step start) alone
 
         err = 0.0
         for i in range(n):
-            ynew[i] = u[i] + k6[i]
+            acc = y[i]
+            for j in range(s):
+                acc += TB[j] * K[j, i]
+            ynew[i] = acc
             sk = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
-            err += (k6[i] / sk) ** 2
+            err += (K[s - 1, i] / sk) ** 2
         err = math.sqrt(err / n)
         # obs doubles as the domain check of the new point (NaN outside)
         g_new = obs(t + h, ynew, P, F)
@@ -378,22 +364,25 @@ def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
             continue
         n_domain = 0
 
-        facq = max(1.0 / FAC_MAX, min(1.0 / FAC_MIN, err ** 0.25 / SAFE))
+        facq = max(1.0 / FAC_MAX, min(1.0 / FAC_MIN, err ** err_exp / SAFE))
         hnew = h / facq
         if err <= 1.0:
             # accepted
             stats[S_ACCEPTED] += 1
             n_accepted_here += 1
             if n_accepted_here > 1:
-                facgus = (h_acc / h) * (err * err / err_acc) ** 0.25 / SAFE
+                facgus = (h_acc / h) * (err * err / err_acc) ** err_exp / SAFE
                 facgus = max(1.0 / FAC_MAX, min(1.0 / FAC_MIN, facgus))
                 facq = max(facq, facgus)
                 hnew = h / facq
             h_acc = h
             err_acc = max(1e-2, err)
-            for i in range(n):
-                cd1[i] = H21 * k1[i] + H22 * k2[i] + H23 * k3[i] + H24 * k4[i] + H25 * k5[i]
-                cd2[i] = H31 * k1[i] + H32 * k2[i] + H33 * k3[i] + H34 * k4[i] + H35 * k5[i]
+            for m in range(TH.shape[0]):
+                for i in range(n):
+                    acc = 0.0
+                    for j in range(s):
+                        acc += TH[m, j] * K[j, i]
+                    cd[m, i] = acc
 
             # threshold crossings inside the step, in time order
             th_on = 2.0
@@ -403,17 +392,17 @@ def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
             in_event = carry[K_IN_EVENT] != 0.0
             if (not in_event) and g_prev < thr_on <= g_new:
                 th_on = _locate(obs, P, F, thr_on, g_prev - thr_on, g_new - thr_on,
-                                y, ynew, cd1, cd2, t, h, ytmp, stats)
+                                y, ynew, cd, t, h, ytmp, stats)
             if in_event and g_prev > thr_off >= g_new:
                 th_off = _locate(obs, P, F, thr_off, g_prev - thr_off, g_new - thr_off,
-                                 y, ynew, cd1, cd2, t, h, ytmp, stats)
+                                 y, ynew, cd, t, h, ytmp, stats)
             if thr_ext > 0.0:
                 if g_prev < thr_ext <= g_new:
                     th_up = _locate(obs, P, F, thr_ext, g_prev - thr_ext, g_new - thr_ext,
-                                    y, ynew, cd1, cd2, t, h, ytmp, stats)
+                                    y, ynew, cd, t, h, ytmp, stats)
                 elif g_prev > thr_ext >= g_new:
                     th_dn = _locate(obs, P, F, thr_ext, g_prev - thr_ext, g_new - thr_ext,
-                                    y, ynew, cd1, cd2, t, h, ytmp, stats)
+                                    y, ynew, cd, t, h, ytmp, stats)
             while True:
                 th = min(th_on, th_off, th_up, th_dn)
                 if th > 1.0:
@@ -432,7 +421,7 @@ def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
                 else:
                     kind = ROW_EXT_DOWN
                     th_dn = 2.0
-                dense_eval(th, y, ynew, cd1, cd2, ystar)
+                dense_eval(th, y, ynew, cd, ystar)
                 ts = t + th * h
                 g_star = obs(ts, ystar, P, F)
                 log, nlog = _log_row(log, nlog, kind, ts, ystar, g_star, carry)
@@ -464,8 +453,8 @@ def integrate(fun, obs, t0, t1, y, P, F, ws, rtol, atol, hmax, max_steps,
 
 
 @njit(inline="always")
-def integrate_table(fun, obs, jump, t_edges, Fs, Ps, thr, y, ws, rtol, atol, hmax, max_steps,
-                    carry, store, traj, ntraj, log, nlog, stats):
+def integrate_table(fun, obs, jump, tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax,
+                    max_steps, carry, store, traj, ntraj, log, nlog, stats):
     """Integrate through every interval of a breakpoint table: row i runs
     from t_edges[i] to t_edges[i+1] with forcing Fs[i], parameters Ps[i]
     and thresholds thr[i] = (on, off, ext).  Each interval's end writes a
@@ -477,7 +466,7 @@ def integrate_table(fun, obs, jump, t_edges, Fs, Ps, thr, y, ws, rtol, atol, hma
             carry[K_MAX_Y0] = y[0]
             carry[K_MIN_Y0] = y[0]
         status, t, traj, ntraj, log, nlog = integrate(
-            fun, obs, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], ws, rtol, atol, hmax,
+            fun, obs, tab, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], tscale[i], ws, rtol, atol, hmax,
             max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, store, traj, ntraj, log, nlog, stats)
         log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, obs(t, y, Ps[i], Fs[i]), carry)
         if status != SUCCESS:
@@ -485,8 +474,8 @@ def integrate_table(fun, obs, jump, t_edges, Fs, Ps, thr, y, ws, rtol, atol, hma
     return status, t, traj, ntraj, log, nlog
 
 
-def solve(fun, obs, jump, y0, table, *, rtol, atol, max_steps, max_step=None,
-          first_step=None, store=True, kernel=None):
+def solve(fun, obs, jump, y0, table, *, workspace, rtol, atol, max_steps, max_step=None,
+          first_step=None, store=True, kernel=None, tableau=None):
     """Integrate through a breakpoint table (:class:`.base.IntervalTable`)
     with Rodas4; returns a :class:`.base.SolverOutput`.
 
@@ -497,7 +486,7 @@ def solve(fun, obs, jump, y0, table, *, rtol, atol, max_steps, max_step=None,
 
     y = np.array(y0, dtype=float)
     n = y.shape[0]
-    ws = np.array([np.nan])
+    ws = workspace          # the right-hand side's scratch, carried between calls
     atol_v = np.full(n, float(atol))
     hmax = np.inf if max_step is None else float(max_step)
     carry = new_carry(0.0 if first_step is None else float(first_step))
@@ -509,7 +498,10 @@ def solve(fun, obs, jump, y0, table, *, rtol, atol, max_steps, max_step=None,
     ntraj = 0
     if store:
         traj, ntraj = _traj_row(traj, ntraj, t0, y, log[0, L_OBS])
-    args = (table.t_edges, table.F, table.P, table.thresholds, y, ws, float(rtol), atol_v, hmax,
+    from .tableaus import RODAS4
+    tab = (tableau or RODAS4).as_tuple()
+    args = (tab, table.t_edges, table.F, table.P, table.thresholds, table.tscale, y, ws, float(rtol),
+            atol_v, hmax,
             int(max_steps), carry, bool(store), traj, ntraj, log, nlog, stats)
     if kernel is not None:
         status, t, traj, ntraj, log, nlog = kernel(*args)
