@@ -12,8 +12,8 @@ Two ways of computing it are timed at a ladder of relative tolerances
 
 1. ``rodas`` -- ``triggering.run(spec)`` with ``solver: {method: rodas}``
    and ``outputs: [events, summary]`` (no trajectory stored).  The time is
-   the best of N repeats after one warm-up run, so numba compilation and
-   cache loading are excluded.  Separately, the wall time of a fresh
+   that of the whole call, best of N = 5 repeats after one warm-up run, so
+   numba compilation and cache loading are excluded.  Separately, the wall time of a fresh
    ``python -c "import triggering; triggering.run(...)"`` subprocess is
    measured: the first-run cost of a user, with numba's on-disk cache warm.
 2. ``Radau``, ``BDF``, ``LSODA`` -- ``scipy.integrate.solve_ivp`` on a plain
@@ -22,8 +22,9 @@ Two ways of computing it are timed at a ladder of relative tolerances
    chi_hat(q) (the inverse of eq:vft) by ``scipy.optimize.brentq`` at every
    call, and the Jacobian by solve_ivp's default finite differences.  Slip
    events come from solve_ivp ``events=`` (see :func:`baseline_events`).
-   The time is the best of 1-3 repeats (fewer for slow runs); tolerances
-   whose predicted run time is excessive are skipped and reported.
+   The time (integration plus event extraction) is the best of 2-3
+   repeats; tolerances whose predicted run time is excessive are skipped
+   and reported.
 
 Accuracy is measured against a reference: ``triggering.run`` with
 ``solver: {method: scipy-radau, rtol: 1e-12}`` (scipy's Radau IIA on the
@@ -47,8 +48,10 @@ and written to ``benchmarks/results/bench_solver.md`` with machine info.
 
 Usage::
 
-    python benchmarks/bench_solver.py            # full run, ~ 5 min
-    python benchmarks/bench_solver.py --quick    # fewer tolerances, ~ 1 min
+    python benchmarks/bench_solver.py            # full run, ~ 2 min
+    python benchmarks/bench_solver.py --quick    # fewer tolerances, ~ 30 s
+
+(plus ~ 15 s once, while the reference is computed and cached).
 """
 from __future__ import annotations
 
@@ -204,6 +207,11 @@ class Run:
         return self.events is not None
 
 
+def progress(msg: str) -> None:
+    """A progress line on stderr (the tables go to stdout)."""
+    print(msg, file=sys.stderr, flush=True)
+
+
 def project_spec(method: str, rtol: float) -> dict:
     """The scene as a triggering spec (events and summary only)."""
     return {
@@ -219,15 +227,13 @@ def project_spec(method: str, rtol: float) -> dict:
     }
 
 
-def best_time(fn, repeats: int):
-    """Call ``fn`` ``repeats`` times; return (best wall time in s, last result).
-
-    ``repeats`` may be a callable of the first call's time, for runs whose
-    cost is not known in advance."""
+def best_time(fn, repeats):
+    """Call ``fn`` ``repeats(first call's time)`` times in all; return
+    (best wall time in s, last result, number of calls)."""
     t0 = time.perf_counter()
     out = fn()
     best = time.perf_counter() - t0
-    n = repeats(best) if callable(repeats) else repeats
+    n = repeats(best)
     for _ in range(n - 1):
         t0 = time.perf_counter()
         out = fn()
@@ -235,20 +241,40 @@ def best_time(fn, repeats: int):
     return best, out, n
 
 
-def run_project(rtol: float, repeats: int) -> Run:
-    """``triggering.run`` with Rodas4: one warm-up run (numba compilation or
-    cache loading), then the best of ``repeats`` timed runs of the whole
-    ``triggering.run`` call (spec parsing, integration, event table)."""
-    import triggering
-
-    spec = project_spec("rodas", rtol)
-    triggering.run(spec)
-    wall, res, repeats = best_time(lambda: triggering.run(spec), repeats)
+def project_run(rtol: float, wall: float, repeats: int, res) -> Run:
+    """A :class:`Run` from a ``triggering.run`` result and its best time."""
     s = res.summary["solver"]
     if res.summary["status"] != "success":
         return Run("rodas", rtol, wall, repeats, note=res.summary["message"])
     return Run("rodas", rtol, wall, repeats, steps=s["steps_accepted"],
-               rhs_evals=s["rhs_evaluations"], events=res.events)
+               rhs_evals=s["rhs_evaluations"], events=res.events,
+               note=f"integration alone {1e3 * s['wall_time_s']:.3g} ms")
+
+
+def sweep_project(rtols: list[float], repeats: int) -> list[Run]:
+    """``triggering.run`` with Rodas4 at each rtol, timing the whole call
+    (spec parsing, integration, event table).  One warm-up run per rtol
+    (numba compilation or cache loading), then ``repeats`` round-robin
+    passes over the rtols; the best time per rtol is kept.  Round-robin
+    spreads the repeats over time, so a burst of load from other users of
+    the machine does not spoil all of them."""
+    import triggering
+
+    specs = {rtol: project_spec("rodas", rtol) for rtol in rtols}
+    for spec in specs.values():
+        triggering.run(spec)
+    best = {rtol: (math.inf, None) for rtol in rtols}
+    for _ in range(repeats):
+        for rtol, spec in specs.items():
+            t0 = time.perf_counter()
+            res = triggering.run(spec)
+            dt = time.perf_counter() - t0
+            if dt < best[rtol][0]:
+                best[rtol] = (dt, res)
+    runs = [project_run(rtol, wall, repeats, res) for rtol, (wall, res) in best.items()]
+    for r in runs:
+        progress(f"  rodas  rtol={r.rtol:.0e}: {1e3 * r.wall_s:.2f} ms")
+    return runs
 
 
 def first_run_cost(rtol: float = 1e-6, runs: int = 3) -> list[float]:
@@ -335,8 +361,8 @@ def baseline_events(sol) -> pd.DataFrame:
 
 
 def baseline_repeats(first_s: float) -> int:
-    """Best of 3 for runs under 1 s, of 2 under 3 s, else a single run."""
-    return 3 if first_s < 1.0 else 2 if first_s < 3.0 else 1
+    """Best of 3 for runs under 2 s, else of 2 (1 only past 20 s)."""
+    return 3 if first_s < 2.0 else 2 if first_s < 20.0 else 1
 
 
 def run_baseline(method: str, rtol: float) -> Run:
@@ -421,18 +447,6 @@ def score(runs: list[Run], ref: pd.DataFrame) -> None:
 # Sweeps
 # ---------------------------------------------------------------------------
 
-def progress(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
-
-
-def sweep_project(rtols: list[float], repeats: int) -> list[Run]:
-    runs = []
-    for rtol in rtols:
-        runs.append(run_project(rtol, repeats))
-        progress(f"  rodas  rtol={rtol:.0e}: {1e3 * runs[-1].wall_s:.2f} ms")
-    return runs
-
-
 def predicted_time(done: list[Run]) -> float:
     """Next rung's run time extrapolated geometrically from the last two
     rungs (one decade of rtol apart); 0 if fewer than two are known."""
@@ -463,7 +477,10 @@ def sweep_baselines(methods: list[str], rtols: list[float], optional: list[float
                                               f"(predicted {plan[m]:.1f} s for this point)"))
             continue
         for m in methods:
-            if any(not r.done and r.note.startswith("skipped") for r in mine(m)) or plan[m] > skip_over_s:
+            if any(r.note.startswith("skipped") for r in mine(m)):
+                runs.append(Run(m, rtol, note="skipped: a looser rtol was skipped already"))
+                continue
+            if plan[m] > skip_over_s:
                 runs.append(Run(m, rtol, note=f"skipped: predicted {plan[m]:.0f} s > {skip_over_s:.0f} s"))
                 continue
             r = run_baseline(m, rtol)
@@ -478,8 +495,9 @@ def sweep_baselines(methods: list[str], rtols: list[float], optional: list[float
 # ---------------------------------------------------------------------------
 
 def cheapest_within(baselines: list[Run], error: float) -> Run | None:
-    """The fastest completed baseline run whose onset error is <= ``error``."""
-    ok = [b for b in baselines if b.done and b.onset_err <= error]
+    """The fastest completed baseline run whose onset error is finite (event
+    count right) and <= ``error``."""
+    ok = [b for b in baselines if b.done and math.isfinite(b.onset_err) and b.onset_err <= error]
     return min(ok, key=lambda b: b.wall_s) if ok else None
 
 
@@ -490,7 +508,8 @@ def speed_ratios(rodas: list[Run], baselines: list[Run], methods: list[str]) -> 
     for r in rodas:
         row = {"rodas": r}
         for m in methods:
-            b = cheapest_within([x for x in baselines if x.method == m], r.onset_err) if r.done else None
+            ok = r.done and math.isfinite(r.onset_err)
+            b = cheapest_within([x for x in baselines if x.method == m], r.onset_err) if ok else None
             row[m] = (b, b.wall_s / r.wall_s) if b else None
         rows.append(row)
     return rows
@@ -498,6 +517,9 @@ def speed_ratios(rodas: list[Run], baselines: list[Run], methods: list[str]) -> 
 
 @dataclass
 class Targets:
+    """rodas at rtol 1e-6 <= 10 ms; >= 300x faster than Radau at equal or
+    smaller onset error (judged at the rodas rtol 1e-6 point); first run in
+    a fresh process < 2 s (best of the subprocess runs)."""
     rodas_1e6_ms: float
     radau_ratio: float | None          # at the rodas rtol = 1e-6 point
     radau_ratio_min: float | None      # over all paired rodas points
@@ -517,7 +539,8 @@ class Targets:
                 f"{verdict(self.first_run_s < 2)}")
 
 
-def targets(rodas: list[Run], ratios: list[dict], first_run: list[float]) -> Targets:
+def targets(ratios: list[dict], first_run: list[float]) -> Targets:
+    """The three performance targets, from the speed ratios and first-run times."""
     at6 = next(row for row in ratios if math.isclose(row["rodas"].rtol, 1e-6))
     radau = [row["Radau"][1] for row in ratios if row.get("Radau")]
     return Targets(rodas_1e6_ms=1e3 * at6["rodas"].wall_s,
@@ -701,7 +724,7 @@ def main(argv=None) -> int:
     score(rodas + baselines, ref)
 
     ratios = speed_ratios(rodas, baselines, plan.methods)
-    target_line = targets(rodas, ratios, first_run).line()
+    target_line = targets(ratios, first_run).line()
     physics_line = physics_check(baselines)
     text = report(info, ref_info, rodas + baselines, ratios_table(ratios, plan.methods), first_run,
                   target_line, physics_line, time.perf_counter() - t_start, args.quick)

@@ -28,7 +28,7 @@ outputs: [trajectory, events, summary]
 """
 
 
-@pytest.mark.parametrize("path", sorted(PAPER.glob("*.yaml")), ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", sorted((ROOT / "experiments").rglob("*.yaml")), ids=lambda p: p.stem)
 def test_shipped_experiments_are_valid(path):
     exp = load(path)
     assert exp.name == path.stem
@@ -122,7 +122,7 @@ BAD = [
     (_vib("{kind: waveform, file: " + __file__ + ", bandpass: [5, 1], rho_peak: 5e-4}"), "vibration[0].bandpass",
      "0 < fmin < fmax", 9),
     (_vib("{kind: waveform, file: " + __file__ + "}"), "vibration[0]", "exactly one of rho_peak, rho_per_m_s2", 9),
-    (_bad("method: rodas", "method: rodas5"), "solver.method", "did you mean 'rodas'", 10),
+    (_bad("method: rodas", "method: rodas5"), "solver.method", "did you mean 'rodas5p'", 10),
     (_bad("rtol: 1.0e-6", "rtol: 2"), "solver.rtol", "<= 0.1", 10),
     (_bad("rtol: 1.0e-6", "rtol: 1e-6, max_steps: 0"), "solver.max_steps", ">= 1", 10),
     (_bad("outputs: [trajectory, events, summary]", "outputs: [trajectroy]"),
