@@ -91,98 +91,8 @@ EXPECTED_EVENTS = 19
 
 REFERENCE_SOLVER = {"method": "scipy-radau", "rtol": 1e-12}
 
-# ---------------------------------------------------------------------------
-# Plain-Python physics, written from the paper (no numba, nothing from
-# triggering.model).  Parameters: Sec. V.C and Sec. III of the paper.
-# ---------------------------------------------------------------------------
-
-GRAIN_SIZE = 350e-6      # a, m
-GRAIN_DENSITY = 1600.0   # rho_G, kg/m^3
-SHEAR_MODULUS = 109.0    # G, MPa
-R0 = 1.0
-EPS0, EPS_Z, EPS1 = 1.5, 0.5, 0.3
-MU1, MU2 = 0.3, 3.7e-3                       # eq:mu_0
-XI0, TAU_F = 4e-3, 0.013                     # eq:xi (tau_f in s)
-CHI_HAT0, CHI_HAT1, CHI_HATA = 0.3, 0.02, 0.33   # eq:alphaeff
-VFT_A, Q0 = 2.0, 2.0                         # eq:vft
-TAU = GRAIN_SIZE * math.sqrt(GRAIN_DENSITY / (PRESSURE * 1e6))   # tau = a sqrt(rho_G/p), s
-
-
-def mu_0(chi):
-    """Yield-stress parameter mu_0 = mu_1 + mu_2 exp(1/chi), eq:mu_0."""
-    return MU1 + MU2 * math.exp(1.0 / chi)
-
-
-def orientational_bias(mu, chi):
-    """T(mu, chi) = tanh(eps0 mu / (epsZ chi)), Sec. IV."""
-    return math.tanh(EPS0 * mu / (EPS_Z * chi))
-
-
-def m_eq(mu, T, mu0):
-    """Stationary STZ orientation, eq:m_eq at rho = 0 (the paper's two-case
-    form): T below yield, mu_0/mu at and above it."""
-    return T if (mu / mu0) * T < 1.0 else mu0 / mu
-
-
-def plastic_strain_rate(mu, chi):
-    """gdot_pl = (4 eps0 / tau) e^{-1/chi} R0 (T - m_eq), eq:v_pl, in 1/s."""
-    mu0 = mu_0(chi)
-    T = orientational_bias(mu, chi)
-    return 4.0 * EPS0 / TAU * math.exp(-1.0 / chi) * R0 * (T - m_eq(mu, T, mu0))
-
-
-def vft_residual(chi_h, log_q0_over_q):
-    """A/chi_hat + alpha_eff(chi_hat) - ln(q0/q): zero at chi_hat(q), from
-    eq:vft and eq:alphaeff.  Decreasing in chi_hat on (chi_hat0, inf)."""
-    u = chi_h - CHI_HAT0
-    alpha = CHI_HAT1 / u * math.exp(-3.0 * u / (CHI_HATA - CHI_HAT0))
-    return VFT_A / chi_h + alpha - log_q0_over_q
-
-
-def chi_hat(q):
-    """Steady-state compactivity chi_hat(q): the root of eq:vft, by brentq.
-
-    Bracket: chi_hat0 + 1e-5 (where alpha_eff > 2000 exceeds any ln(q0/q)
-    a double can produce) and an upper end doubled until the residual is
-    negative.  q <= 0 gives chi_hat0 (the q -> 0 limit; it only multiplies
-    a vanishing noise there), q >= q0 gives +inf (eq:vft diverges).
-    """
-    if q <= 0.0:
-        return CHI_HAT0
-    if q >= Q0:
-        return math.inf
-    L = math.log(Q0 / q)
-    lo, hi = CHI_HAT0 + 1e-5, CHI_HAT0 + 1.0
-    while vft_residual(hi, L) > 0.0:
-        lo, hi = hi, 2.0 * hi
-    return brentq(vft_residual, lo, hi, args=(L,), xtol=1e-14, rtol=4 * np.finfo(float).eps)
-
-
-def friction_noise(gdot_pl):
-    """xi = xi0 tanh[(tau_f gdot_pl)^2], eq:xi."""
-    return XI0 * math.tanh((TAU_F * gdot_pl) ** 2)
-
-
-def rhs(t, y):
-    """dy/dt for y = (mu, chi, gamma_pl): eq:sdot, eq:xdot (rho = 0, so the
-    vibration term vanishes) and eq:v_pl; mechanical noise Gamma from
-    eq:Gamma (second form), q = tau gdot_pl.  NaN outside chi > 0, which
-    makes the implicit solvers reject the step."""
-    mu, chi = y[0], y[1]
-    if not chi > 0.0:
-        return np.full(3, np.nan)
-    mu0 = mu_0(chi)
-    T = orientational_bias(mu, chi)
-    deficit = T - m_eq(mu, T, mu0)                              # T - m_eq
-    boltz = math.exp(-1.0 / chi)
-    gdot_pl = 4.0 * EPS0 / TAU * boltz * R0 * deficit            # eq:v_pl
-    gamma = 2.0 * mu / mu0 * R0 * deficit                        # eq:Gamma
-    ratio = chi / chi_hat(TAU * gdot_pl)
-    xi = friction_noise(gdot_pl)
-    chidot = 2.0 * EPS0 * mu0 * boltz / (TAU * EPS1) * (gamma * (1.0 - ratio) - xi * ratio)
-    mudot = SHEAR_MODULUS / PRESSURE * (SHEAR_RATE - gdot_pl)   # eq:sdot
-    return np.array([mudot, chidot, gdot_pl])
-
+# The plain-Python physics (written from the paper, nothing from
+# triggering.model) is in _baseline.py, shared with work_precision.py.
 
 # ---------------------------------------------------------------------------
 # Runs
@@ -291,73 +201,13 @@ def first_run_cost(rtol: float = 1e-6, runs: int = 3) -> list[float]:
     return times
 
 
-class CountingRHS:
-    """:func:`rhs` with a call counter (solve_ivp's ``nfev`` leaves out the
-    finite-difference Jacobian's calls for Radau and BDF)."""
-
-    def __init__(self):
-        self.calls = 0
-
-    def __call__(self, t, y):
-        self.calls += 1
-        return rhs(t, y)
-
-
-def rate_crossing(multiple: float, direction: float):
-    """solve_ivp event function: gdot_pl - multiple * gdot."""
-    def g(t, y):
-        return plastic_strain_rate(y[0], y[1]) - multiple * SHEAR_RATE
-    g.direction = direction
-    return g
-
-
-def integrate_baseline(method: str, rtol: float):
-    """solve_ivp on the plain-Python right-hand side, finite-difference
-    Jacobian, with three crossings of gdot_pl watched: 10 gdot upward
-    (onset candidates), 2 gdot downward (end candidates), gdot either way
-    (d mu/dt = 0: the exact stress extrema).  Returns (solution, rhs calls)."""
-    f = CountingRHS()
-    events = [rate_crossing(EVENT_ON, 1.0), rate_crossing(EVENT_OFF, -1.0),
-              rate_crossing(1.0, 0.0)]
-    sol = solve_ivp(f, (0.0, T_END), [MU_INIT, CHI_INIT, 0.0], method=method,
-                    rtol=rtol, atol=1e-3 * rtol, events=events)
-    return sol, f.calls
-
-
-def baseline_events(sol) -> pd.DataFrame:
-    """Slip events from a solve_ivp solution, as the project defines them.
-
-    The step points and the located crossings are merged in time order.
-    With hysteresis, an onset (10 gdot upward) counts only when no event is
-    open, and an end (2 gdot downward) only when one is: an onset needs the
-    rate to have fallen below 2 gdot since the previous onset.  Peak stress:
-    the largest mu p over the points between the previous end (or t = 0)
-    and the onset; minimum stress: the smallest between the onset and the
-    next onset (or the end of the run).  The stress extrema between step
-    points are exact because the gdot crossings (mu_dot = 0) are points.
-    """
-    marks = [(t, -1, y[0]) for t, y in zip(sol.t, sol.y.T)]
-    for kind, (te, ye) in enumerate(zip(sol.t_events, sol.y_events)):
-        marks += [(t, kind, y[0]) for t, y in zip(te, ye)]
-    marks.sort(key=lambda m: m[0])
-    onsets, peaks, lows = [], [], []
-    in_event = False
-    peak, low = -math.inf, math.inf
-    for t, kind, mu in marks:
-        peak, low = max(peak, mu), min(low, mu)
-        if kind == 0 and not in_event:
-            if onsets:
-                lows.append(low)
-            onsets.append(t)
-            peaks.append(peak)
-            low, in_event = mu, True
-        elif kind == 1 and in_event:
-            peak, in_event = mu, False
-    if onsets:
-        lows.append(low)
-    peak_s, low_s = np.array(peaks) * PRESSURE, np.array(lows) * PRESSURE
-    return pd.DataFrame({"onset_time_s": np.array(onsets), "peak_stress_MPa": peak_s,
-                         "min_stress_MPa": low_s, "stress_drop_MPa": peak_s - low_s})
+def integrate_baseline(method: str, rtol: float) -> BaselineSolution:
+    """solve_ivp on the plain-Python right-hand side of :mod:`_baseline`
+    (one piece, rho = 0), finite-difference Jacobian, with the crossings of
+    gdot_pl watched that :func:`_baseline.integrate_piecewise` describes."""
+    rhs = PlainRHS(PRESSURE, SHEAR_RATE)
+    return integrate_piecewise(rhs, method, rtol, [Piece(0.0, T_END)], [MU_INIT, CHI_INIT, 0.0],
+                               on=EVENT_ON, off=EVENT_OFF)
 
 
 def baseline_repeats(first_s: float) -> int:

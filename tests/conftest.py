@@ -21,7 +21,7 @@ def paper_run(name: str, method: str = "rodas", rtol: float = 1e-6, trajectory: 
 
     exp = load(PAPER / f"{name}.yaml")
     exp = dataclasses.replace(
-        exp, solver=dataclasses.replace(exp.solver, method=method, rtol=rtol),
+        exp.with_solver(method=method, rtol=rtol),
         outputs=("trajectory", "events", "summary") if trajectory else ("events", "summary"))
     return triggering.run(exp)
 

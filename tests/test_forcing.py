@@ -214,7 +214,7 @@ def test_agrees_with_scipy_radau(scene):
                    p=50, outputs=["events", "summary"])
     else:
         exp = dataclasses.replace(_seismic(7.5), outputs=("events", "summary"))
-    runs = {m: triggering.run(dataclasses.replace(exp, solver=dataclasses.replace(exp.solver, method=m, rtol=rt)))
+    runs = {m: triggering.run(exp.with_solver(method=m, rtol=rt))
             for m, rt in (("scipy-radau", 1e-11), ("rodas", 1e-9))}
     a, b = runs["rodas"].events, runs["scipy-radau"].events
     assert len(a) == len(b) >= 5

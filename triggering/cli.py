@@ -61,11 +61,21 @@ def main(argv: list[str] | None = None) -> int:
               f"{sv['wall_time_s'] * 1e3:.1f} ms)")
         if s["n_events"]:
             ev = result.events
-            print(f"  mean recurrence {s['mean_recurrence_s'] or float('nan'):.6g} s, mean stress drop "
-                  f"{s['mean_stress_drop_MPa']:.4g} MPa, peak stress {ev['peak_stress_MPa'].max():.4g} MPa")
+            rec = s["mean_recurrence_s"]
+            print(f"  mean recurrence {'n/a (one event)' if rec is None else f'{rec:.6g} s'}, mean stress "
+                  f"drop {s['mean_stress_drop_MPa']:.4g} MPa, peak stress {ev['peak_stress_MPa'].max():.4g} "
+                  f"MPa (all events, the first loading included)")
         print("  wrote " + ", ".join(str(p) for p in written))
     return 0 if result.ok else 1
 
 
+def _entry() -> None:
+    try:
+        sys.exit(main())
+    except BrokenPipeError:          # e.g. `triggering run ... | head`
+        sys.stderr.close()
+        sys.exit(0)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    _entry()

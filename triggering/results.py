@@ -9,6 +9,8 @@ import pandas as pd
 
 from .experiment.spec import Experiment, to_dict
 
+OUTPUT_FILES = ("trajectory.parquet", "events.csv", "summary.json", "spec.yaml")
+
 
 @dataclass
 class RunResult:
@@ -27,6 +29,10 @@ class RunResult:
 
         outdir = Path(outdir)
         outdir.mkdir(parents=True, exist_ok=True)
+        # a folder holds one run: outputs of an earlier run that this one
+        # does not write would sit beside a spec.yaml they don't belong to
+        for stale in OUTPUT_FILES:
+            (outdir / stale).unlink(missing_ok=True)
         written = []
         if self.trajectory is not None:
             p = outdir / "trajectory.parquet"
@@ -34,7 +40,7 @@ class RunResult:
             written.append(p)
         if self.experiment.wants("events"):
             p = outdir / "events.csv"
-            self.events.to_csv(p, index=False, float_format="%.10g")
+            self.events.to_csv(p, index=False)      # shortest repr that round-trips
             written.append(p)
         if self.experiment.wants("summary"):
             p = outdir / "summary.json"

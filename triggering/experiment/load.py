@@ -371,19 +371,18 @@ def _vibration(ctx: _Ctx, v: Any) -> tuple:
 
 
 def _solver(ctx: _Ctx, v: Any) -> SolverOptions:
-    if v is None:
-        return SolverOptions()
-    d = _mapping(ctx, v, "solver")
+    d = _mapping(ctx, v if v is not None else {}, "solver")
     _check_keys(ctx, d, ("method", "rtol", "atol", "max_steps", "max_step", "first_step"), "solver")
     method = d.get("method", "rodas")
     if method not in METHODS:
         near = difflib.get_close_matches(str(method), METHODS, n=1)
         hint = f"; did you mean {near[0]!r}?" if near else ""
         raise ctx.error("solver.method", f"expected one of {', '.join(METHODS)}, got {_describe(method)}{hint}")
+    rtol = _number(ctx, d, "rtol", "solver", lo=1e-14, hi=0.1, default=1e-6)
     return SolverOptions(
         method=method,
-        rtol=_number(ctx, d, "rtol", "solver", lo=1e-14, hi=0.1, default=1e-6),
-        atol=_number(ctx, d, "atol", "solver", lo=0.0, lo_open=True),
+        rtol=rtol,
+        atol=_number(ctx, d, "atol", "solver", lo=0.0, lo_open=True, default=1e-3 * rtol),
         max_steps=_number(ctx, d, "max_steps", "solver", lo=1, integer=True, default=2_000_000),
         max_step=_number(ctx, d, "max_step", "solver", unit="s", lo=0.0, lo_open=True),
         first_step=_number(ctx, d, "first_step", "solver", unit="s", lo=0.0, lo_open=True),
@@ -428,7 +427,12 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
     friction = d.get("friction", True)
     if not isinstance(friction, bool):
         raise ctx.error("friction", f"expected true or false, got {_describe(friction)}")
+    if "friction" in d and friction and material.xi0 == 0.0:
+        raise ctx.error("friction", "friction: true contradicts the material's xi0 = 0 "
+                        "(frictionless); drop one of them")
     if not friction:
+        if isinstance(d.get("material"), dict) and d["material"].get("xi0", 0.0) != 0.0:
+            raise ctx.error("friction", f"friction: false contradicts material.xi0 = {d['material']['xi0']}")
         material = material.replace(xi0=0.0)
         label += ", frictionless"
     pressure = _number(ctx, d, "pressure", "", unit="MPa", lo=0.0, lo_open=True, required=True)

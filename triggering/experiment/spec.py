@@ -157,6 +157,14 @@ class Experiment:
     def wants(self, output: str) -> bool:
         return output in self.outputs
 
+    def with_solver(self, **changes) -> "Experiment":
+        """A copy with other solver options; a new rtol without an atol
+        brings the default atol (1e-3 rtol) with it."""
+        import dataclasses
+        if "rtol" in changes and "atol" not in changes:
+            changes["atol"] = 1e-3 * changes["rtol"]
+        return dataclasses.replace(self, solver=dataclasses.replace(self.solver, **changes))
+
 
 
 def _drop_none(d: dict) -> dict:
@@ -185,7 +193,7 @@ def to_dict(exp: Experiment) -> dict:
         "initial": asdict(exp.initial),
         "loading": [_drop_none(asdict(s)) for s in exp.loading],
         "vibration": vibration,
-        "solver": _drop_none(asdict(exp.solver)),
+        "solver": {**asdict(exp.solver), "atol": exp.solver.atol_value},
         "events": asdict(exp.events),
         "outputs": list(exp.outputs),
     }
