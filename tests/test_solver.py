@@ -111,7 +111,8 @@ def test_failure_is_reported_not_nan():
     assert "max_steps" in s["message"] and "strain" in s["message"] and "chi" in s["message"]
     assert 0 < s["final_strain"] < 10
     assert all(math.isfinite(v) for v in s["final_state"].values())
-    assert not r.events.drop(columns=["end_time_s", "end_strain", "recurrence_s"]).isna().any().any()
+    from triggering.analysis.events import MAY_BE_EMPTY
+    assert not r.events.drop(columns=list(MAY_BE_EMPTY)).isna().any().any()
 
 
 def test_trajectory_only_when_asked():

@@ -42,7 +42,7 @@ class RunResult:
             p = outdir / "events.csv"
             self.events.to_csv(p, index=False)      # shortest repr that round-trips
             written.append(p)
-        if self.experiment.wants("summary"):
+        if self.experiment.wants("summary") or self.experiment.wants("regime"):
             p = outdir / "summary.json"
             p.write_text(json.dumps(self.summary, indent=2) + "\n")
             written.append(p)

@@ -1,16 +1,17 @@
 """Run one experiment: schedule, integrate, tabulate."""
 from __future__ import annotations
 
-import functools
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .analysis.events import event_table
+from .analysis.events import event_table, stress_extrema
+from .analysis.regime import Regime, RegimeCriteria, classify, classify_final
 from .experiment.load import load
-from .experiment.schedule import build_schedule
+from .experiment.schedule import build_schedule, build_timeline
+from .model.parameters import I_G_OVER_P
 from .experiment.spec import Experiment
 from .model.stz import event_rate, new_workspace, stz_rates
 from .results import RunResult
@@ -19,12 +20,7 @@ from .solvers.bound import integrate_stz, pressure_jump, warm_up
 from .solvers.tableaus import RODAS4, RODAS5P
 from .solvers.base import STATUS_NAMES, STATUS_WHY, SUCCESS
 
-BACKENDS = {
-    "rodas": functools.partial(rodas.solve, kernel=integrate_stz, tableau=RODAS4),
-    "rodas4": functools.partial(rodas.solve, kernel=integrate_stz, tableau=RODAS4),
-    "rodas5p": functools.partial(rodas.solve, kernel=integrate_stz, tableau=RODAS5P),
-    "scipy-radau": radau.solve,
-}
+TABLEAUS = {"rodas": RODAS4, "rodas4": RODAS4, "rodas5p": RODAS5P}
 
 TRAJECTORY_COLUMNS = ["time_s", "strain", "shear_stress_MPa", "mu", "chi",
                       "plastic_strain_rate", "plastic_strain", "rho"]
@@ -33,21 +29,86 @@ TRAJECTORY_COLUMNS = ["time_s", "strain", "shear_stress_MPa", "mu", "chi",
 def run(spec: Experiment | str | Path | dict) -> RunResult:
     """Run an experiment given as an :class:`Experiment`, a path to a YAML
     spec, or a spec mapping.  Returns a :class:`RunResult` with
-    ``.events``, ``.trajectory`` (if asked for) and ``.summary``."""
+    ``.events``, ``.trajectory`` (if asked for) and ``.summary``.
+
+    A spec whose outputs are only the regime (and the summary) stops as
+    soon as the regime is certain (checked every ``regime.chunk_strain``)."""
     exp = _as_experiment(spec)
-    schedule = build_schedule(exp)
-    opts = exp.solver
-    y0 = np.array([exp.initial.mu, exp.initial.chi, 0.0])
-    backend = BACKENDS[opts.method]
+    early = exp.stops_when_classified and exp.solver.method != "scipy-radau"
+    chunks = ()
+    if early:
+        tl = build_timeline(exp)
+        strains = np.arange(exp.regime.chunk_strain, tl.final_strain, exp.regime.chunk_strain)
+        chunks = [tl.time_at(x) for x in strains]
+    schedule = build_schedule(exp, extra_times=chunks)
     warm_up()
     wall = time.perf_counter()
-    out = backend(stz_rates, event_rate, pressure_jump, y0, schedule.table,
-                  workspace=new_workspace(), rtol=opts.rtol,
-                  atol=opts.atol_value, max_steps=opts.max_steps, max_step=opts.max_step,
-                  first_step=opts.first_step, store=exp.wants("trajectory"))
+    if exp.solver.method == "scipy-radau":
+        out = radau.solve(stz_rates, event_rate, pressure_jump, _y0(exp), schedule.table,
+                          **_solver_options(exp))
+        regime = None
+    else:
+        integ = start(exp, schedule)
+        regime = _advance(integ, exp, schedule, [schedule.row_at(t) for t in chunks])
+        out = integ.output()
     wall = time.perf_counter() - wall
+    return _result(exp, schedule, out, wall, regime)
 
-    events = event_table(out.log, schedule.strain_at, schedule.pressure_at)
+
+def start(exp: Experiment, schedule) -> rodas.Integration:
+    """A Rodas integration of ``exp`` on ``schedule``, not yet advanced."""
+    return rodas.Integration(stz_rates, event_rate, pressure_jump, _y0(exp), schedule.table,
+                             kernel=integrate_stz, tableau=TABLEAUS[exp.solver.method],
+                             **_solver_options(exp))
+
+
+def _y0(exp: Experiment) -> np.ndarray:
+    return np.array([exp.initial.mu, exp.initial.chi, 0.0])
+
+
+def _solver_options(exp: Experiment) -> dict:
+    o = exp.solver
+    return dict(workspace=new_workspace(), rtol=o.rtol, atol=o.atol_value, max_steps=o.max_steps,
+                max_step=o.max_step, first_step=o.first_step, store=exp.wants("trajectory"))
+
+
+def _advance(integ, exp, schedule, stops) -> Regime | None:
+    """Advance to the end, or, through ``stops`` (rows), until the regime is
+    certain; returns the regime if it was decided on the way."""
+    if not stops:
+        integ.advance()
+        return None
+    constant = schedule.constant_from()
+    for row in [*stops, len(schedule.table)]:
+        integ.advance(row)
+        if integ.done:
+            return None
+        regime = classify_now(integ, exp, schedule, bool(constant[min(row, len(constant) - 1)]))
+        if regime is not None and regime.certain:
+            return regime
+    return None
+
+
+def classify_now(integ, exp, schedule, forcing_constant: bool) -> Regime | None:
+    """The regime of an integration at its current point."""
+    log = integ.log[:integ.nlog]
+    events = event_table(log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
+    k = min(integ.row, len(schedule.table) - 1)
+    P, F = schedule.table.P[k], schedule.table.F[k]
+    g = event_rate(integ.t, integ.y, P, F)
+    gdot = float(schedule.timeline.rate_at(integ.t))
+    ratio = g / gdot if gdot > 0 else np.inf
+    stress_rate = P[I_G_OVER_P] * abs(1.0 - ratio) / max(abs(integ.y[0]), 1e-300)
+    from .solvers.rodas import K_IN_EVENT
+    r = exp.regime
+    return classify(events, stress_extrema(log, schedule.pressure_at), rate_ratio=ratio,
+                    stress_rate=stress_rate, in_event=integ.carry[K_IN_EVENT] != 0.0,
+                    forcing_constant=forcing_constant,
+                    criteria=RegimeCriteria(r.cycles, r.spread, r.settle))
+
+
+def _result(exp, schedule, out, wall, regime) -> RunResult:
+    events = event_table(out.log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
     trajectory = None
     if out.trajectory is not None:
         tr = out.trajectory
@@ -58,12 +119,33 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
             "plastic_strain_rate": tr[:, 4], "plastic_strain": tr[:, 3],
             "rho": schedule.rho_at(t),
         }, columns=TRAJECTORY_COLUMNS)
-
+    final_strain = float(schedule.strain_at(out.t_reached))
+    if regime is None:
+        k = int(schedule.table.interval_of(out.t_reached))
+        P = schedule.table.P[k]
+        g = out.trajectory[-1, 4] if out.trajectory is not None else event_rate(
+            out.t_reached, out.y_reached, P, schedule.table.F[k])
+        gdot = float(schedule.timeline.rate_at(out.t_reached, ends=True))
+        ratio = g / gdot if gdot > 0 else np.inf
+        in_event = bool(len(events)) and not np.isfinite(events.end_time_s.iloc[-1])
+        r = exp.regime
+        kw = dict(rate_ratio=ratio,
+                  stress_rate=P[I_G_OVER_P] * abs(1 - ratio) / max(abs(out.y_reached[0]), 1e-300),
+                  in_event=in_event, criteria=RegimeCriteria(r.cycles, r.spread, r.settle))
+        extrema = stress_extrema(out.log, schedule.pressure_at)
+        # the forcing of the last interval held since ... the test is as good as at a chunk end
+        regime = (classify(events, extrema, forcing_constant=out.status == SUCCESS, **kw)
+                  or classify_final(events, extrema, **kw))
+        stopped_early = False
+    else:
+        stopped_early = out.status == SUCCESS and final_strain < schedule.timeline.final_strain
     message = "integrated to the final strain"
+    if stopped_early:
+        message = f"stopped at strain {final_strain:.6g}: the regime is certain ({regime.reason})"
     if out.status != SUCCESS:
         t, y = out.t_reached, out.y_reached
         message = (f"{STATUS_WHY[out.status]}: stopped at t = {t:.9g} s (strain "
-                   f"{float(schedule.strain_at(t)):.6g} of {schedule.timeline.final_strain:.6g}), state mu = "
+                   f"{final_strain:.6g} of {schedule.timeline.final_strain:.6g}), state mu = "
                    f"{y[0]:.6g}, chi = {y[1]:.6g}, plastic strain = {y[2]:.6g}, after "
                    f"{out.stats['steps_accepted']} accepted steps")
     summary = {
@@ -71,15 +153,16 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
         "status": STATUS_NAMES[out.status],
         "message": message,
         "n_events": int(len(events)),
+        **regime.as_dict(),
         "final_time_s": out.t_reached,
-        "final_strain": float(schedule.strain_at(out.t_reached)),
+        "final_strain": final_strain,
         "final_state": {"mu": float(out.y_reached[0]), "chi": float(out.y_reached[1]),
                         "plastic_strain": float(out.y_reached[2])},
         "mean_recurrence_s": _mean(events["recurrence_s"]),
         "mean_stress_drop_MPa": _mean(events["stress_drop_MPa"]),
-        "solver": {"method": opts.method, "rtol": opts.rtol, "atol": opts.atol_value,
-                   **out.stats, "wall_time_s": wall, "status": STATUS_NAMES[out.status],
-                   "message": message},
+        "solver": {"method": exp.solver.method, "rtol": exp.solver.rtol,
+                   "atol": exp.solver.atol_value, **out.stats, "wall_time_s": wall,
+                   "status": STATUS_NAMES[out.status], "message": message},
     }
     return RunResult(experiment=exp, events=events, trajectory=trajectory, summary=summary)
 

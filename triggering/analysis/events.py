@@ -11,22 +11,33 @@ d mu/dt = 0 in eq:sdot), from which:
   (or the start) and the onset;
 * minimum stress: the smallest stress between the onset and the next onset
   (or the end of the run), i.e. at the end of the post-slip decay;
-* stress drop = peak - minimum; recurrence = onset minus previous onset.
+* stress drop = peak - minimum (also divided by the pressure at onset);
+  recurrence = onset minus previous onset; cycle phase = recurrence over
+  the median recurrence (1 on a limit cycle, < 1 for an early event);
+* plastic strain released and jump in chi: their change from onset to end.
+
+Events shorter than ``min_duration`` (s) are dropped (a flicker of the
+rate through the thresholds is not a slip).
 """
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
-from ..solvers.rodas import (L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, ROW_OFF,
-                             ROW_ON)
+from ..solvers.rodas import (L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, ROW_EXT_DOWN,
+                             ROW_EXT_UP, ROW_OFF, ROW_ON)
 
-EVENT_COLUMNS = ["event", "onset_time_s", "onset_strain", "end_time_s", "end_strain",
-                 "peak_stress_MPa", "min_stress_MPa", "stress_drop_MPa",
-                 "peak_plastic_strain_rate", "recurrence_s"]
+EVENT_COLUMNS = ["event", "onset_time_s", "onset_strain", "end_time_s", "end_strain", "duration_s",
+                 "peak_stress_MPa", "min_stress_MPa", "stress_drop_MPa", "stress_drop_over_p",
+                 "plastic_strain_released", "chi_onset", "chi_jump", "peak_plastic_strain_rate",
+                 "recurrence_s", "cycle_phase"]
+# Empty (NaN) by definition: for the first event (no previous one), or for an
+# event still open when the run ends (no end).
+MAY_BE_EMPTY = ("end_time_s", "end_strain", "duration_s", "plastic_strain_released", "chi_jump",
+                "recurrence_s", "cycle_phase")
 
 
-def event_table(log: np.ndarray, strain_at, pressure_at) -> pd.DataFrame:
+def event_table(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> pd.DataFrame:
     """One row per slip event; ``strain_at(t)`` maps time to total strain
     and ``pressure_at(t)`` to pressure (MPa) for the stresses s = mu p."""
     log = log.copy()
@@ -39,6 +50,7 @@ def event_table(log: np.ndarray, strain_at, pressure_at) -> pd.DataFrame:
     cur: dict | None = None
     for row in log:
         kind, t, mu, g = int(row[L_KIND]), row[L_T], row[L_Y0], row[L_OBS]
+        chi, gpl = row[L_Y0 + 1], row[L_Y0 + 2]
         peak_run = max(peak_run, row[L_MAX_Y0])
         min_run = min(min_run, row[L_MIN_Y0])
         if cur is not None:
@@ -46,28 +58,44 @@ def event_table(log: np.ndarray, strain_at, pressure_at) -> pd.DataFrame:
         if kind == ROW_ON:
             if events:
                 events[-1]["min_mu"] = min_run
-            cur = {"onset": t, "end": np.nan, "peak_mu": peak_run, "min_mu": np.nan, "peak_rate": g}
+            cur = {"onset": t, "end": np.nan, "peak_mu": peak_run, "min_mu": np.nan, "peak_rate": g,
+                   "p": pressure_at(t), "chi0": chi, "gpl0": gpl, "chi1": np.nan, "gpl1": np.nan}
             events.append(cur)
             min_run = mu
         elif kind == ROW_OFF and cur is not None:
-            cur["end"] = t
+            cur["end"], cur["chi1"], cur["gpl1"] = t, chi, gpl
             cur = None
             peak_run = mu
     if events:
         events[-1]["min_mu"] = min_run
-    onset = np.array([e["onset"] for e in events], dtype=float)
-    end = np.array([e["end"] for e in events], dtype=float)
-    peak = np.array([e["peak_mu"] for e in events], dtype=float)
-    low = np.array([e["min_mu"] for e in events], dtype=float)
+    events = [e for e in events if not (e["end"] - e["onset"] < min_duration)]
+    col = lambda k: np.array([e[k] for e in events], dtype=float)   # noqa: E731
+    onset, end, peak, low = col("onset"), col("end"), col("peak_mu"), col("min_mu")
+    recurrence = np.r_[np.nan, np.diff(onset)] if len(onset) else onset
+    median = np.nanmedian(recurrence) if len(onset) > 1 else np.nan
     return pd.DataFrame({
         "event": np.arange(1, len(events) + 1),
         "onset_time_s": onset,
         "onset_strain": strain_at(onset),
         "end_time_s": end,
         "end_strain": np.where(np.isfinite(end), strain_at(np.nan_to_num(end)), np.nan),
+        "duration_s": end - onset,
         "peak_stress_MPa": peak,
         "min_stress_MPa": low,
         "stress_drop_MPa": peak - low,
-        "peak_plastic_strain_rate": np.array([e["peak_rate"] for e in events], dtype=float),
-        "recurrence_s": np.r_[np.nan, np.diff(onset)] if len(onset) else onset,
+        "stress_drop_over_p": (peak - low) / col("p") if events else np.array([]),
+        "plastic_strain_released": col("gpl1") - col("gpl0"),
+        "chi_onset": col("chi0"),
+        "chi_jump": col("chi1") - col("chi0"),
+        "peak_plastic_strain_rate": col("peak_rate"),
+        "recurrence_s": recurrence,
+        "cycle_phase": recurrence / median,
     }, columns=EVENT_COLUMNS)
+
+
+def stress_extrema(log: np.ndarray, pressure_at) -> pd.DataFrame:
+    """The located stress maxima and minima (d mu/dt = 0) in time order."""
+    rows = log[np.isin(log[:, L_KIND], (ROW_EXT_UP, ROW_EXT_DOWN))]
+    t = rows[:, L_T]
+    return pd.DataFrame({"time_s": t, "kind": np.where(rows[:, L_KIND] == ROW_EXT_UP, "max", "min"),
+                         "stress_MPa": rows[:, L_Y0] * pressure_at(t)})

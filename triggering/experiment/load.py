@@ -18,13 +18,14 @@ from typing import Any
 import yaml
 
 from ..model.parameters import PRESETS, Material
-from .spec import (METHODS, OUTPUTS, PULSE_KINDS, EventOptions, Experiment, InitialState,
-                   LoadingSegment, Pulse, SolverOptions, WaveformPulse, default_chi_tilde)
+from .spec import (DEFAULT_OUTPUTS, METHODS, OUTPUTS, PULSE_KINDS, EventOptions, Experiment,
+                   InitialState, LoadingSegment, Pulse, RegimeOptions, SolverOptions, WaveformPulse,
+                   default_chi_tilde)
 
 __all__ = ["SpecError", "load", "parse", "from_dict"]
 
 TOP_KEYS = ("name", "description", "material", "friction", "pressure", "initial", "loading",
-            "vibration", "solver", "events", "outputs")
+            "vibration", "solver", "events", "regime", "outputs")
 
 
 class SpecError(ValueError):
@@ -393,17 +394,27 @@ def _events(ctx: _Ctx, v: Any) -> EventOptions:
     if v is None:
         return EventOptions()
     d = _mapping(ctx, v, "events")
-    _check_keys(ctx, d, ("on", "off"), "events")
+    _check_keys(ctx, d, ("on", "off", "min_duration"), "events")
     on = _number(ctx, d, "on", "events", unit="multiple of the shear rate", lo=1.0, lo_open=True, default=10.0)
     off = _number(ctx, d, "off", "events", unit="multiple of the shear rate", lo=1.0, lo_open=True, default=2.0)
     if off >= on:
         raise ctx.error("events.off", f"expected a threshold below events.on ({on:g}), got {off:g}")
-    return EventOptions(on, off)
+    return EventOptions(on, off, _number(ctx, d, "min_duration", "events", unit="s", lo=0.0, default=0.0))
+
+
+def _regime(ctx: _Ctx, v: Any) -> RegimeOptions:
+    d = _mapping(ctx, v if v is not None else {}, "regime")
+    _check_keys(ctx, d, ("cycles", "spread", "settle", "chunk_strain"), "regime")
+    return RegimeOptions(
+        cycles=_number(ctx, d, "cycles", "regime", lo=2, integer=True, default=5),
+        spread=_number(ctx, d, "spread", "regime", lo=0.0, lo_open=True, default=1e-2),
+        settle=_number(ctx, d, "settle", "regime", lo=0.0, lo_open=True, default=1e-4),
+        chunk_strain=_number(ctx, d, "chunk_strain", "regime", lo=0.0, lo_open=True, default=0.25))
 
 
 def _outputs(ctx: _Ctx, v: Any) -> tuple[str, ...]:
     if v is None:
-        return OUTPUTS
+        return DEFAULT_OUTPUTS
     items = [v] if isinstance(v, str) else v
     if not isinstance(items, list):
         raise ctx.error("outputs", f"expected a list drawn from {', '.join(OUTPUTS)}, got {_describe(v)}")
@@ -450,6 +461,7 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         loading=loading, initial=initial,
         vibration=_vibration(ctx, d.get("vibration")),
         solver=_solver(ctx, d.get("solver")), events=_events(ctx, d.get("events")),
+        regime=_regime(ctx, d.get("regime")),
         outputs=_outputs(ctx, d.get("outputs")), friction=friction, source=source,
     )
     _check_placement(ctx, exp)

@@ -206,6 +206,22 @@ class Schedule:
         t = np.asarray(t, dtype=float)
         return _rho_series(t, self.table.interval_of(t), self.table.F)
 
+    def row_at(self, t: float) -> int:
+        """Index of the breakpoint at time t (the interval starting there)."""
+        return int(np.searchsorted(self.table.t_edges, t, side="left"))
+
+    def constant_from(self) -> np.ndarray:
+        """Per interval: the forcing and parameters do not change from its
+        start to the end of the run."""
+        tb = self.table
+        same = np.ones(len(tb), dtype=bool)
+        F = tb.F.copy()
+        F[:, 0] = 0.0                     # FT_T0 differs by construction
+        for i in range(len(tb) - 2, -1, -1):
+            same[i] = (same[i + 1] and tb.tscale[i] == 0 and np.array_equal(F[i], F[i + 1])
+                       and np.array_equal(tb.P[i], tb.P[i + 1]))
+        return same & (tb.tscale == 0)
+
     def pressure_at(self, t) -> np.ndarray:
         """Pressure at times t; a time on a breakpoint has the pressure of
         the interval it ends (the state there is the one before any step)."""
@@ -220,10 +236,12 @@ def _rho_series(t, idx, Fs):
     return out
 
 
-def build_schedule(exp: Experiment) -> Schedule:
+def build_schedule(exp: Experiment, extra_times=()) -> Schedule:
+    """The breakpoint table of ``exp``; ``extra_times`` (s) are added as
+    breakpoints (places where a run may pause: chunk ends, branch points)."""
     tl = build_timeline(exp)
     t_end = tl.t_end
-    cuts = [tl.t]
+    cuts = [tl.t, np.asarray(extra_times, dtype=float)]
     windows, pulses, records = [], [], []
     for i, v in enumerate(exp.vibration):
         key = f"vibration[{i}]"

@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 
 from ..model.parameters import Material
 
-OUTPUTS = ("trajectory", "events", "summary")
+OUTPUTS = ("trajectory", "events", "summary", "regime")
+DEFAULT_OUTPUTS = ("trajectory", "events", "summary")
 PULSE_KINDS = ("window", "hann", "tukey", "gaussian", "waveform")
 METHODS = ("rodas", "rodas4", "rodas5p", "scipy-radau")   # rodas = rodas4
 
@@ -134,9 +135,22 @@ class SolverOptions:
 class EventOptions:
     """Slip-event thresholds on the plastic strain rate, in multiples of the
     imposed shear rate: an event opens above ``on`` and closes below
-    ``off`` (hysteresis)."""
+    ``off`` (hysteresis); events shorter than ``min_duration`` (s) are
+    dropped."""
     on: float = 10.0
     off: float = 2.0
+    min_duration: float = 0.0
+
+
+@dataclass(frozen=True)
+class RegimeOptions:
+    """How a run is classified (see :mod:`triggering.analysis.regime`), and
+    how often it is checked when it may stop early (every ``chunk_strain``
+    of total strain)."""
+    cycles: int = 5
+    spread: float = 1e-2
+    settle: float = 1e-4
+    chunk_strain: float = 0.25
 
 
 @dataclass(frozen=True)
@@ -150,12 +164,19 @@ class Experiment:
     vibration: tuple[Pulse | WaveformPulse, ...] = ()
     solver: SolverOptions = SolverOptions()
     events: EventOptions = EventOptions()
-    outputs: tuple[str, ...] = OUTPUTS
+    regime: RegimeOptions = RegimeOptions()
+    outputs: tuple[str, ...] = DEFAULT_OUTPUTS
     friction: bool = True
     source: str | None = field(default=None, compare=False)
 
     def wants(self, output: str) -> bool:
         return output in self.outputs
+
+    @property
+    def stops_when_classified(self) -> bool:
+        """Asked for the regime and no history: the run stops once the
+        regime is certain."""
+        return "regime" in self.outputs and set(self.outputs) <= {"regime", "summary"}
 
     def with_solver(self, **changes) -> "Experiment":
         """A copy with other solver options; a new rtol without an atol
@@ -195,5 +216,6 @@ def to_dict(exp: Experiment) -> dict:
         "vibration": vibration,
         "solver": {**asdict(exp.solver), "atol": exp.solver.atol_value},
         "events": asdict(exp.events),
+        "regime": asdict(exp.regime),
         "outputs": list(exp.outputs),
     }

@@ -474,42 +474,98 @@ def integrate_table(fun, obs, jump, tab, t_edges, Fs, Ps, thr, tscale, y, ws, rt
     return status, t, traj, ntraj, log, nlog
 
 
-def solve(fun, obs, jump, y0, table, *, workspace, rtol, atol, max_steps, max_step=None,
-          first_step=None, store=True, kernel=None, tableau=None):
-    """Integrate through a breakpoint table (:class:`.base.IntervalTable`)
-    with Rodas4; returns a :class:`.base.SolverOutput`.
+class Integration:
+    """A Rodas integration in progress through a breakpoint table: its state
+    between calls of the compiled kernel.  :meth:`advance` integrates up to
+    a given interval; :meth:`branch` copies the whole state, so that runs
+    sharing a prefix compute it once.
 
     ``kernel``, if given, is a cached binding of :func:`integrate_table` to
-    ``fun``, ``obs`` and ``jump`` (see :mod:`.bound`) and is called
-    instead: the whole run is then one compiled call."""
-    from .base import SolverOutput
+    ``fun``, ``obs`` and ``jump`` (see :mod:`.bound`); otherwise the generic
+    function is compiled for them (not cached).
+    """
 
-    y = np.array(y0, dtype=float)
-    n = y.shape[0]
-    ws = workspace          # the right-hand side's scratch, carried between calls
-    atol_v = np.full(n, float(atol))
-    hmax = np.inf if max_step is None else float(max_step)
-    carry = new_carry(0.0 if first_step is None else float(first_step))
-    traj = np.empty((4096 if store else 1, N_TRAJ))
-    log = np.empty((64, N_LOG))
-    stats = np.zeros(N_STATS, dtype=np.int64)
-    t0 = float(table.t_edges[0])
-    log, nlog = _log_row(log, 0, ROW_START, t0, y, obs(t0, y, table.P[0], table.F[0]), carry)
-    ntraj = 0
-    if store:
-        traj, ntraj = _traj_row(traj, ntraj, t0, y, log[0, L_OBS])
-    from .tableaus import RODAS4
-    tab = (tableau or RODAS4).as_tuple()
-    args = (tab, table.t_edges, table.F, table.P, table.thresholds, table.tscale, y, ws, float(rtol),
-            atol_v, hmax,
-            int(max_steps), carry, bool(store), traj, ntraj, log, nlog, stats)
-    if kernel is not None:
-        status, t, traj, ntraj, log, nlog = kernel(*args)
-    else:
-        status, t, traj, ntraj, log, nlog = integrate_table(fun, obs, jump, *args)
-    return SolverOutput(
-        log=log[:nlog].copy(), trajectory=traj[:ntraj].copy() if store else None,
-        status=int(status), t_reached=float(t), y_reached=y,
-        stats={"steps_accepted": int(stats[S_ACCEPTED]), "steps_rejected": int(stats[S_REJECTED]),
-               "rhs_evaluations": int(stats[S_FUN]), "jacobian_evaluations": int(stats[S_JAC]),
-               "lu_decompositions": int(stats[S_LU]), "event_root_evaluations": int(stats[S_ROOT])})
+    def __init__(self, fun, obs, jump, y0, table, *, workspace, rtol, atol, max_steps,
+                 max_step=None, first_step=None, store=True, kernel=None, tableau=None):
+        from .tableaus import RODAS4
+
+        self.fun, self.obs, self.jump, self.kernel = fun, obs, jump, kernel
+        self.table = table
+        self.tab = (tableau or RODAS4).as_tuple()
+        self.y = np.array(y0, dtype=float)
+        self.ws = workspace          # the right-hand side's scratch, carried between calls
+        self.rtol, self.max_steps, self.store = float(rtol), int(max_steps), bool(store)
+        self.atol = np.full(self.y.shape[0], float(atol))
+        self.hmax = np.inf if max_step is None else float(max_step)
+        self.carry = new_carry(0.0 if first_step is None else float(first_step))
+        self.traj = np.empty((4096 if store else 1, N_TRAJ))
+        self.log = np.empty((64, N_LOG))
+        self.stats = np.zeros(N_STATS, dtype=np.int64)
+        self.status = SUCCESS
+        self.row = 0                 # next interval to integrate
+        self.t = float(table.t_edges[0])
+        self.ntraj = 0
+        self.log, self.nlog = _log_row(self.log, 0, ROW_START, self.t, self.y,
+                                       obs(self.t, self.y, table.P[0], table.F[0]), self.carry)
+        if store:
+            self.traj, self.ntraj = _traj_row(self.traj, 0, self.t, self.y, self.log[0, L_OBS])
+
+    @property
+    def done(self) -> bool:
+        return self.row >= len(self.table) or self.status != SUCCESS
+
+    def advance(self, until_row: int | None = None) -> int:
+        """Integrate intervals row .. until_row - 1 (default: to the end)."""
+        tb = self.table
+        stop = len(tb) if until_row is None else min(int(until_row), len(tb))
+        if self.done or stop <= self.row:
+            return self.status
+        a = self.row
+        if a > 0 and self.jump(self.y, tb.P[a - 1], tb.P[a]):
+            self.carry[K_MAX_Y0] = self.carry[K_MIN_Y0] = self.y[0]
+        args = (self.tab, tb.t_edges[a:stop + 1], tb.F[a:stop], tb.P[a:stop], tb.thresholds[a:stop],
+                tb.tscale[a:stop], self.y, self.ws, self.rtol, self.atol, self.hmax, self.max_steps,
+                self.carry, self.store, self.traj, self.ntraj, self.log, self.nlog, self.stats)
+        if self.kernel is not None:
+            out = self.kernel(*args)
+        else:
+            out = integrate_table(self.fun, self.obs, self.jump, *args)
+        self.status, self.t, self.traj, self.ntraj, self.log, self.nlog = out
+        self.status = int(self.status)
+        self.row = stop if self.status == SUCCESS else int(tb.interval_of(self.t))
+        return self.status
+
+    def branch(self) -> "Integration":
+        """An independent copy of this integration, state and history."""
+        other = object.__new__(Integration)
+        other.__dict__.update(self.__dict__)
+        for name in ("y", "ws", "atol", "carry", "traj", "log", "stats"):
+            setattr(other, name, getattr(self, name).copy())
+        return other
+
+    def with_table(self, table) -> "Integration":
+        """Continue on another table that coincides with this one up to the
+        current row (e.g. the same run with a pulse from here on)."""
+        assert np.array_equal(table.t_edges[:self.row + 1], self.table.t_edges[:self.row + 1])
+        self.table = table
+        return self
+
+    def output(self):
+        from .base import SolverOutput
+        st = self.stats
+        return SolverOutput(
+            log=self.log[:self.nlog].copy(),
+            trajectory=self.traj[:self.ntraj].copy() if self.store else None,
+            status=self.status, t_reached=float(self.t), y_reached=self.y.copy(),
+            stats={"steps_accepted": int(st[S_ACCEPTED]), "steps_rejected": int(st[S_REJECTED]),
+                   "rhs_evaluations": int(st[S_FUN]), "jacobian_evaluations": int(st[S_JAC]),
+                   "lu_decompositions": int(st[S_LU]), "event_root_evaluations": int(st[S_ROOT])})
+
+
+def solve(fun, obs, jump, y0, table, **options):
+    """Integrate through a breakpoint table (:class:`.base.IntervalTable`)
+    in one go; returns a :class:`.base.SolverOutput`.  ``options``: those
+    of :class:`Integration`."""
+    run = Integration(fun, obs, jump, y0, table, **options)
+    run.advance()
+    return run.output()

@@ -1,0 +1,88 @@
+"""Slip-event detection and regime classification."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import triggering
+from triggering.analysis.events import event_table
+from triggering.solvers.rodas import (N_LOG, ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF, ROW_ON,
+                                      ROW_SEGMENT_END, ROW_START)
+
+
+def _log(rows):
+    """rows: (kind, t, mu, chi, gpl, rate, max_mu, min_mu, max_rate) since the previous row."""
+    log = np.zeros((len(rows), N_LOG))
+    for i, r in enumerate(rows):
+        log[i] = r
+    return log
+
+
+def test_detector_on_a_synthetic_series():
+    """Two events on a known saw-tooth: stress (p = 10 MPa) rises to 0.5,
+    slips at t = 1 to 0.2, rises to 0.6, slips at t = 3 to 0.25."""
+    rows = [
+        (ROW_START, 0.0, 0.0, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0),
+        (ROW_EXT_UP, 0.9, 0.5, 0.18, 0.1, 1.0, 0.5, 0.0, 1.0),      # peak 0.5
+        (ROW_ON, 1.0, 0.45, 0.18, 0.11, 10.0, 0.5, 0.45, 10.0),
+        (ROW_OFF, 1.1, 0.25, 0.30, 0.41, 2.0, 0.45, 0.25, 500.0),   # peak rate 500 in between
+        (ROW_EXT_DOWN, 1.2, 0.2, 0.29, 0.45, 1.0, 0.25, 0.2, 2.0),  # minimum 0.2
+        (ROW_EXT_UP, 2.9, 0.6, 0.2, 0.6, 1.0, 0.6, 0.2, 1.0),
+        (ROW_ON, 3.0, 0.58, 0.2, 0.61, 10.0, 0.6, 0.58, 10.0),
+        (ROW_OFF, 3.05, 0.3, 0.33, 0.9, 2.0, 0.58, 0.3, 800.0),
+        (ROW_SEGMENT_END, 4.0, 0.35, 0.25, 1.0, 0.5, 0.35, 0.25, 2.0),
+    ]
+    ev = event_table(_log(rows), lambda t: 100 * np.asarray(t), lambda t: 10.0 + 0 * np.asarray(t))
+    assert list(ev.event) == [1, 2]
+    assert np.allclose(ev.onset_time_s, [1.0, 3.0]) and np.allclose(ev.end_time_s, [1.1, 3.05])
+    assert np.allclose(ev.onset_strain, [100, 300])
+    assert np.allclose(ev.peak_stress_MPa, [5.0, 6.0])
+    assert np.allclose(ev.min_stress_MPa, [2.0, 2.5])
+    assert np.allclose(ev.stress_drop_MPa, [3.0, 3.5]) and np.allclose(ev.stress_drop_over_p, [0.3, 0.35])
+    assert np.allclose(ev.peak_plastic_strain_rate, [500.0, 800.0])
+    assert np.allclose(ev.plastic_strain_released, [0.30, 0.29])
+    assert np.allclose(ev.chi_jump, [0.12, 0.13])
+    assert np.isnan(ev.recurrence_s[0]) and ev.recurrence_s[1] == pytest.approx(2.0)
+    # a minimum duration drops the shorter (second, 0.05 s) event
+    short = event_table(_log(rows), lambda t: 100 * np.asarray(t), lambda t: 10.0 + 0 * np.asarray(t),
+                        min_duration=0.08)
+    assert list(short.onset_time_s) == [1.0]
+
+
+def test_an_event_open_at_the_end_has_no_end():
+    rows = [(ROW_START, 0, 0, 0.2, 0, 0, 0, 0, 0), (ROW_ON, 1.0, 0.5, 0.2, 0.1, 10, 0.5, 0, 10),
+            (ROW_SEGMENT_END, 1.01, 0.4, 0.3, 0.2, 300, 0.5, 0.4, 300)]
+    ev = event_table(_log(rows), lambda t: t, lambda t: 1.0 + 0 * np.asarray(t))
+    assert len(ev) == 1 and np.isnan(ev.end_time_s[0]) and ev.min_stress_MPa[0] == 0.4
+
+
+def _regime(p, rate=100, vib=False, friction=True, until=30):
+    d = {"pressure": p, "friction": friction, "loading": [{"shear_rate": rate, "until_strain": until}],
+         "outputs": ["regime"]}
+    if vib:
+        d["vibration"] = [{"kind": "window", "rho": 5e-4, "chi_tilde": 0.18, "start_strain": 0,
+                           "end_strain": until}]
+    return triggering.run(d).summary
+
+
+@pytest.mark.parametrize("case,expected", [
+    ((60, 100), "stick-slip"),                       # Figs. 3-5
+    ((40, 100), "stick-slip"),
+    ((60, 100, False, False), "steady sliding"),     # frictionless, Fig. 3 dashed
+    ((40, 100, False, False), "steady sliding"),
+    ((45, 240), "stick-slip"),                       # Fig. 6: a (gentle) limit cycle unvibrated ...
+    ((45, 240, True), "decaying oscillation"),       # ... and a spiral onto the fixed point vibrated
+    ((50, 240, True), "stick-slip"),                 # Fig. 6: bigger cycle under vibration
+])
+def test_regimes_of_the_papers_scenes(case, expected):
+    s = _regime(*case)
+    assert s["regime"] == expected, s["regime_reason"]
+    assert s["regime_certain"]
+    assert s["final_strain"] < 30                    # stopped as soon as it was certain
+
+
+def test_stopping_early_computes_less(run_paper):
+    full = run_paper("fig3-frictional-60MPa", trajectory=False).summary
+    early = _regime(60, until=10)
+    assert early["regime"] == full["regime"] == "stick-slip"
+    assert early["solver"]["steps_accepted"] < 0.5 * full["solver"]["steps_accepted"]

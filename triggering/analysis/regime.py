@@ -1,0 +1,140 @@
+"""What kind of motion a run settles into.
+
+Four regimes, decided from the slip events after the first one (the first
+is the yield on initial loading, Fig. 3, and says nothing about the
+regime), the located stress extrema, and the state now:
+
+* **stick-slip** (a limit cycle, Fig. 4): the last ``cycles`` events have
+  recurrences and stress drops that agree to a relative spread
+  (std/mean) below ``spread``; or, for a cycle too gentle to reach the
+  event threshold (45 MPa at 240/s, Fig. 6: slip rates up to 2x the
+  imposed one), the last ``2 cycles`` stress swings between located
+  extrema repeat in size and timing to that spread, and are larger than
+  ``settle`` relative;
+* **irregular**: ``4 * cycles`` events after the first without the last
+  ``cycles`` of them meeting that test;
+* **steady sliding** (a fixed point): no event is open, the plastic strain
+  rate matches the imposed rate to ``settle`` and the stress has stopped
+  moving, and after the first event's stress minimum the stress had no
+  further oscillation larger than ``settle`` relative (it creeps onto the
+  fixed point);
+* **decaying oscillation** (a spiral onto the fixed point, Fig. 6 at
+  45 MPa under vibration): settled like steady sliding, but only after
+  stress oscillations, or events, that died out.
+
+A regime is *certain* when its test holds and the forcing stays constant
+for the rest of the run (an autonomous system on a limit cycle or at a
+fixed point stays there).  A run that ends undecided is classified by
+the test it comes closest to, and marked not certain.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+REGIMES = ("stick-slip", "irregular", "steady sliding", "decaying oscillation")
+
+
+@dataclass(frozen=True)
+class RegimeCriteria:
+    cycles: int = 5          # events that make a limit cycle
+    spread: float = 1e-2     # their allowed std/mean of recurrence and stress drop
+    settle: float = 1e-4     # relative distance from the fixed point that counts as settled
+
+
+@dataclass(frozen=True)
+class Regime:
+    name: str
+    certain: bool
+    reason: str
+    n_events: int
+
+    def as_dict(self) -> dict:
+        return {"regime": self.name, "regime_certain": self.certain, "regime_reason": self.reason}
+
+
+def _spread(x: np.ndarray) -> float:
+    x = x[np.isfinite(x)]
+    return float(np.std(x) / abs(np.mean(x))) if len(x) > 1 and np.mean(x) != 0 else np.inf
+
+
+def _swings(events: pd.DataFrame, extrema: pd.DataFrame) -> pd.DataFrame:
+    """Stress swings between successive located extrema, after the first
+    event's stress minimum (the transient of first loading is not one)."""
+    if len(events) and np.isfinite(events.end_time_s.iloc[0]):
+        extrema = extrema[extrema.time_s > events.end_time_s.iloc[0]].iloc[1:]
+    s, t = extrema.stress_MPa.to_numpy(), extrema.time_s.to_numpy()
+    return pd.DataFrame({"amplitude": np.abs(np.diff(s)), "duration": np.diff(t),
+                         "level": np.abs(0.5 * (s[1:] + s[:-1])).clip(1e-300)})
+
+
+def classify(events: pd.DataFrame, extrema: pd.DataFrame, *, rate_ratio: float,
+             stress_rate: float, in_event: bool, forcing_constant: bool,
+             criteria: RegimeCriteria = RegimeCriteria()) -> Regime | None:
+    """The regime, or None if none of the tests holds yet.
+
+    ``rate_ratio``: plastic over imposed strain rate now; ``stress_rate``:
+    |d ln s/dt| x (time per unit strain), i.e. relative stress change per
+    unit strain now; ``in_event``: a slip is under way; ``forcing_constant``:
+    nothing changes in the loading or vibration from now on.
+    """
+    c = criteria
+    later = events.iloc[1:]
+    n = len(later)
+    if n >= c.cycles:
+        last = later.iloc[-c.cycles:]
+        s_rec = _spread(last.recurrence_s.to_numpy())
+        s_drop = _spread(last.stress_drop_MPa.to_numpy())
+        if s_rec < c.spread and s_drop < c.spread:
+            return Regime("stick-slip", forcing_constant,
+                          f"the last {c.cycles} events repeat: spread of recurrence {s_rec:.1e}, "
+                          f"of stress drop {s_drop:.1e}", len(events))
+        if n >= 4 * c.cycles:
+            return Regime("irregular", forcing_constant,
+                          f"{n} events after the first without a limit cycle: spread of the last "
+                          f"{c.cycles} recurrences {s_rec:.1e}, stress drops {s_drop:.1e}", len(events))
+    swings = _swings(events, extrema)
+    if len(swings) >= 2 * c.cycles:
+        last = swings.iloc[-2 * c.cycles:]
+        dur = last.duration.to_numpy()     # rises and drops take different times: compare alike
+        s_amp, s_dt = _spread(last.amplitude.to_numpy()), max(_spread(dur[0::2]), _spread(dur[1::2]))
+        rel = float(np.mean(last.amplitude / last.level))
+        if s_amp < c.spread and s_dt < c.spread and rel > c.settle:
+            return Regime("stick-slip", forcing_constant,
+                          f"the last {2 * c.cycles} stress swings repeat ({rel:.1e} of the stress, "
+                          f"spread {s_amp:.1e} in size, {s_dt:.1e} in duration); "
+                          f"{n} events after the first", len(events))
+    settled = (not in_event) and abs(rate_ratio - 1.0) < c.settle and stress_rate < c.settle
+    if settled and len(events) >= 1:
+        big = int(np.sum(swings.amplitude > c.settle * swings.level))
+        if n == 0 and big == 0:
+            return Regime("steady sliding", forcing_constant,
+                          "one slip on first loading, then a monotone approach to steady sliding",
+                          len(events))
+        return Regime("decaying oscillation", forcing_constant,
+                      f"settled onto steady sliding after {n} more events and {big} stress "
+                      f"swings", len(events))
+    return None
+
+
+def classify_final(events: pd.DataFrame, extrema: pd.DataFrame, *, rate_ratio: float,
+                   stress_rate: float, in_event: bool,
+                   criteria: RegimeCriteria = RegimeCriteria()) -> Regime:
+    """Best guess at the end of a run that no test decided (not certain)."""
+    r = classify(events, extrema, rate_ratio=rate_ratio, stress_rate=stress_rate,
+                 in_event=in_event, forcing_constant=False, criteria=criteria)
+    if r is not None:
+        return r
+    n = len(events) - 1
+    if n >= 2:
+        drops = events.stress_drop_MPa.to_numpy()[1:]
+        if len(drops) >= 3 and np.all(np.diff(drops[-3:]) < 0):
+            return Regime("decaying oscillation", False,
+                          "stress drops still shrinking when the run ended", len(events))
+        return Regime("stick-slip" if n >= 2 else "irregular", False,
+                      f"{n} events after the first; the limit-cycle test did not converge before "
+                      "the run ended", len(events))
+    return Regime("steady sliding" if n <= 0 else "decaying oscillation", False,
+                  "not yet settled when the run ended", len(events))
