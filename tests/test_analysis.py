@@ -86,3 +86,92 @@ def test_stopping_early_computes_less(run_paper):
     early = _regime(60, until=10)
     assert early["regime"] == full["regime"] == "stick-slip"
     assert early["solver"]["steps_accepted"] < 0.5 * full["solver"]["steps_accepted"]
+
+
+# --- statistics ---------------------------------------------------------
+
+def test_run_statistics_and_bootstrap():
+    import pandas as pd
+    from triggering.analysis.statistics import catalog_statistics, run_statistics
+    rng = np.random.default_rng(1)
+    drops = np.r_[50.0, rng.normal(10.0, 1.0, 400)]          # first event: the loading yield
+    rec = np.r_[np.nan, rng.normal(2.0, 0.1, 400)]
+    ev = pd.DataFrame({"stress_drop_MPa": drops, "recurrence_s": rec})
+    st = run_statistics(ev, n_boot=500)
+    assert st["n_events"] == 401 and st["n_used"] == 400
+    assert st["stress_drop_mean"] == pytest.approx(drops[1:].mean())
+    assert st["stress_drop_mean_lo"] < 10.0 < st["stress_drop_mean_hi"]      # true mean inside
+    assert st["recurrence_cv"] == pytest.approx(0.05, rel=0.15)
+    assert st["recurrence_cv_lo"] < st["recurrence_cv"] < st["recurrence_cv_hi"]
+    # the interval narrows like 1/sqrt(n)
+    st_small = run_statistics(ev.iloc[:101], n_boot=500)
+    w = lambda s: s["stress_drop_mean_hi"] - s["stress_drop_mean_lo"]   # noqa: E731
+    assert 1.4 < w(st_small) / w(st) < 2.8
+    cat = catalog_statistics({"a": ev.iloc[:201], "b": ev.iloc[200:]}, n_boot=200)
+    assert list(cat.run) == ["a", "b", "<all>"]
+    assert cat.n_used.iloc[-1] == 200 + 200      # each run without its first event
+
+
+# --- clock advance ------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def clock_runs():
+    from triggering.experiment.load import load
+    from triggering.paired import clock_advance
+    from conftest import ROOT
+    exp = load(ROOT / "experiments" / "triggering" / "clock-advance-50MPa.yaml")
+    return clock_advance(exp), clock_advance(exp, branch=False)
+
+
+def test_clock_advance_signs(clock_runs):
+    """A pulse late in the cycle brings the slip forward (positive clock
+    advance), triggered while it lasts; at 50 MPa an early pulse delays it
+    (negative): vibration lengthens the cycle there (Fig. 6)."""
+    table = clock_runs[0].table
+    first = table[table.event_after == 1].set_index(["rho", "phase"])
+    late = first.loc[(2e-3, 0.9)]
+    assert late.clock_advance_s > 0 and late.triggered and late.lag_s < 1e-4
+    assert late.perturbed_onset_s == pytest.approx(late.pulse_start_s + late.lag_s)
+    assert late.clock_advance_s == pytest.approx(late.baseline_onset_s - late.perturbed_onset_s)
+    early = first.loc[(2e-3, 0.2)]
+    assert early.clock_advance_s < 0 and not early.triggered
+    # a stronger pulse moves the slip more
+    assert abs(first.loc[(2e-3, 0.5)].clock_advance_s) > abs(first.loc[(5e-4, 0.5)].clock_advance_s)
+    assert (table.status == "success").all()
+
+
+def test_branching_matches_full_runs_and_costs_less(clock_runs):
+    branched, full = clock_runs
+    diff = np.abs(branched.table.clock_advance_s - full.table.clock_advance_s)
+    assert diff.max() < 1e-4 * branched.summary["mean_recurrence_s"]
+    assert (branched.table.triggered == full.table.triggered).all()
+    assert full.summary["steps_accepted"] > 4 * branched.summary["steps_accepted"]
+
+
+def test_fig7_vibration_advances_the_first_slip_at_lower_stress():
+    """Fig. 7: at 240/s, vibration clock-advances the first slip after
+    initial loading, which happens at a lower shear stress."""
+    first = {}
+    for vib in (False, True):
+        d = {"pressure": 50, "loading": [{"shear_rate": 240, "until_strain": 2}],
+             "outputs": ["events", "summary"]}
+        if vib:
+            d["vibration"] = [{"kind": "window", "rho": 5e-4, "chi_tilde": 0.18, "start_strain": 0,
+                               "end_strain": 2}]
+        first[vib] = triggering.run(d).events.iloc[0]
+    assert first[True].onset_time_s < 0.9 * first[False].onset_time_s
+    assert first[True].peak_stress_MPa < 0.9 * first[False].peak_stress_MPa
+
+
+def test_clock_advance_spec_errors():
+    from triggering.experiment.load import SpecError, from_dict
+    base = {"pressure": 50, "loading": [{"shear_rate": 240, "until_strain": 6}]}
+    with pytest.raises(SpecError, match="clock_advance.pulse.duration: required key is missing"):
+        from_dict({**base, "clock_advance": {"pulse": {"kind": "hann", "rho": 1e-3}, "phase": 0.5}})
+    with pytest.raises(SpecError, match="clock_advance.phase: expected a number >= 0 and <= 1"):
+        from_dict({**base, "clock_advance": {"pulse": {"rho": 1e-3, "duration": 1e-4}, "phase": [0.5, 1.5]}})
+    from triggering.paired import clock_advance
+    exp = from_dict({**base, "clock_advance": {"pulse": {"rho": 1e-3, "duration": 1e-4}, "phase": 0.5,
+                                               "cycle": 400}})
+    with pytest.raises(ValueError, match="cycle 400"):
+        clock_advance(exp)

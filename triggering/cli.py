@@ -46,10 +46,12 @@ def main(argv: list[str] | None = None) -> int:
     except SpecError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    outdir = Path(args.outdir) if args.outdir else Path("results") / exp.name
+    if exp.clock_advance is not None:
+        return _clock_advance(exp, outdir, args.quiet)
     from .runner import run
 
     result = run(exp)
-    outdir = Path(args.outdir) if args.outdir else Path("results") / exp.name
     written = result.write(outdir)
     s = result.summary
     if not result.ok:
@@ -67,6 +69,27 @@ def main(argv: list[str] | None = None) -> int:
                   f"MPa (all events, the first loading included)")
         print("  wrote " + ", ".join(str(p) for p in written))
     return 0 if result.ok else 1
+
+
+def _clock_advance(exp, outdir: Path, quiet: bool) -> int:
+    from .paired import clock_advance
+
+    try:
+        res = clock_advance(exp)
+    except ValueError as exc:
+        print(f"error: {exp.source}: {exc}", file=sys.stderr)
+        return 2
+    written = res.write(outdir)
+    if not quiet:
+        s, first = res.summary, res.table[res.table.event_after == 1]
+        print(f"{exp.name}: clock advance of {s['n_points']} pulses in cycle {s['cycle']} "
+              f"(cycle {s['cycle_length_s'] * 1e3:.4g} ms; {s['steps_accepted']} steps, "
+              f"{s['wall_time_s'] * 1e3:.1f} ms, branched)")
+        print(f"  first event after the pulse: clock advance from {first.clock_advance_norm.min():.3g} "
+              f"to {first.clock_advance_norm.max():.3g} mean recurrences, "
+              f"{int(first.triggered.sum())} of {len(first)} triggered during the pulse")
+        print("  wrote " + ", ".join(str(p) for p in written))
+    return 0 if res.ok else 1
 
 
 def _entry() -> None:

@@ -8,6 +8,7 @@ line, the key path and what was expected, e.g.::
 """
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 import re
@@ -18,14 +19,14 @@ from typing import Any
 import yaml
 
 from ..model.parameters import PRESETS, Material
-from .spec import (DEFAULT_OUTPUTS, METHODS, OUTPUTS, PULSE_KINDS, EventOptions, Experiment,
+from .spec import (DEFAULT_OUTPUTS, METHODS, OUTPUTS, PULSE_KINDS, ClockAdvance, EventOptions, Experiment,
                    InitialState, LoadingSegment, Pulse, RegimeOptions, SolverOptions, WaveformPulse,
                    default_chi_tilde)
 
 __all__ = ["SpecError", "load", "parse", "from_dict"]
 
 TOP_KEYS = ("name", "description", "material", "friction", "pressure", "initial", "loading",
-            "vibration", "solver", "events", "regime", "outputs")
+            "vibration", "solver", "events", "regime", "clock_advance", "outputs")
 
 
 class SpecError(ValueError):
@@ -354,6 +355,49 @@ def _waveform(ctx: _Ctx, d: dict, key: str) -> WaveformPulse:
     return dataclasses.replace(w, chi_tilde=ct)
 
 
+def _numbers(ctx: _Ctx, d: dict, k: str, key: str, **bounds) -> tuple[float, ...] | None:
+    """A number or a list of numbers (a sweep) under key ``k``."""
+    v = d.get(k)
+    if v is None:
+        return None
+    items = v if isinstance(v, list) else [v]
+    if not items:
+        raise ctx.error(f"{key}.{k}", "expected a number or a non-empty list of numbers")
+    return tuple(_number(ctx, {k: x}, k, key, **bounds) for x in items)
+
+
+def _clock_advance(ctx: _Ctx, v: Any) -> ClockAdvance | None:
+    if v is None:
+        return None
+    key = "clock_advance"
+    d = _mapping(ctx, v, key)
+    _check_keys(ctx, d, ("pulse", "cycle", "phase", "rho", "events_after"), key,
+                required=("pulse", "phase"))
+    pd_ = _mapping(ctx, d["pulse"], f"{key}.pulse")
+    kind = pd_.get("kind", "hann")
+    if kind not in ("window", "hann", "tukey", "gaussian"):
+        raise ctx.error(f"{key}.pulse.kind", f"expected one of window, hann, tukey, gaussian, got {_describe(kind)}")
+    allowed = ("kind", "rho", "chi_tilde", "duration", "taper", "sigma")
+    _check_keys(ctx, pd_, allowed, f"{key}.pulse")
+    if kind != "gaussian" and pd_.get("duration") is None:
+        raise ctx.error(f"{key}.pulse.duration", "required key is missing (the pulse length, s); "
+                        "the start is set by the phase")
+    rhos = _numbers(ctx, d, "rho", key, lo=0.0, lo_open=True)
+    if pd_.get("rho") is None and rhos is None:
+        raise ctx.error(f"{key}.pulse.rho", "required key is missing: the pulse's peak rho, "
+                        "or a list of them as clock_advance.rho")
+    placed = {"rho": rhos[0] if rhos else None, **{k: x for k, x in pd_.items() if x is not None}}
+    placed.update({"kind": kind, "start_time": 0.0} if kind != "gaussian" else {"center_time": 0.0})
+    pulse = _pulse(ctx, placed, f"{key}.pulse", kind)
+    pulse = dataclasses.replace(pulse, start_time=None, center_time=None)
+    return ClockAdvance(
+        pulse=pulse,
+        phases=_numbers(ctx, d, "phase", key, lo=0.0, hi=1.0),
+        cycle=_number(ctx, d, "cycle", key, lo=1, integer=True, default=3),
+        rhos=rhos,
+        events_after=_number(ctx, d, "events_after", key, lo=1, integer=True, default=3))
+
+
 def _vibration(ctx: _Ctx, v: Any) -> tuple:
     if v is None:
         return ()
@@ -462,6 +506,7 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         vibration=_vibration(ctx, d.get("vibration")),
         solver=_solver(ctx, d.get("solver")), events=_events(ctx, d.get("events")),
         regime=_regime(ctx, d.get("regime")),
+        clock_advance=_clock_advance(ctx, d.get("clock_advance")),
         outputs=_outputs(ctx, d.get("outputs")), friction=friction, source=source,
     )
     _check_placement(ctx, exp)

@@ -154,6 +154,19 @@ class RegimeOptions:
 
 
 @dataclass(frozen=True)
+class ClockAdvance:
+    """Paired runs (:mod:`triggering.paired`): ``pulse`` (placement fields
+    unset) starts at each of ``phases`` of stick-slip cycle ``cycle`` of the
+    baseline, with each peak of ``rhos`` (default: the pulse's own rho);
+    the first ``events_after`` events after it are compared."""
+    pulse: Pulse
+    phases: tuple[float, ...]
+    cycle: int = 3
+    rhos: tuple[float, ...] | None = None
+    events_after: int = 3
+
+
+@dataclass(frozen=True)
 class Experiment:
     name: str
     material: Material
@@ -165,6 +178,7 @@ class Experiment:
     solver: SolverOptions = SolverOptions()
     events: EventOptions = EventOptions()
     regime: RegimeOptions = RegimeOptions()
+    clock_advance: ClockAdvance | None = None
     outputs: tuple[str, ...] = DEFAULT_OUTPUTS
     friction: bool = True
     source: str | None = field(default=None, compare=False)
@@ -192,6 +206,17 @@ def _drop_none(d: dict) -> dict:
     return {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items() if v is not None}
 
 
+def _clock_dict(ca: ClockAdvance) -> dict:
+    from dataclasses import asdict
+    pulse = _drop_none(asdict(ca.pulse))
+    pulse.pop("count", None)
+    d = {"pulse": {"kind": pulse.pop("kind"), **pulse}, "cycle": ca.cycle,
+         "phase": list(ca.phases), "events_after": ca.events_after}
+    if ca.rhos:
+        d["rho"] = list(ca.rhos)
+    return d
+
+
 def to_dict(exp: Experiment) -> dict:
     """The experiment as a spec mapping that :func:`.load.from_dict` reads
     back to an equal experiment: every default made explicit ("as run")."""
@@ -217,5 +242,6 @@ def to_dict(exp: Experiment) -> dict:
         "solver": {**asdict(exp.solver), "atol": exp.solver.atol_value},
         "events": asdict(exp.events),
         "regime": asdict(exp.regime),
+        **({"clock_advance": _clock_dict(exp.clock_advance)} if exp.clock_advance else {}),
         "outputs": list(exp.outputs),
     }
