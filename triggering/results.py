@@ -9,7 +9,8 @@ import pandas as pd
 
 from .experiment.spec import Experiment, to_dict
 
-OUTPUT_FILES = ("trajectory.parquet", "events.csv", "summary.json", "spec.yaml")
+OUTPUT_FILES = ("trajectory.parquet", "events.csv", "summary.json", "spec.yaml",
+                "statistics.parquet", "statistics.csv")
 
 
 @dataclass
@@ -22,6 +23,13 @@ class RunResult:
     @property
     def ok(self) -> bool:
         return self.summary["status"] == "success"
+
+    @property
+    def statistics(self) -> pd.DataFrame:
+        """Stick-slip statistics of this run, one row (see
+        :mod:`triggering.analysis.statistics`)."""
+        from .analysis.statistics import run_statistics
+        return pd.DataFrame([{"run": self.experiment.name, **run_statistics(self.events)}])
 
     def write(self, outdir: str | Path) -> list[Path]:
         """Write the outputs the spec asks for, and the spec as run."""
@@ -46,6 +54,9 @@ class RunResult:
             p = outdir / "summary.json"
             p.write_text(json.dumps(self.summary, indent=2) + "\n")
             written.append(p)
+        if self.experiment.wants("statistics"):
+            from .analysis.statistics import write_table
+            written += write_table(self.statistics, outdir / "statistics")
         p = outdir / "spec.yaml"
         p.write_text(yaml.safe_dump(to_dict(self.experiment), sort_keys=False))
         written.append(p)

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from ..model.parameters import Material
 
-OUTPUTS = ("trajectory", "events", "summary", "regime")
+OUTPUTS = ("trajectory", "events", "summary", "regime", "statistics")
 DEFAULT_OUTPUTS = ("trajectory", "events", "summary")
 PULSE_KINDS = ("window", "hann", "tukey", "gaussian", "waveform")
 METHODS = ("rodas", "rodas4", "rodas5p", "scipy-radau")   # rodas = rodas4
