@@ -12,7 +12,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-__all__ = ["run", "load", "Experiment", "Material", "SpecError", "__version__"]
+__all__ = ["run", "clock_advance", "load", "Experiment", "Material", "SpecError", "__version__"]
 
 
 def __getattr__(name):
@@ -20,6 +20,9 @@ def __getattr__(name):
     if name == "run":
         from .runner import run
         return run
+    if name == "clock_advance":
+        from .paired import clock_advance
+        return clock_advance
     if name in ("load", "SpecError"):
         from .experiment import load as _load
         return getattr(_load, name)
