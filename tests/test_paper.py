@@ -38,7 +38,8 @@ def test_frictionless_grains_settle_to_steady_sliding(p, run_paper):
     r = run_paper(f"fig3-frictionless-{p}MPa")
     ev, tr = r.events, r.trajectory
     assert len(ev) == 1
-    late = tr[tr.strain > 8]
+    late = tr[tr.strain > 5]
+    assert len(late) >= 2                 # steady: the steps grow to strains of order 1
     assert late.shear_stress_MPa.std() < 1e-6 * late.shear_stress_MPa.mean()
     assert np.allclose(late.plastic_strain_rate, 100.0, rtol=1e-6)
     assert late.chi.min() > 0.3

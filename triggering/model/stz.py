@@ -202,7 +202,9 @@ def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac):
     (3x3, row = equation, column = variable).
 
     ``ws[0]``, ``ws[2]``, ``ws[3]`` carry the warm start of :func:`chi_hat`
-    (u, L, du/dL) between calls (``ws[1]`` is unused here).
+    (u, L, du/dL) between calls; ``ws[1]`` selects the branch of eq:m_eq
+    where rho = 0: 0 the formula as written (kinked at yield), +1 flowing,
+    -1 jammed (set by the integrator from :func:`yield_switch`).
     Returns False (and leaves NaN in f) where the state is outside the
     model's domain (chi <= 0 or non-finite), so the integrator can reject
     the step rather than propagate NaN.
@@ -222,7 +224,22 @@ def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac):
     # orientational bias and its deficit T - m_eq, eq:calT, eq:m_eq
     T, T_mu, T_chi = calT(mu, chi, P[I_K_T])
     yv = x * T
-    phi, phi_y = bias_deficit(yv, 0.5 * rho / R0)
+    branch = ws[1]
+    if rho == 0.0 and branch != 0.0:
+        # one of the two smooth branches of eq:m_eq at rho = 0 (see
+        # yield_switch): flowing, phi = 1 - mu0/(mu T), continued below yield
+        # for the solver's stages; or jammed, phi = 0
+        if branch > 0.0:
+            if not yv > 0.0:
+                f[:] = math.nan
+                return False
+            phi = 1.0 - 1.0 / yv
+            phi_y = 1.0 / (yv * yv)
+        else:
+            phi = 0.0
+            phi_y = 0.0
+    else:
+        phi, phi_y = bias_deficit(yv, 0.5 * rho / R0)
     Dl = T * phi                                            # T - m_eq
     # plastic strain rate, eq:v_pl
     K = 4.0 * P[I_EPS0] * R0 / tau
@@ -301,6 +318,30 @@ def stz_rates(t, y, P, F, ws, f, J, want_jac):
     :mod:`.forcing`), in the signature of :mod:`triggering.solvers.rodas`."""
     gdot, rho, w = forcing_at(t, F)
     return stz_core(y, P, gdot, rho, w, ws, f, J, want_jac)
+
+
+@njit(cache=True)
+def yield_switch(t, y, P, F):
+    """Switching function of the yield kink: (mu/mu0) T - 1 where rho = 0,
+    NaN where rho > 0 (eq:m_eq is smooth there).
+
+    At rho = 0, eq:m_eq gives no plastic flow below yield ((mu/mu0)T < 1)
+    and T - m_eq = T (1 - mu0/(mu T)) above: continuous, with a kink.  In
+    stick the state creeps just above it (by ~1e-3 at 100/s, ~1e-10 at
+    1e-4/s), so the stages of a step straddle the kink, where the
+    Jacobian of the flowing side does not hold: steps are accepted with
+    large errors and slow creep chatters.  Integrating each branch as a
+    smooth ODE and switching where this function changes sign avoids both.
+    """
+    gdot, rho, w = forcing_at(t, F)
+    if rho > 0.0:
+        return math.nan
+    mu = y[0]
+    chi = y[1]
+    if not chi > 0.0:
+        return math.nan
+    M, _, e = mu_0_boltzmann(chi, P[I_MU1], P[I_MU2])
+    return mu * e / M * math.tanh(P[I_K_T] * mu / chi) - 1.0
 
 
 @njit(cache=True)

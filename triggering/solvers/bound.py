@@ -12,7 +12,8 @@ from __future__ import annotations
 from numba import njit
 
 from ..model.parameters import I_PRESSURE
-from ..model.stz import event_rate, new_workspace, shear_stress_continuous, stz_rates
+from ..model.stz import (event_rate, new_workspace, shear_stress_continuous, stz_rates,
+                         yield_switch)
 from .rodas import integrate_table
 
 
@@ -43,13 +44,15 @@ def _sources_digest() -> str:
 
 
 def _make_kernel(digest: str):
-    @njit(cache=True)
+    # error_model="numpy": a division by zero anywhere in the kernel gives
+    # inf/NaN, which the integrator rejects as a step, instead of raising
+    @njit(cache=True, error_model="numpy")
     def integrate_stz(tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax, max_steps, carry,
                       store, traj, ntraj, log, nlog, stats):
         if len(digest) == 0:     # never true: makes the digest part of the cache key
             stats[0] = -1
-        return integrate_table(stz_rates, event_rate, pressure_jump, tab, t_edges, Fs, Ps, thr,
-                               tscale, y, ws, rtol, atol, hmax, max_steps, carry, store, traj,
+        return integrate_table(stz_rates, event_rate, pressure_jump, yield_switch, tab, t_edges,
+                               Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax, max_steps, carry, store, traj,
                                ntraj, log, nlog, stats)
     return integrate_stz
 

@@ -21,6 +21,16 @@ Around the step this module adds what the slip experiments need:
   crossing writes a row to a log, together with the extremes of ``y[0]``
   and ``obs`` over the accepted steps since the previous row, so event
   tables can be built exactly without storing a trajectory;
+* a piecewise-smooth right-hand side is integrated branch by branch: a
+  switching function ``sw(t, y, P, F)`` (NaN where there is none) selects
+  the branch by its sign, ``ws[1]`` = +1 or -1, which ``fun`` reads; where
+  an accepted step ends with the other sign, the step is cut at the root
+  of ``sw`` on the dense output and the branch flips, so no step
+  integrates across the kink (the standard treatment of discontinuous
+  ODEs: Hairer, Norsett & Wanner, Vol. I, Sec. II.6).  A solution that
+  slides along the surface (more than 20 switches, one per 10 steps, in
+  an interval) would chatter: there the function is integrated as
+  written (``ws[1]`` = 0) for the rest of the interval;
 * failures return a status code instead of NaN: too many steps, a step size
   below round-off, or a state outside the model's domain that no step
   reduction cures.
@@ -59,7 +69,7 @@ N_TRAJ = 5
 # Carried between segments: open-event flag, running extremes, next step size.
 K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, K_MAX_OBS, K_H, N_CARRY = range(6)
 # Counters.
-S_ACCEPTED, S_REJECTED, S_FUN, S_JAC, S_LU, S_ROOT, N_STATS = range(7)
+S_ACCEPTED, S_REJECTED, S_FUN, S_JAC, S_LU, S_ROOT, S_SWITCH, N_STATS = range(8)
 
 
 def new_carry(h0: float = 0.0) -> np.ndarray:
@@ -143,18 +153,18 @@ def _grow(a, n_used):
 
 
 @njit(inline="always")
-def _locate(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats):
-    """Illinois (modified regula falsi) for obs(y(theta)) = thr on [0, 1],
-    ga and gb being obs - thr at the ends, of opposite signs."""
+def _locate(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats, b_end):
+    """Illinois (modified regula falsi) for obs(y(theta)) = thr on
+    [0, b_end], ga and gb being obs - thr at the ends, of opposite signs."""
     a = 0.0
-    b = 1.0
+    b = b_end
     fa = ga
     fb = gb
     side = 0
     tol = 4.0 * 2.220446049250313e-16 * max(abs(t), abs(t + h)) / h
-    c = 1.0
+    c = b_end
     for _ in range(100):
-        c = (a * fb - b * fa) / (fb - fa)
+        c = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
         if not (a < c < b):
             c = 0.5 * (a + b)
         dense_eval(c, y0, y1, cd, ytmp)
@@ -215,7 +225,8 @@ def _traj_row(traj, ntraj, t, y, g):
 def _dfdt(fun, t, y, P, F, ws, tscale, fp, fm, J, ft, stats):
     """df/dt by a central difference (J is only read, never written, with
     want_jac=False)."""
-    dt = 1e-5 * tscale
+    # not below the resolution of t itself, or the difference is of round-off
+    dt = max(1e-5 * tscale, 64.0 * 2.220446049250313e-16 * abs(t), 1e-300)
     fun(t + dt, y, P, F, ws, fp, J, False)
     fun(t - dt, y, P, F, ws, fm, J, False)
     stats[S_FUN] += 2
@@ -244,7 +255,7 @@ def _initial_step(t0, t1, y0, f0, rtol, atol):
 
 
 @njit(inline="always")
-def integrate(fun, obs, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
+def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
               thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats):
     """Advance ``y`` (in place) from t0 to t1 with constant forcing ``F``.
 
@@ -270,9 +281,15 @@ def integrate(fun, obs, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_
     cd = np.empty((TH.shape[0], n))
     ytmp = np.empty(n)
     ystar = np.empty(n)
+    yend = np.empty(n)
 
     t = t0
     g_prev = obs(t, y, P, F)
+    s_now = sw(t, y, P, F)
+    if math.isnan(s_now):
+        ws[1] = 0.0
+    else:
+        ws[1] = 1.0 if s_now >= 0.0 else -1.0
     if not fun(t, y, P, F, ws, f0, J, True):
         return DOMAIN_ERROR, t, traj, ntraj, log, nlog
     stats[S_FUN] += 1
@@ -290,6 +307,7 @@ def integrate(fun, obs, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_
     err_acc = 1.0
     status = SUCCESS
     n_domain = 0
+    n_switch = 0
 
     while t < t1:
         if stats[S_ACCEPTED] + stats[S_REJECTED] >= max_steps:
@@ -384,6 +402,25 @@ def integrate(fun, obs, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_
                         acc += TH[m, j] * K[j, i]
                     cd[m, i] = acc
 
+            # a switching point inside the step: the step ends there
+            th_end = 1.0
+            switched = False
+            if ws[1] != 0.0:
+                s_new = sw(t + h, ynew, P, F)
+                if (not math.isnan(s_new)) and ((s_new >= 0.0) != (ws[1] > 0.0)):
+                    s_old = sw(t, y, P, F)
+                    if math.isnan(s_old) or (s_old >= 0.0) == (s_new >= 0.0):
+                        th_end = 0.0    # on the surface already at the start
+                    else:
+                        th_end = _locate(sw, P, F, 0.0, s_old, s_new, y, ynew, cd, t, h,
+                                         ytmp, stats, 1.0)
+                    switched = True
+                    stats[S_SWITCH] += 1
+                    if th_end < 1.0:
+                        dense_eval(th_end, y, ynew, cd, yend)
+                        g_new = obs(t + th_end * h, yend, P, F)
+                        last = False
+
             # threshold crossings inside the step, in time order
             th_on = 2.0
             th_off = 2.0
@@ -392,20 +429,20 @@ def integrate(fun, obs, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_
             in_event = carry[K_IN_EVENT] != 0.0
             if (not in_event) and g_prev < thr_on <= g_new:
                 th_on = _locate(obs, P, F, thr_on, g_prev - thr_on, g_new - thr_on,
-                                y, ynew, cd, t, h, ytmp, stats)
+                                y, ynew, cd, t, h, ytmp, stats, th_end)
             if in_event and g_prev > thr_off >= g_new:
                 th_off = _locate(obs, P, F, thr_off, g_prev - thr_off, g_new - thr_off,
-                                 y, ynew, cd, t, h, ytmp, stats)
+                                 y, ynew, cd, t, h, ytmp, stats, th_end)
             if thr_ext > 0.0:
                 if g_prev < thr_ext <= g_new:
                     th_up = _locate(obs, P, F, thr_ext, g_prev - thr_ext, g_new - thr_ext,
-                                    y, ynew, cd, t, h, ytmp, stats)
+                                    y, ynew, cd, t, h, ytmp, stats, th_end)
                 elif g_prev > thr_ext >= g_new:
                     th_dn = _locate(obs, P, F, thr_ext, g_prev - thr_ext, g_new - thr_ext,
-                                    y, ynew, cd, t, h, ytmp, stats)
+                                    y, ynew, cd, t, h, ytmp, stats, th_end)
             while True:
                 th = min(th_on, th_off, th_up, th_dn)
-                if th > 1.0:
+                if th > th_end:
                     break
                 if th == th_on:
                     kind = ROW_ON
@@ -428,9 +465,17 @@ def integrate(fun, obs, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_
                 if store:
                     traj, ntraj = _traj_row(traj, ntraj, ts, ystar, g_star)
 
-            t = t1 if last else t + h
+            t = t1 if last else t + th_end * h
             for i in range(n):
-                y[i] = ynew[i]
+                y[i] = yend[i] if th_end < 1.0 else ynew[i]
+            if switched:
+                ws[1] = -ws[1]
+                n_switch += 1
+                # a solution sliding along the surface (slow creep on the
+                # yield kink) would switch at every step: there, integrate
+                # the function as written instead
+                if n_switch > 20 and 10 * n_switch > n_accepted_here:
+                    ws[1] = 0.0
             g_prev = g_new
             carry[K_MAX_Y0] = max(carry[K_MAX_Y0], y[0])
             carry[K_MIN_Y0] = min(carry[K_MIN_Y0], y[0])
@@ -453,8 +498,8 @@ def integrate(fun, obs, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_
 
 
 @njit(inline="always")
-def integrate_table(fun, obs, jump, tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax,
-                    max_steps, carry, store, traj, ntraj, log, nlog, stats):
+def integrate_table(fun, obs, jump, sw, tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol,
+                    hmax, max_steps, carry, store, traj, ntraj, log, nlog, stats):
     """Integrate through every interval of a breakpoint table: row i runs
     from t_edges[i] to t_edges[i+1] with forcing Fs[i], parameters Ps[i]
     and thresholds thr[i] = (on, off, ext).  Each interval's end writes a
@@ -466,12 +511,18 @@ def integrate_table(fun, obs, jump, tab, t_edges, Fs, Ps, thr, tscale, y, ws, rt
             carry[K_MAX_Y0] = y[0]
             carry[K_MIN_Y0] = y[0]
         status, t, traj, ntraj, log, nlog = integrate(
-            fun, obs, tab, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], tscale[i], ws, rtol, atol, hmax,
+            fun, obs, sw, tab, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], tscale[i], ws, rtol, atol, hmax,
             max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, store, traj, ntraj, log, nlog, stats)
         log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, obs(t, y, Ps[i], Fs[i]), carry)
         if status != SUCCESS:
             break
     return status, t, traj, ntraj, log, nlog
+
+
+@njit(cache=True)
+def no_switch(t, y, P, F):
+    """The switching function of a smooth problem."""
+    return math.nan
 
 
 class Integration:
@@ -486,10 +537,12 @@ class Integration:
     """
 
     def __init__(self, fun, obs, jump, y0, table, *, workspace, rtol, atol, max_steps,
-                 max_step=None, first_step=None, store=True, kernel=None, tableau=None):
+                 max_step=None, first_step=None, store=True, kernel=None, tableau=None,
+                 sw=None):
         from .tableaus import RODAS4
 
         self.fun, self.obs, self.jump, self.kernel = fun, obs, jump, kernel
+        self.sw = sw if sw is not None else no_switch
         self.table = table
         self.tab = (tableau or RODAS4).as_tuple()
         self.y = np.array(y0, dtype=float)
@@ -529,7 +582,7 @@ class Integration:
         if self.kernel is not None:
             out = self.kernel(*args)
         else:
-            out = integrate_table(self.fun, self.obs, self.jump, *args)
+            out = integrate_table(self.fun, self.obs, self.jump, self.sw, *args)
         self.status, self.t, self.traj, self.ntraj, self.log, self.nlog = out
         self.status = int(self.status)
         self.row = stop if self.status == SUCCESS else int(tb.interval_of(self.t))
@@ -559,7 +612,8 @@ class Integration:
             status=self.status, t_reached=float(self.t), y_reached=self.y.copy(),
             stats={"steps_accepted": int(st[S_ACCEPTED]), "steps_rejected": int(st[S_REJECTED]),
                    "rhs_evaluations": int(st[S_FUN]), "jacobian_evaluations": int(st[S_JAC]),
-                   "lu_decompositions": int(st[S_LU]), "event_root_evaluations": int(st[S_ROOT])})
+                   "lu_decompositions": int(st[S_LU]), "event_root_evaluations": int(st[S_ROOT]),
+                   "branch_switches": int(st[S_SWITCH])})
 
 
 def solve(fun, obs, jump, y0, table, **options):
