@@ -98,7 +98,7 @@ def test_run_statistics_and_bootstrap():
     rec = np.r_[np.nan, rng.normal(2.0, 0.1, 400)]
     ev = pd.DataFrame({"stress_drop_MPa": drops, "recurrence_s": rec})
     st = run_statistics(ev, n_boot=500)
-    assert st["n_events"] == 401 and st["n_used"] == 400
+    assert st["n_events"] == 401 and st["n_used"] == 400     # recurrences: 399 (event 2's dropped)
     assert st["stress_drop_mean"] == pytest.approx(drops[1:].mean())
     assert st["stress_drop_mean_lo"] < 10.0 < st["stress_drop_mean_hi"]      # true mean inside
     assert st["recurrence_cv"] == pytest.approx(0.05, rel=0.15)

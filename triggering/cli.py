@@ -1,7 +1,9 @@
-"""Command line: ``triggering run SPEC.yaml -o OUTDIR``, ``triggering validate SPEC.yaml``.
+"""Command line: ``triggering run SPEC.yaml -o OUTDIR``, ``triggering validate SPEC.yaml``,
+``triggering report OUTDIR``.
 
 Exit codes: 0 success; 1 the integration failed (what was computed is
-still written, and summary.json says where and why); 2 invalid spec.
+still written, and summary.json says where and why); 2 invalid spec, or
+(report) nothing to plot in OUTDIR.
 """
 from __future__ import annotations
 
@@ -19,11 +21,17 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     v = sub.add_parser("validate", help="check a spec and print it as it would run")
     v.add_argument("spec", nargs="+", help="experiment spec(s) (YAML)")
+    rp = sub.add_parser("report", help="PNG figures of a run's output folder (into OUTDIR/figures/)")
+    rp.add_argument("outdir", help="output folder of `triggering run`")
+    rp.add_argument("--dpi", type=int, default=300, help="resolution of the PNG files (default 300)")
+    rp.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.command == "report":
+        return _report(Path(args.outdir), args.dpi, args.quiet)
     from .experiment.load import SpecError, load
 
     if args.command == "validate":
@@ -90,6 +98,19 @@ def _clock_advance(exp, outdir: Path, quiet: bool) -> int:
               f"{int(first.triggered.sum())} of {len(first)} triggered during the pulse")
         print("  wrote " + ", ".join(str(p) for p in written))
     return 0 if res.ok else 1
+
+
+def _report(outdir: Path, dpi: int, quiet: bool) -> int:
+    from .report import ReportError, report
+
+    try:
+        written = report(outdir, dpi=dpi)
+    except ReportError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if not quiet:
+        print("wrote " + ", ".join(str(p) for p in written))
+    return 0
 
 
 def _entry() -> None:

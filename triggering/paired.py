@@ -63,12 +63,13 @@ class ClockAdvanceResult:
 
         from .analysis.statistics import write_table
         from .experiment.spec import to_dict
-        from .results import OUTPUT_FILES
+        from .results import OUTPUT_FILES, _clear_figures
 
         outdir = Path(outdir)
         outdir.mkdir(parents=True, exist_ok=True)
         for stale in (*OUTPUT_FILES, "clock_advance.parquet", "clock_advance.csv"):
             (outdir / stale).unlink(missing_ok=True)
+        _clear_figures(outdir)
         written = write_table(self.table, outdir / "clock_advance")
         self.baseline_events.to_csv(outdir / "events.csv", index=False)
         (outdir / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
@@ -121,7 +122,8 @@ def clock_advance(exp: Experiment, ca: ClockAdvance | None = None, *, branch: bo
                          f"with {ca.events_after} events after the pulse needs {need}")
     onsets = ev0.onset_time_s.to_numpy()
     t_cycle = onsets[k] - onsets[k - 1]
-    mean_rec = float(np.nanmean(ev0.recurrence_s.to_numpy()[1:]))
+    # recurrences of the cycles: from the third event on (the second's runs from the yield)
+    mean_rec = float(np.nanmean(ev0.recurrence_s.to_numpy()[2:]))
     starts = {phi: float(onsets[k - 1] + phi * t_cycle) for phi in ca.phases}
     t_stop = min(float(onsets[k - 1 + ca.events_after + 1] + mean_rec), sched0.timeline.t_end)
     cuts = sorted(set(starts.values())) + [t_stop]

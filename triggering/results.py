@@ -13,12 +13,27 @@ OUTPUT_FILES = ("trajectory.parquet", "events.csv", "summary.json", "spec.yaml",
                 "statistics.parquet", "statistics.csv")
 
 
+def _clear_figures(outdir: Path) -> None:
+    """Figures of `triggering report` describe the previous run: remove them."""
+    import shutil
+    shutil.rmtree(outdir / "figures", ignore_errors=True)
+
+
 @dataclass
 class RunResult:
     experiment: Experiment
-    events: pd.DataFrame
+    event_columns: dict                  # the catalog as numpy columns; .events is its DataFrame
     summary: dict
     trajectory: pd.DataFrame | None = None
+
+    @property
+    def events(self) -> pd.DataFrame:
+        """One row per slip event (built on first use: sweeps that only need
+        the summary never pay for the DataFrame)."""
+        if "_events" not in self.__dict__:
+            from .analysis.events import EVENT_COLUMNS
+            self.__dict__["_events"] = pd.DataFrame(self.event_columns, columns=EVENT_COLUMNS)
+        return self.__dict__["_events"]
 
     @property
     def ok(self) -> bool:
@@ -41,6 +56,7 @@ class RunResult:
         # does not write would sit beside a spec.yaml they don't belong to
         for stale in OUTPUT_FILES:
             (outdir / stale).unlink(missing_ok=True)
+        _clear_figures(outdir)
         written = []
         if self.trajectory is not None:
             p = outdir / "trajectory.parquet"

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .analysis.events import event_table, stress_extrema
+from .analysis.events import event_columns, stress_extrema
 from .analysis.regime import Regime, RegimeCriteria, classify, classify_final
 from .experiment.load import load
 from .experiment.schedule import build_schedule, build_timeline
@@ -92,7 +92,7 @@ def _advance(integ, exp, schedule, stops) -> Regime | None:
 def classify_now(integ, exp, schedule, forcing_constant: bool) -> Regime | None:
     """The regime of an integration at its current point."""
     log = integ.log[:integ.nlog]
-    events = event_table(log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
+    events = event_columns(log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
     k = min(integ.row, len(schedule.table) - 1)
     P, F = schedule.table.P[k], schedule.table.F[k]
     g = event_rate(integ.t, integ.y, P, F)
@@ -108,7 +108,7 @@ def classify_now(integ, exp, schedule, forcing_constant: bool) -> Regime | None:
 
 
 def _result(exp, schedule, out, wall, regime) -> RunResult:
-    events = event_table(out.log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
+    events = event_columns(out.log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
     trajectory = None
     if out.trajectory is not None:
         tr = out.trajectory
@@ -127,7 +127,7 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
             out.t_reached, out.y_reached, P, schedule.table.F[k])
         gdot = float(schedule.timeline.rate_at(out.t_reached, ends=True))
         ratio = g / gdot if gdot > 0 else np.inf
-        in_event = bool(len(events)) and not np.isfinite(events.end_time_s.iloc[-1])
+        in_event = len(events["end_time_s"]) > 0 and not np.isfinite(events["end_time_s"][-1])
         r = exp.regime
         kw = dict(rate_ratio=ratio,
                   stress_rate=P[I_G_OVER_P] * abs(1 - ratio) / max(abs(out.y_reached[0]), 1e-300),
@@ -152,7 +152,7 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
         "name": exp.name,
         "status": STATUS_NAMES[out.status],
         "message": message,
-        "n_events": int(len(events)),
+        "n_events": int(len(events["event"])),
         **regime.as_dict(),
         "final_time_s": out.t_reached,
         "final_strain": final_strain,
@@ -164,12 +164,12 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
                    "atol": exp.solver.atol_value, **out.stats, "wall_time_s": wall,
                    "status": STATUS_NAMES[out.status], "message": message},
     }
-    return RunResult(experiment=exp, events=events, trajectory=trajectory, summary=summary)
+    return RunResult(experiment=exp, event_columns=events, trajectory=trajectory, summary=summary)
 
 
-def _mean(s: pd.Series) -> float | None:
-    s = s.dropna()
-    return float(s.mean()) if len(s) else None
+def _mean(x: np.ndarray) -> float | None:
+    x = x[np.isfinite(x)]
+    return float(x.mean()) if len(x) else None
 
 
 def _as_experiment(spec) -> Experiment:

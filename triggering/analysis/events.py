@@ -37,44 +37,44 @@ MAY_BE_EMPTY = ("end_time_s", "end_strain", "duration_s", "plastic_strain_releas
                 "recurrence_s", "cycle_phase")
 
 
-def event_table(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> pd.DataFrame:
-    """One row per slip event; ``strain_at(t)`` maps time to total strain
-    and ``pressure_at(t)`` to pressure (MPa) for the stresses s = mu p."""
+def event_columns(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> dict:
+    """The event catalog as a dict of numpy columns (:data:`EVENT_COLUMNS`);
+    ``strain_at(t)`` maps time to total strain and ``pressure_at(t)`` to
+    pressure (MPa) for the stresses s = mu p."""
     log = log.copy()
     p = pressure_at(log[:, L_T])
     for col in (L_Y0, L_MAX_Y0, L_MIN_Y0):
         log[:, col] *= p            # mu -> shear stress: extremes compare stresses
-    events: list[dict] = []
+    events: list[list] = []         # onset, end, peak, min, peak rate, p, chi0, gpl0, chi1, gpl1
     peak_run = -np.inf
     min_run = np.inf
-    cur: dict | None = None
-    for row in log:
-        kind, t, mu, g = int(row[L_KIND]), row[L_T], row[L_Y0], row[L_OBS]
-        chi, gpl = row[L_Y0 + 1], row[L_Y0 + 2]
+    cur = None
+    for r, row in enumerate(log.tolist()):
+        kind = int(row[L_KIND])
         peak_run = max(peak_run, row[L_MAX_Y0])
         min_run = min(min_run, row[L_MIN_Y0])
         if cur is not None:
-            cur["peak_rate"] = max(cur["peak_rate"], row[L_MAX_OBS])
+            cur[4] = max(cur[4], row[L_MAX_OBS])
         if kind == ROW_ON:
             if events:
-                events[-1]["min_mu"] = min_run
-            cur = {"onset": t, "end": np.nan, "peak_mu": peak_run, "min_mu": np.nan, "peak_rate": g,
-                   "p": pressure_at(t), "chi0": chi, "gpl0": gpl, "chi1": np.nan, "gpl1": np.nan}
+                events[-1][3] = min_run
+            cur = [row[L_T], np.nan, peak_run, np.nan, row[L_OBS], p[r], row[L_Y0 + 1],
+                   row[L_Y0 + 2], np.nan, np.nan]
             events.append(cur)
-            min_run = mu
+            min_run = row[L_Y0]
         elif kind == ROW_OFF and cur is not None:
-            cur["end"], cur["chi1"], cur["gpl1"] = t, chi, gpl
+            cur[1], cur[8], cur[9] = row[L_T], row[L_Y0 + 1], row[L_Y0 + 2]
             cur = None
-            peak_run = mu
+            peak_run = row[L_Y0]
     if events:
-        events[-1]["min_mu"] = min_run
-    events = [e for e in events if not (e["end"] - e["onset"] < min_duration)]
-    col = lambda k: np.array([e[k] for e in events], dtype=float)   # noqa: E731
-    onset, end, peak, low = col("onset"), col("end"), col("peak_mu"), col("min_mu")
+        events[-1][3] = min_run
+    E = np.array(events, dtype=float).reshape(-1, 10)
+    E = E[~(E[:, 1] - E[:, 0] < min_duration)]
+    onset, end, peak, low = E[:, 0], E[:, 1], E[:, 2], E[:, 3]
     recurrence = np.r_[np.nan, np.diff(onset)] if len(onset) else onset
     median = np.nanmedian(recurrence) if len(onset) > 1 else np.nan
-    return pd.DataFrame({
-        "event": np.arange(1, len(events) + 1),
+    return {
+        "event": np.arange(1, len(E) + 1),
         "onset_time_s": onset,
         "onset_strain": strain_at(onset),
         "end_time_s": end,
@@ -83,19 +83,25 @@ def event_table(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0
         "peak_stress_MPa": peak,
         "min_stress_MPa": low,
         "stress_drop_MPa": peak - low,
-        "stress_drop_over_p": (peak - low) / col("p") if events else np.array([]),
-        "plastic_strain_released": col("gpl1") - col("gpl0"),
-        "chi_onset": col("chi0"),
-        "chi_jump": col("chi1") - col("chi0"),
-        "peak_plastic_strain_rate": col("peak_rate"),
+        "stress_drop_over_p": (peak - low) / E[:, 5],
+        "plastic_strain_released": E[:, 9] - E[:, 7],
+        "chi_onset": E[:, 6],
+        "chi_jump": E[:, 8] - E[:, 6],
+        "peak_plastic_strain_rate": E[:, 4],
         "recurrence_s": recurrence,
         "cycle_phase": recurrence / median,
-    }, columns=EVENT_COLUMNS)
+    }
 
 
-def stress_extrema(log: np.ndarray, pressure_at) -> pd.DataFrame:
-    """The located stress maxima and minima (d mu/dt = 0) in time order."""
+def event_table(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> pd.DataFrame:
+    """One row per slip event (see :func:`event_columns`)."""
+    return pd.DataFrame(event_columns(log, strain_at, pressure_at, min_duration), columns=EVENT_COLUMNS)
+
+
+def stress_extrema(log: np.ndarray, pressure_at) -> dict:
+    """The located stress maxima and minima (d mu/dt = 0) in time order:
+    numpy columns time_s, stress_MPa, is_max."""
     rows = log[np.isin(log[:, L_KIND], (ROW_EXT_UP, ROW_EXT_DOWN))]
     t = rows[:, L_T]
-    return pd.DataFrame({"time_s": t, "kind": np.where(rows[:, L_KIND] == ROW_EXT_UP, "max", "min"),
-                         "stress_MPa": rows[:, L_Y0] * pressure_at(t)})
+    return {"time_s": t, "stress_MPa": rows[:, L_Y0] * pressure_at(t),
+            "is_max": rows[:, L_KIND] == ROW_EXT_UP}

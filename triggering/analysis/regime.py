@@ -60,81 +60,85 @@ def _spread(x: np.ndarray) -> float:
     return float(np.std(x) / abs(np.mean(x))) if len(x) > 1 and np.mean(x) != 0 else np.inf
 
 
-def _swings(events: pd.DataFrame, extrema: pd.DataFrame) -> pd.DataFrame:
+def _swings(events: dict, extrema: dict) -> dict:
     """Stress swings between successive located extrema, after the first
     event's stress minimum (the transient of first loading is not one)."""
-    if len(events) and np.isfinite(events.end_time_s.iloc[0]):
-        extrema = extrema[extrema.time_s > events.end_time_s.iloc[0]].iloc[1:]
-    s, t = extrema.stress_MPa.to_numpy(), extrema.time_s.to_numpy()
-    return pd.DataFrame({"amplitude": np.abs(np.diff(s)), "duration": np.diff(t),
-                         "level": np.abs(0.5 * (s[1:] + s[:-1])).clip(1e-300)})
+    t, s = extrema["time_s"], extrema["stress_MPa"]
+    end = events["end_time_s"]
+    if len(end) and np.isfinite(end[0]):
+        keep = t > end[0]
+        t, s = t[keep][1:], s[keep][1:]
+    return {"amplitude": np.abs(np.diff(s)), "duration": np.diff(t),
+            "level": np.abs(0.5 * (s[1:] + s[:-1])).clip(1e-300)}
 
 
-def classify(events: pd.DataFrame, extrema: pd.DataFrame, *, rate_ratio: float,
-             stress_rate: float, in_event: bool, forcing_constant: bool,
-             criteria: RegimeCriteria = RegimeCriteria()) -> Regime | None:
+def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event: bool,
+             forcing_constant: bool, criteria: RegimeCriteria = RegimeCriteria()) -> Regime | None:
     """The regime, or None if none of the tests holds yet.
 
+    ``events``: the event catalog (a DataFrame or a dict of its columns);
+    ``extrema``: :func:`triggering.analysis.events.stress_extrema`;
     ``rate_ratio``: plastic over imposed strain rate now; ``stress_rate``:
-    |d ln s/dt| x (time per unit strain), i.e. relative stress change per
-    unit strain now; ``in_event``: a slip is under way; ``forcing_constant``:
-    nothing changes in the loading or vibration from now on.
+    relative stress change per unit strain now; ``in_event``: a slip is
+    under way; ``forcing_constant``: nothing changes in the loading or
+    vibration from now on.
     """
     c = criteria
-    later = events.iloc[1:]
-    n = len(later)
+    n_all = len(events["onset_time_s"])
+    n = max(n_all - 1, 0)
+    rec = np.asarray(events["recurrence_s"], dtype=float)[1:]
+    drop = np.asarray(events["stress_drop_MPa"], dtype=float)[1:]
     if n >= c.cycles:
-        last = later.iloc[-c.cycles:]
-        s_rec = _spread(last.recurrence_s.to_numpy())
-        s_drop = _spread(last.stress_drop_MPa.to_numpy())
+        s_rec, s_drop = _spread(rec[-c.cycles:]), _spread(drop[-c.cycles:])
         if s_rec < c.spread and s_drop < c.spread:
             return Regime("stick-slip", forcing_constant,
                           f"the last {c.cycles} events repeat: spread of recurrence {s_rec:.1e}, "
-                          f"of stress drop {s_drop:.1e}", len(events))
+                          f"of stress drop {s_drop:.1e}", n_all)
         if n >= 4 * c.cycles:
             return Regime("irregular", forcing_constant,
                           f"{n} events after the first without a limit cycle: spread of the last "
-                          f"{c.cycles} recurrences {s_rec:.1e}, stress drops {s_drop:.1e}", len(events))
-    swings = _swings(events, extrema)
-    if len(swings) >= 2 * c.cycles:
-        last = swings.iloc[-2 * c.cycles:]
-        dur = last.duration.to_numpy()     # rises and drops take different times: compare alike
-        s_amp, s_dt = _spread(last.amplitude.to_numpy()), max(_spread(dur[0::2]), _spread(dur[1::2]))
-        rel = float(np.mean(last.amplitude / last.level))
+                          f"{c.cycles} recurrences {s_rec:.1e}, stress drops {s_drop:.1e}", n_all)
+    sw = _swings(events, extrema)
+    if len(sw["amplitude"]) >= 2 * c.cycles:
+        m = 2 * c.cycles
+        amp, dur, level = sw["amplitude"][-m:], sw["duration"][-m:], sw["level"][-m:]
+        # rises and drops take different times: compare alike
+        s_amp, s_dt = _spread(amp), max(_spread(dur[0::2]), _spread(dur[1::2]))
+        rel = float(np.mean(amp / level))
         if s_amp < c.spread and s_dt < c.spread and rel > c.settle:
             return Regime("stick-slip", forcing_constant,
-                          f"the last {2 * c.cycles} stress swings repeat ({rel:.1e} of the stress, "
+                          f"the last {m} stress swings repeat ({rel:.1e} of the stress, "
                           f"spread {s_amp:.1e} in size, {s_dt:.1e} in duration); "
-                          f"{n} events after the first", len(events))
+                          f"{n} events after the first", n_all)
     settled = (not in_event) and abs(rate_ratio - 1.0) < c.settle and stress_rate < c.settle
-    if settled and len(events) >= 1:
-        big = int(np.sum(swings.amplitude > c.settle * swings.level))
+    if settled and n_all >= 1:
+        big = int(np.sum(sw["amplitude"] > c.settle * sw["level"]))
         if n == 0 and big == 0:
             return Regime("steady sliding", forcing_constant,
                           "one slip on first loading, then a monotone approach to steady sliding",
-                          len(events))
+                          n_all)
         return Regime("decaying oscillation", forcing_constant,
                       f"settled onto steady sliding after {n} more events and {big} stress "
-                      f"swings", len(events))
+                      f"swings", n_all)
     return None
 
 
-def classify_final(events: pd.DataFrame, extrema: pd.DataFrame, *, rate_ratio: float,
-                   stress_rate: float, in_event: bool,
+def classify_final(events, extrema, *, rate_ratio: float, stress_rate: float, in_event: bool,
                    criteria: RegimeCriteria = RegimeCriteria()) -> Regime:
     """Best guess at the end of a run that no test decided (not certain)."""
     r = classify(events, extrema, rate_ratio=rate_ratio, stress_rate=stress_rate,
                  in_event=in_event, forcing_constant=False, criteria=criteria)
     if r is not None:
         return r
-    n = len(events) - 1
+    n_all = len(events["onset_time_s"])
+    n = n_all - 1
     if n >= 2:
-        drops = events.stress_drop_MPa.to_numpy()[1:]
+        drops = np.asarray(events["stress_drop_MPa"], dtype=float)[1:]
         if len(drops) >= 3 and np.all(np.diff(drops[-3:]) < 0):
             return Regime("decaying oscillation", False,
-                          "stress drops still shrinking when the run ended", len(events))
-        return Regime("stick-slip" if n >= 2 else "irregular", False,
+                          "stress drops still shrinking when the run ended", n_all)
+        return Regime("stick-slip", False,
                       f"{n} events after the first; the limit-cycle test did not converge before "
-                      "the run ended", len(events))
+                      "the run ended", n_all)
     return Regime("steady sliding" if n <= 0 else "decaying oscillation", False,
-                  "not yet settled when the run ended", len(events))
+                  "not yet settled when the run ended", n_all)

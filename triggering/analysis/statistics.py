@@ -5,7 +5,9 @@ mean, standard deviation and coefficient of variation, each with a
 percentile-bootstrap confidence interval (Efron & Tibshirani, *An
 Introduction to the Bootstrap*, 1993, ch. 13): the events are resampled
 with replacement ``n_boot`` times.  The first event, the yield on first
-loading, is left out by default: it belongs to no cycle.
+loading, is left out by default: it belongs to no cycle; so is the
+recurrence of the second, which runs from that yield (at 50 MPa, 240/s it
+is 1.16 ms against a 0.50 ms cycle).
 
 A catalog is a mapping of run name to its events table (or a
 :class:`~triggering.results.RunResult`); its table has one row per run
@@ -39,6 +41,8 @@ def run_statistics(events: pd.DataFrame, *, n_boot: int = 2000, confidence: floa
     lo_q, hi_q = 50 * (1 - confidence), 50 * (1 + confidence)
     for name, col in QUANTITIES.items():
         x = ev[col].to_numpy(dtype=float)
+        if skip_first and name == "recurrence":
+            x = x[1:]           # the second event's recurrence is measured from the first
         x = x[np.isfinite(x)]
         if len(x) == 0:
             for m in MEASURES:

@@ -1,0 +1,405 @@
+"""Figures of a run folder: ``triggering report OUTDIR``.
+
+Reads whatever a run left in OUTDIR and writes PNG figures into
+``OUTDIR/figures/``:
+
+* ``stress_strain.png`` (from ``trajectory.parquet``, onsets from
+  ``events.csv``): shear stress against strain with the slip onsets
+  marked, the vibration intensity rho (a panel of its own, and a shaded
+  band over the others, if the run was shaken) and the compactivity chi
+  against strain -- the layout of the paper's Fig. 3(a, b);
+* ``clock_advance.png`` (from ``clock_advance.parquet`` or ``.csv``): the
+  clock advance of the first event after the pulse, in mean recurrences,
+  against the pulse phase, one line per peak rho, triggered points (the
+  event starts while the pulse lasts) filled; and against rho at a few
+  phases;
+* ``events.png`` (from ``events.csv`` with at least 3 events): stress drop
+  and recurrence against event number.
+
+The figures share one style (column widths of Phys. Rev., serif text,
+ticks inside, 300 dpi), set in a local ``matplotlib.rc_context``: the
+caller's rcParams are untouched afterwards.  matplotlib is imported inside
+the functions only, with the Agg canvas named explicitly (no pyplot, no
+backend switch), so ``import triggering`` stays light.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+FIGURE_DIR = "figures"
+FIGURES = ("stress_strain.png", "clock_advance.png", "events.png")
+DPI = 300
+MIN_EVENTS = 3
+SINGLE_COLUMN, DOUBLE_COLUMN = 3.4, 7.0      # in (Phys. Rev.)
+
+# Okabe & Ito's colour-blind-safe palette
+COLORS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#F0E442", "#000000")
+VIBRATION_COLOR = "#E69F00"
+
+TRAJECTORY_COLUMNS = ("strain", "shear_stress_MPa", "chi")
+EVENT_COLUMNS = ("event", "onset_strain", "stress_drop_MPa", "recurrence_s")
+CLOCK_COLUMNS = ("phase", "rho", "event_after", "clock_advance_norm", "triggered")
+
+
+class ReportError(ValueError):
+    """Nothing to plot in a folder, or a file there that cannot be read."""
+
+
+def style(dpi: int = DPI) -> dict:
+    """The rcParams of every figure of a report."""
+    from cycler import cycler
+    return {
+        "font.family": "serif", "font.serif": ["STIXGeneral", "DejaVu Serif"],
+        "mathtext.fontset": "stix",
+        "font.size": 8, "axes.labelsize": 8, "axes.titlesize": 8, "legend.fontsize": 7,
+        "xtick.labelsize": 7, "ytick.labelsize": 7,
+        "axes.linewidth": 0.6, "axes.prop_cycle": cycler(color=COLORS),
+        "axes.formatter.use_mathtext": True, "axes.formatter.limits": (-3, 4),
+        "lines.linewidth": 0.9, "lines.markersize": 3.5, "patch.linewidth": 0.6,
+        "xtick.direction": "in", "ytick.direction": "in", "xtick.top": True, "ytick.right": True,
+        "xtick.major.width": 0.6, "ytick.major.width": 0.6, "xtick.minor.width": 0.4,
+        "ytick.minor.width": 0.4, "xtick.major.size": 3.0, "ytick.major.size": 3.0,
+        "xtick.minor.size": 1.6, "ytick.minor.size": 1.6,
+        "xtick.minor.visible": True, "ytick.minor.visible": True,
+        "legend.frameon": False, "legend.handlelength": 1.6, "legend.borderaxespad": 0.3,
+        "figure.dpi": 100, "savefig.dpi": dpi, "savefig.bbox": "tight", "savefig.pad_inches": 0.03,
+    }
+
+
+def report(outdir, *, dpi: int = DPI) -> list[Path]:
+    """Write the figures that the files in ``outdir`` allow (see the module
+    doc) into ``outdir/figures/``; returns their paths.  Figures of an
+    earlier report that this one does not write are removed.  Raises
+    :class:`ReportError` if there is nothing to plot."""
+    import matplotlib
+
+    outdir = Path(outdir)
+    if not outdir.is_dir():
+        raise ReportError(f"{outdir}: no such folder (expected the output folder of `triggering run`)")
+    data = _inputs(outdir)
+    plots = []
+    if data["trajectory"] is not None:
+        plots.append(("stress_strain.png", _stress_strain, (data["trajectory"], data["events"])))
+    if data["clock"] is not None and (data["clock"]["event_after"] == 1).any():
+        plots.append(("clock_advance.png", _clock_advance, (data["clock"], data["summary"])))
+    if data["events"] is not None and len(data["events"]) >= MIN_EVENTS:
+        plots.append(("events.png", _events, (data["events"], data["trajectory"])))
+    if not plots:
+        raise ReportError(f"{outdir}: nothing to plot: {_missing(outdir, data)}")
+
+    figdir = outdir / FIGURE_DIR
+    figdir.mkdir(exist_ok=True)
+    title = (data["summary"] or {}).get("name") or outdir.name
+    written = []
+    with matplotlib.rc_context(style(dpi)):
+        for name, draw, args in plots:
+            fig = _figure()
+            draw(fig, *args)
+            path = figdir / name
+            fig.savefig(path, metadata={"Title": f"{title}: {name[:-4].replace('_', ' ')}",
+                                        "Software": f"triggering {_version()} (matplotlib "
+                                                    f"{matplotlib.__version__})"})
+            written.append(path)
+    for stale in set(FIGURES) - {name for name, _, _ in plots}:
+        (figdir / stale).unlink(missing_ok=True)
+    return written
+
+
+# --- inputs -------------------------------------------------------------
+
+def _read(path: Path, columns, reader):
+    try:
+        df = reader(path)
+    except Exception as exc:          # pyarrow, pandas, OS errors alike
+        raise ReportError(f"{path}: cannot read it: {exc}") from None
+    missing = [c for c in columns if c not in df.columns]
+    if missing:
+        raise ReportError(f"{path}: missing column(s) {', '.join(missing)}")
+    return df
+
+
+def _inputs(outdir: Path) -> dict:
+    import pandas as pd
+
+    def opt(name, columns, reader):
+        p = outdir / name
+        return _read(p, columns, reader) if p.is_file() else None
+
+    clock = opt("clock_advance.parquet", CLOCK_COLUMNS, pd.read_parquet)
+    if clock is None:
+        clock = opt("clock_advance.csv", CLOCK_COLUMNS, pd.read_csv)
+    summary = None
+    if (outdir / "summary.json").is_file():
+        try:
+            summary = json.loads((outdir / "summary.json").read_text())
+        except (OSError, ValueError) as exc:
+            raise ReportError(f"{outdir / 'summary.json'}: cannot read it: {exc}") from None
+    return {"trajectory": opt("trajectory.parquet", TRAJECTORY_COLUMNS, pd.read_parquet),
+            "events": opt("events.csv", EVENT_COLUMNS, pd.read_csv),
+            "clock": clock, "summary": summary}
+
+
+def _missing(outdir: Path, data: dict) -> str:
+    ev = data["events"]
+    why = ("no trajectory.parquet (written by `triggering run` when outputs include trajectory), "
+           "no clock_advance.csv (a spec with clock_advance:), and ")
+    if ev is None:
+        why += f"no events.csv (>= {MIN_EVENTS} events give the event figure)"
+    else:
+        why += f"events.csv has {len(ev)} event{'s' * (len(ev) != 1)} (the event figure needs >= {MIN_EVENTS})"
+    present = sorted(p.name for p in outdir.iterdir())
+    return why + (f"; the folder holds {', '.join(present)}" if present else "; the folder is empty")
+
+
+def _version() -> str:
+    from . import __version__
+    return __version__
+
+
+# --- drawing ------------------------------------------------------------
+
+def _figure():
+    """A Figure on an explicit Agg canvas (no pyplot: no global figure
+    manager, no backend selection)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _panel_label(ax, letter: str) -> None:
+    """(a), (b), ... above the panel's top left corner, clear of the data."""
+    ax.set_title(f"({letter})", loc="left", fontsize=8, fontweight="bold", pad=2.5)
+
+
+def _time_unit(values) -> tuple[float, str]:
+    """A factor and unit that put typical ``values`` (s) between 0.1 and 1000."""
+    import numpy as np
+    v = np.asarray(values, dtype=float)
+    v = np.abs(v[np.isfinite(v) & (v != 0)])
+    m = float(np.median(v)) if len(v) else 1.0
+    for factor, unit in ((1.0, "s"), (1e3, "ms"), (1e6, r"$\mu$s")):
+        if m * factor >= 0.1:
+            return factor, unit
+    return 1e9, "ns"
+
+
+def _vibrated_spans(x, rho, merge: float = 5e-3) -> list[tuple[float, float]]:
+    """Intervals of x where rho > 0; gaps shorter than ``merge`` of the x
+    range (a record's quiet moments) are bridged."""
+    import numpy as np
+    on = np.asarray(rho) > 0
+    if not on.any():
+        return []
+    edges = np.flatnonzero(np.diff(on.astype(np.int8)))
+    starts = [0] if on[0] else []
+    ends = []
+    for e in edges:
+        (ends if on[e] else starts).append(e if on[e] else e + 1)
+    if on[-1]:
+        ends.append(len(on) - 1)
+    spans = []
+    gap = merge * float(x[-1] - x[0])
+    for a, b in zip(starts, ends):
+        if spans and x[a] - spans[-1][1] <= gap:
+            spans[-1] = (spans[-1][0], float(x[b]))
+        else:
+            spans.append((float(x[a]), float(x[b])))
+    return spans
+
+
+def _decade(v: float) -> int:
+    return int(math.floor(math.log10(v))) if v > 0 else 0
+
+
+def _stress_strain(fig, traj, events) -> None:
+    """Paper Fig. 3(a, b): stress and chi against strain; rho between them."""
+    import numpy as np
+    from matplotlib.ticker import MaxNLocator
+
+    x = traj["strain"].to_numpy()
+    s = traj["shear_stress_MPa"].to_numpy()
+    rho = traj["rho"].to_numpy() if "rho" in traj else np.zeros_like(x)
+    shaken = bool(np.nanmax(rho, initial=0.0) > 0)
+    ratios = [3, 1.2, 2] if shaken else [3, 2]
+    fig.set_size_inches(SINGLE_COLUMN, 3.9 if shaken else 3.2)
+    axes = fig.subplots(len(ratios), 1, sharex=True, gridspec_kw={"height_ratios": ratios})
+    ax_s, ax_c = axes[0], axes[-1]
+
+    ax_s.plot(x, s, color=COLORS[0], lw=0.7, label="shear stress")
+    if events is not None and len(events):
+        xo = events["onset_strain"].to_numpy(dtype=float)
+        ax_s.plot(xo, np.interp(xo, x, s), ls="none", marker="v", ms=2.4, mfc=COLORS[1],
+                  mec="none", label=f"slip onset ({len(events)})")
+    ax_s.set_ylabel("Shear stress $s$ (MPa)")
+    ax_s.set_ylim(bottom=0.0)
+    ax_s.legend(loc="upper right", ncols=1)
+
+    if shaken:
+        ax_r = axes[1]
+        e = _decade(rho.max())
+        ax_r.fill_between(x, 0.0, rho / 10.0 ** e, color=VIBRATION_COLOR, alpha=0.45, lw=0)
+        ax_r.plot(x, rho / 10.0 ** e, color=VIBRATION_COLOR, lw=0.4)
+        ax_r.set_ylabel(r"$\rho$" + (rf" ($10^{{{e}}}$)" if e else ""))
+        ax_r.set_ylim(0.0, 1.15 * rho.max() / 10.0 ** e)
+        ax_r.yaxis.set_major_locator(MaxNLocator(3))
+        for a, b in _vibrated_spans(x, rho):
+            for ax in (ax_s, ax_c):
+                ax.axvspan(a, b, color=VIBRATION_COLOR, alpha=0.12, lw=0, zorder=0)
+
+    ax_c.plot(x, traj["chi"].to_numpy(), color=COLORS[2], lw=0.7)
+    ax_c.set_ylabel(r"Compactivity $\chi$")
+    ax_c.set_xlabel(r"Shear strain $\gamma$")
+    ax_c.set_xlim(x[0], x[-1])
+    for ax, letter in zip(axes, "abc"):
+        _panel_label(ax, letter)
+    fig.align_ylabels(axes)
+
+
+def _events(fig, events, traj) -> None:
+    """Stress drop and recurrence against event number; the first event
+    (first loading), events still open at the end, and events whose onset
+    falls where rho exceeds 1 % of its peak are marked."""
+    import numpy as np
+    from matplotlib.ticker import MaxNLocator
+
+    n = events["event"].to_numpy()
+    drop = events["stress_drop_MPa"].to_numpy(dtype=float)
+    rec = events["recurrence_s"].to_numpy(dtype=float)
+    open_end = (~np.isfinite(events["end_time_s"].to_numpy(dtype=float))
+                if "end_time_s" in events else np.zeros(len(n), bool))
+    shaken = np.zeros(len(n), bool)
+    if traj is not None and "rho" in traj and traj["rho"].max() > 0 and "onset_time_s" in events:
+        r = np.interp(events["onset_time_s"].to_numpy(dtype=float), traj["time_s"], traj["rho"])
+        shaken = r > 0.01 * traj["rho"].max()
+    factor, unit = _time_unit(rec)
+
+    fig.set_size_inches(SINGLE_COLUMN, 3.2)
+    ax_d, ax_r = fig.subplots(2, 1, sharex=True)
+    first = n == n.min()
+    plain = ~first & ~open_end & ~shaken
+    groups = [(plain, dict(marker="o", mfc=COLORS[0], mec=COLORS[0]), "slip event"),
+              (shaken & ~first & ~open_end, dict(marker="o", mfc=VIBRATION_COLOR, mec=VIBRATION_COLOR),
+               "onset under vibration"),
+              (first, dict(marker="s", mfc="none", mec="k"), "first loading"),
+              (open_end & ~first, dict(marker="o", mfc="none", mec=COLORS[0]), "open at the end of the run")]
+    for ax, y, u in ((ax_d, drop, "MPa"), (ax_r, rec * factor, unit)):
+        top = _off_scale(y, first)
+        ax.plot(n, y if top is None else np.where(first, top, y), color="0.6", lw=0.5, zorder=1,
+                clip_on=False)
+        for mask, kw, label in groups:
+            if mask is first and top is not None:
+                # drawn on the top edge; its value goes into the legend
+                label += f" ({y[first][0]:.3g} {u}, off scale)"
+                ax.plot(n[first], [top], ls="none", ms=3.0, mew=0.6, zorder=3, clip_on=False,
+                        label=label, **kw)
+            elif mask.any():
+                ax.plot(n[mask], y[mask], ls="none", ms=3.0, mew=0.6, zorder=2, label=label, **kw)
+        if top is None:                  # from 0, with headroom above the largest value
+            finite = y[np.isfinite(y)]
+            top = 1.08 * float(finite.max()) if len(finite) and finite.max() > 0 else 1.0
+        ax.set_ylim(0.0, top)
+    ax_d.set_ylabel(r"Stress drop $\Delta s$ (MPa)")
+    ax_r.set_ylabel(f"Recurrence $T$ ({unit})")
+    ax_r.set_xlabel("Event number")
+    ax_d.set_xlim(0.3, n.max() + 0.7)
+    ax_r.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax_d.legend(loc="best")
+    for ax, letter in ((ax_d, "a"), (ax_r, "b")):
+        _panel_label(ax, letter)
+    fig.align_ylabels([ax_d, ax_r])
+
+
+def _off_scale(y, first):
+    """The axis top if the first-loading event dwarfs the others (more than
+    3 times the largest other: the yield of the virgin gouge is often 5-10
+    times a cycle's stress drop), else None."""
+    import numpy as np
+    rest = y[~first & np.isfinite(y)]
+    if not len(rest) or not (first & np.isfinite(y) & (y > 3.0 * rest.max())).any():
+        return None
+    return 1.3 * float(rest.max())
+
+
+def _rho_label(rho: float, prefix: str = r"\rho = ") -> str:
+    r"""5e-4 as $\rho = 5 \times 10^{-4}$."""
+    e = _decade(rho)
+    mant = f"{rho / 10 ** e:.2g}"
+    return rf"${prefix}{mant} \times 10^{{{e}}}$" if mant != "1" else rf"${prefix}10^{{{e}}}$"
+
+
+def _pick_phases(phases, k: int = 4) -> list[float]:
+    """Up to ``k`` phases spread over the sorted ``phases``."""
+    import numpy as np
+    phases = sorted(phases)
+    if len(phases) <= k:
+        return phases
+    idx = np.unique(np.round(np.linspace(0, len(phases) - 1, k)).astype(int))
+    return [phases[i] for i in idx]
+
+
+def _clock_advance(fig, table, summary) -> None:
+    """Clock advance of the first event after the pulse against phase (one
+    line per rho) and against rho (one line per phase)."""
+    import numpy as np
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import NullLocator
+
+    first = table[table["event_after"] == 1].sort_values(["rho", "phase"])
+    rhos = sorted(first["rho"].unique())
+    phases = sorted(first["phase"].unique())
+    two = len(rhos) > 1 and len(phases) > 1
+    fig.set_size_inches(DOUBLE_COLUMN if two else SINGLE_COLUMN, 2.6)
+    axes = fig.subplots(1, 2, sharey=True) if two else [fig.subplots()]
+    ylabel = r"Clock advance $\Delta t_1 / \bar{T}$"
+    if summary and summary.get("mean_recurrence_s"):
+        ylabel += rf"  ($\bar{{T}}$ = {summary['mean_recurrence_s'] * 1e3:.3g} ms)"
+
+    def draw(ax, x, y, trig, color, marker, label):
+        ok = np.isfinite(y)
+        ax.plot(x[ok], y[ok], color=color, lw=0.9, marker=marker, ms=3.6, mfc="white", mec=color,
+                mew=0.8, label=label)
+        ax.plot(x[ok & trig], y[ok & trig], ls="none", marker=marker, ms=3.6, mfc=color, mec=color,
+                mew=0.8)
+
+    markers = "osD^v<>p"
+    if len(phases) > 1 or len(rhos) == 1:
+        ax = axes[0]
+        for i, rho in enumerate(rhos):
+            g = first[first["rho"] == rho]
+            draw(ax, g["phase"].to_numpy(float), g["clock_advance_norm"].to_numpy(float),
+                 g["triggered"].to_numpy(bool), COLORS[i % len(COLORS)], markers[i % len(markers)],
+                 _rho_label(rho))
+        ax.set_xlabel(r"Pulse phase $\phi$ in the cycle")
+        ax.set_xlim(0.0, 1.0)
+    if len(rhos) > 1:
+        ax = axes[-1]
+        sel = _pick_phases(phases)
+        for i, phi in enumerate(sel):
+            g = first[first["phase"] == phi].sort_values("rho")
+            c = COLORS[(i + 2) % len(COLORS)]
+            draw(ax, g["rho"].to_numpy(float), g["clock_advance_norm"].to_numpy(float),
+                 g["triggered"].to_numpy(bool), c, "o", rf"$\phi = {phi:g}$")
+        ax.set_xscale("log")
+        ax.xaxis.set_minor_locator(NullLocator())
+        ax.set_xticks(rhos, [_rho_label(r, "") for r in rhos])
+        ax.set_xlabel(r"Peak vibration intensity $\rho$")
+        lo, hi = min(rhos), max(rhos)
+        ax.set_xlim(lo / 1.5, hi * 1.5)
+    for ax in axes:
+        ax.axhline(0.0, color="0.5", lw=0.5, ls="--", zorder=0)
+    axes[0].set_ylabel(ylabel)
+    # marker fill is the triggered flag: a key of its own
+    key = [Line2D([], [], ls="none", marker="o", mfc="0.3", mec="0.3", ms=3.6, label="triggered (during the pulse)"),
+           Line2D([], [], ls="none", marker="o", mfc="white", mec="0.3", ms=3.6, label="not triggered")]
+    for i, ax in enumerate(axes):
+        h, l = ax.get_legend_handles_labels()
+        extra = key if i == 0 else []
+        ax.legend(h + extra, l + [k.get_label() for k in extra], loc="lower left", fontsize=6.5)
+    if two:
+        for ax, letter in zip(axes, "ab"):
+            _panel_label(ax, letter)
