@@ -218,6 +218,10 @@ def integrate_piecewise(rhs: PlainRHS, method: str, rtol: float, pieces: list[Pi
                 out.status, out.message = sol.status, f"at t = {sol.t[-1]:.9g} s: {sol.message}"
                 break
             y = sol.y[:, -1]
+            if not np.all(np.isfinite(sol.y)):   # LSODA can step on through a NaN
+                bad = sol.t[np.flatnonzero(~np.all(np.isfinite(sol.y), axis=0))[0]]
+                out.status, out.message = -1, f"non-finite state from t = {bad:.9g} s on"
+                break
     out.calls = rhs.calls
     return out
 

@@ -17,8 +17,8 @@ Two ways of computing it are timed at a ladder of relative tolerances
    ``python -c "import triggering; triggering.run(...)"`` subprocess is
    measured: the first-run cost of a user, with numba's on-disk cache warm.
 2. ``Radau``, ``BDF``, ``LSODA`` -- ``scipy.integrate.solve_ivp`` on a plain
-   Python right-hand side written below from the paper's equations with
-   ``math`` only, the way a user without this package would write it:
+   Python right-hand side written from the paper's equations with
+   ``math`` only (``_baseline.py``), the way a user without this package would write it:
    chi_hat(q) (the inverse of eq:vft) by ``scipy.optimize.brentq`` at every
    call, and the Jacobian by solve_ivp's default finite differences.  Slip
    events come from solve_ivp ``events=`` (see :func:`baseline_events`).
@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import functools
 import hashlib
 import json
 import math
@@ -70,8 +71,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
+
+from _baseline import BaselineSolution, Piece, PlainRHS, baseline_events, integrate_piecewise
 
 HERE = Path(__file__).resolve().parent
 CACHE_DIR = HERE / ".cache"
@@ -151,6 +152,23 @@ def best_time(fn, repeats):
     return best, out, n
 
 
+def best_interleaved(calls: dict, repeats: int) -> dict:
+    """Every callable of ``calls`` once (warm-up: numba compilation or cache
+    loading), then ``repeats`` round-robin passes over all of them; per key,
+    (best wall time in s, the result of that call)."""
+    for fn in calls.values():
+        fn()
+    best = {k: (math.inf, None) for k in calls}
+    for _ in range(repeats):
+        for k, fn in calls.items():
+            t0 = time.perf_counter()
+            out = fn()
+            dt = time.perf_counter() - t0
+            if dt < best[k][0]:
+                best[k] = (dt, out)
+    return best
+
+
 def project_run(rtol: float, wall: float, repeats: int, res) -> Run:
     """A :class:`Run` from a ``triggering.run`` result and its best time."""
     s = res.summary["solver"]
@@ -171,16 +189,8 @@ def sweep_project(rtols: list[float], repeats: int) -> list[Run]:
     import triggering
 
     specs = {rtol: project_spec("rodas", rtol) for rtol in rtols}
-    for spec in specs.values():
-        triggering.run(spec)
-    best = {rtol: (math.inf, None) for rtol in rtols}
-    for _ in range(repeats):
-        for rtol, spec in specs.items():
-            t0 = time.perf_counter()
-            res = triggering.run(spec)
-            dt = time.perf_counter() - t0
-            if dt < best[rtol][0]:
-                best[rtol] = (dt, res)
+    best = best_interleaved({rtol: functools.partial(triggering.run, spec)
+                             for rtol, spec in specs.items()}, repeats)
     runs = [project_run(rtol, wall, repeats, res) for rtol, (wall, res) in best.items()]
     for r in runs:
         progress(f"  rodas  rtol={r.rtol:.0e}: {1e3 * r.wall_s:.2f} ms")
@@ -216,22 +226,16 @@ def baseline_repeats(first_s: float) -> int:
 
 
 def run_baseline(method: str, rtol: float) -> Run:
-    """Time :func:`integrate_baseline` plus :func:`baseline_events` (the
-    analogue of the whole ``triggering.run`` call), best of 1-3 repeats.
-
-    numpy overflow warnings are silenced: scipy's finite-difference
-    Jacobian grows its step for the gamma_pl column without bound, because
-    no equation depends on gamma_pl (that column is identically zero, so
-    the overflow is harmless)."""
+    """Time :func:`integrate_baseline` plus :func:`_baseline.baseline_events`
+    (the analogue of the whole ``triggering.run`` call), best of 1-3 repeats."""
     def once():
-        with np.errstate(over="ignore"):
-            sol, calls = integrate_baseline(method, rtol)
-        return sol, calls, baseline_events(sol) if sol.status == 0 else None
+        sol = integrate_baseline(method, rtol)
+        return sol, baseline_events(sol.sols, PRESSURE) if sol.status == 0 else None
 
-    wall, (sol, calls, events), n = best_time(once, baseline_repeats)
+    wall, (sol, events), n = best_time(once, baseline_repeats)
     if sol.status != 0:
         return Run(method, rtol, wall, n, note=f"solve_ivp failed: {sol.message}")
-    return Run(method, rtol, wall, n, steps=len(sol.t) - 1, rhs_evals=calls, events=events)
+    return Run(method, rtol, wall, n, steps=sol.steps, rhs_evals=sol.calls, events=events)
 
 
 # ---------------------------------------------------------------------------
@@ -427,18 +431,21 @@ def fmt_ms(s: float) -> str:
     return f"{ms:.3g}" if ms < 1000 else f"{ms:.0f}"
 
 
-def runs_table(runs: list[Run]) -> str:
-    lines = ["| method | rtol | wall time (ms) | best of | steps | RHS evals | events | "
-             "onset-time rel. error | stress-drop rel. error | note |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|---|"]
+def runs_table(runs: list[Run], extra=(), note=lambda r: r.note) -> str:
+    """One row a run; ``extra``: (header, cell function) columns placed
+    before the note, ``note``: the note of a completed run."""
+    heads = ["method", "rtol", "wall time (ms)", "best of", "steps", "RHS evals", "events",
+             "onset-time rel. error", "stress-drop rel. error", *(h for h, _ in extra), "note"]
+    lines = ["| " + " | ".join(heads) + " |", "|---|---|" + "---:|" * (len(heads) - 3) + "---|"]
     for r in runs:
         if r.done:
-            lines.append(f"| {r.method} | {r.rtol:.0e} | {fmt_ms(r.wall_s)} | {r.repeats} | {r.steps} | "
-                         f"{r.rhs_evals} | {len(r.events)} | {fmt_err(r.onset_err)} | "
-                         f"{fmt_err(r.drop_err)} | {r.note} |")
+            cells = [r.method, f"{r.rtol:.0e}", fmt_ms(r.wall_s), r.repeats, r.steps, r.rhs_evals,
+                     len(r.events), fmt_err(r.onset_err), fmt_err(r.drop_err),
+                     *(cell(r) for _, cell in extra), note(r)]
         else:
             wall = fmt_ms(r.wall_s) if math.isfinite(r.wall_s) else "-"
-            lines.append(f"| {r.method} | {r.rtol:.0e} | {wall} | - | - | - | - | - | - | {r.note} |")
+            cells = [r.method, f"{r.rtol:.0e}", wall, *["-"] * (len(heads) - 4), r.note]
+        lines.append("| " + " | ".join(str(c) for c in cells) + " |")
     return "\n".join(lines)
 
 
@@ -462,6 +469,16 @@ PAIRING_RULE = ("Pairing rule: for each rodas point, the cheapest run of the bas
                 "onset-time rel. error is <= the rodas point's onset-time rel. error (and whose event "
                 "count matches the reference); ratio = that run's wall time / the rodas wall time. "
                 "\"not reached\" if no run of that method is accurate enough.")
+
+
+def publish(text: str, path: Path, *also: Path) -> None:
+    """Print the report and write it to ``path`` (``also``: other files
+    the run wrote, named in the closing line)."""
+    print(text)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    names = " and ".join(str(f.relative_to(HERE.parent)) for f in (path, *also))
+    progress(f"written to {names}")
 
 
 def machine_info() -> dict:
@@ -578,10 +595,7 @@ def main(argv=None) -> int:
     physics_line = physics_check(baselines)
     text = report(info, ref_info, rodas + baselines, ratios_table(ratios, plan.methods), first_run,
                   target_line, physics_line, time.perf_counter() - t_start, args.quick)
-    print(text)
-    RESULTS_FILE.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS_FILE.write_text(text)
-    progress(f"written to {RESULTS_FILE.relative_to(HERE.parent)}")
+    publish(text, RESULTS_FILE)
     return 0
 
 
