@@ -175,3 +175,22 @@ def test_clock_advance_spec_errors():
                                                "cycle": 400}})
     with pytest.raises(ValueError, match="cycle 400"):
         clock_advance(exp)
+
+
+def test_stats_command_writes_a_catalog(tmp_path, capsys):
+    from triggering.cli import main
+    from conftest import ROOT
+    for name in ("fig3-frictional-40MPa", "fig3-frictional-60MPa"):
+        assert main(["run", str(ROOT / "experiments" / "paper" / f"{name}.yaml"), "-o",
+                     str(tmp_path / name), "-q"]) == 0
+    out = tmp_path / "cat"
+    assert main(["stats", str(tmp_path / "fig3-frictional-40MPa"), str(tmp_path / "fig3-frictional-60MPa"),
+                 "-o", str(out), "--n-boot", "200"]) == 0
+    import pandas as pd
+    table = pd.read_parquet(out.with_suffix(".parquet"))
+    assert list(table.run) == ["fig3-frictional-40MPa", "fig3-frictional-60MPa", "<all>"]
+    csv = pd.read_csv(out.with_suffix(".csv"))
+    assert list(csv.run) == list(table.run)
+    assert np.allclose(csv.stress_drop_mean, table.stress_drop_mean, rtol=1e-12)
+    assert table.n_events.iloc[-1] == table.n_events.iloc[:2].sum()
+    assert main(["stats", str(tmp_path)]) == 2

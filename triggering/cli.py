@@ -1,5 +1,5 @@
 """Command line: ``triggering run SPEC.yaml -o OUTDIR``, ``triggering validate SPEC.yaml``,
-``triggering report OUTDIR``.
+``triggering report OUTDIR``, ``triggering stats OUTDIR... -o FILE``.
 
 Exit codes: 0 success; 1 the integration failed (what was computed is
 still written, and summary.json says where and why); 2 invalid spec, or
@@ -25,13 +25,40 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("outdir", help="output folder of `triggering run`")
     rp.add_argument("--dpi", type=int, default=300, help="resolution of the PNG files (default 300)")
     rp.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    st = sub.add_parser("stats", help="stick-slip statistics of a catalog of run folders")
+    st.add_argument("outdirs", nargs="+", help="output folders of `triggering run` (events.csv)")
+    st.add_argument("-o", "--output", default="catalog_statistics",
+                    help="table to write, as .parquet and .csv (default: catalog_statistics)")
+    st.add_argument("--n-boot", type=int, default=2000, help="bootstrap resamples (default 2000)")
     return p
+
+
+def _stats(outdirs: list[str], output: str, n_boot: int) -> int:
+    import pandas as pd
+
+    from .analysis.statistics import catalog_statistics, write_table
+    catalog = {}
+    for d in outdirs:
+        f = Path(d) / "events.csv"
+        if not f.is_file():
+            print(f"error: {d}: no events.csv (expected the output folder of `triggering run`)",
+                  file=sys.stderr)
+            return 2
+        catalog[Path(d).name] = pd.read_csv(f)
+    table = catalog_statistics(catalog, n_boot=n_boot)
+    written = write_table(table, output)
+    cols = ["run", "n_events", "stress_drop_mean", "stress_drop_cv", "recurrence_mean", "recurrence_cv"]
+    print(table[cols].to_string(index=False))
+    print("wrote " + ", ".join(str(p) for p in written))
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "report":
         return _report(Path(args.outdir), args.dpi, args.quiet)
+    if args.command == "stats":
+        return _stats(args.outdirs, args.output, args.n_boot)
     from .experiment.load import SpecError, load
 
     if args.command == "validate":
