@@ -5,8 +5,7 @@ The methods of :mod:`.tableaus`, in the form of Hairer & Wanner's code
 Springer 1996, Sec. IV.7): one Jacobian and one LU decomposition per step,
 stiffly accurate stages (the last increment is the error estimate), a
 continuous extension for dense output, and the step-size controller of
-Sec. IV.8 with Gustafsson's predictive correction, on an error estimate
-filtered through (I - gamma h J)^-1.
+Sec. IV.8 with Gustafsson's predictive correction.
 
 Around the step this module adds what the slip experiments need:
 
@@ -370,13 +369,9 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
                 acc += TB[j] * K[j, i]
             ynew[i] = acc
             u[i] = K[s - 1, i]
-        # the error estimate filtered by (I - gamma h J)^-1 = W^-1 / (gamma h),
-        # which damps what the stiff components contribute (Shampine 1982;
-        # Hairer & Wanner, Sec. IV.8, do the same in Radau5): in stick
-        # 10-30 % fewer steps at the same error
-        _lu_solve(W, piv, u)
-        for i in range(n):
-            u[i] *= fac
+        # Not filtered through (I - gamma h J)^-1 (Shampine; Radau5): that saved
+        # 10-30 % of the steps in stick, but hid a real error in a stiff,
+        # strongly vibrated case (mu driven below 0, tests/test_stress.py).
         for i in range(n):
             sk = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
             err += (u[i] / sk) ** 2
