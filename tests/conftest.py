@@ -29,3 +29,8 @@ def paper_run(name: str, method: str = "rodas", rtol: float = 1e-6, trajectory: 
 @pytest.fixture
 def run_paper():
     return paper_run
+
+
+def pytest_addoption(parser):
+    parser.addoption("--long", action="store_true", default=False,
+                     help="stress tests (tests/test_stress.py): thousands of generated cases")
