@@ -116,7 +116,6 @@ KNOWN_BUGS = {
     "plastic": "test_known_bug_kink_step_accepted_with_large_error",
     # a located crossing written 1 ulp after the end of its interval (and
     # after the row of the interval's end): time runs back by an ulp
-    "time-ulp": "test_known_bug_crossing_row_after_the_interval_end",
     # final strain off by (shear rate) x (round-off of the absolute time):
     # a fast segment after a long one
     "time-resolution": "test_known_bug_final_strain_after_a_long_segment",
@@ -780,11 +779,8 @@ def test_known_bug_slow_creep_on_the_yield_kink_chatters():
     assert 1 <= r.summary["n_events"] <= 3      # the slip at strain 0.69 is real
 
 
-@pytest.mark.xfail(strict=True,
-                   reason="a crossing located at theta ~ 1 of an interval's last step is written at "
-                          "t + theta h, which rounds past the interval end t1")
-def test_known_bug_crossing_row_after_the_interval_end():
-    """Found by --long (present at 28cca23, b13d5db and 40002a3): a Tukey
+def test_crossing_row_stays_in_its_interval():
+    """Regression (found by --long, fixed by ts = min(t + theta h, t1)): a Tukey
     pulse with taper 1e-9 ends a breakpoint interval at t1 = 1.5040177332306859
     s; the last step of that interval is h = t1 - t, a threshold crossing
     is located at theta ~ 1 and written at ts = t + theta h =

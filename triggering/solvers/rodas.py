@@ -464,7 +464,7 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
                     kind = ROW_EXT_DOWN
                     th_dn = 2.0
                 dense_eval(th, y, ynew, cd, ystar)
-                ts = t + th * h
+                ts = min(t + th * h, t1)     # t + h rounds to t1 at an interval's end
                 g_star = obs(ts, ystar, P, F)
                 log, nlog = _log_row(log, nlog, kind, ts, ystar, g_star, carry)
                 if store:
