@@ -89,22 +89,33 @@ def _advance(integ, exp, schedule, stops) -> Regime | None:
     return None
 
 
+def _regime_at(exp, schedule, log, events, t, y, in_event, *, forcing_constant, final=False):
+    """The regime test at time t, state y: from the events and stress extrema
+    in ``log``, how far the plastic strain rate is from the imposed one and
+    how fast the stress still moves.  ``final``: a best guess if no test
+    holds (the end of a run)."""
+    k = int(schedule.table.interval_of(t))
+    P = schedule.table.P[k]
+    gdot = float(schedule.timeline.rate_at(t, ends=True))
+    ratio = event_rate(t, y, P, schedule.table.F[k]) / gdot if gdot > 0 else np.inf
+    r = exp.regime
+    kw = dict(rate_ratio=ratio, in_event=in_event,
+              stress_rate=P[I_G_OVER_P] * abs(1.0 - ratio) / max(abs(y[0]), 1e-300),
+              criteria=RegimeCriteria(r.cycles, r.spread, r.settle))
+    extrema = stress_extrema(log, schedule.pressure_at)
+    regime = classify(events, extrema, forcing_constant=forcing_constant, **kw)
+    if regime is None and final:
+        regime = classify_final(events, extrema, **kw)
+    return regime
+
+
 def classify_now(integ, exp, schedule, forcing_constant: bool) -> Regime | None:
     """The regime of an integration at its current point."""
+    from .solvers.rodas import K_IN_EVENT
     log = integ.log[:integ.nlog]
     events = event_columns(log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
-    k = min(integ.row, len(schedule.table) - 1)
-    P, F = schedule.table.P[k], schedule.table.F[k]
-    g = event_rate(integ.t, integ.y, P, F)
-    gdot = float(schedule.timeline.rate_at(integ.t))
-    ratio = g / gdot if gdot > 0 else np.inf
-    stress_rate = P[I_G_OVER_P] * abs(1.0 - ratio) / max(abs(integ.y[0]), 1e-300)
-    from .solvers.rodas import K_IN_EVENT
-    r = exp.regime
-    return classify(events, stress_extrema(log, schedule.pressure_at), rate_ratio=ratio,
-                    stress_rate=stress_rate, in_event=integ.carry[K_IN_EVENT] != 0.0,
-                    forcing_constant=forcing_constant,
-                    criteria=RegimeCriteria(r.cycles, r.spread, r.settle))
+    return _regime_at(exp, schedule, log, events, integ.t, integ.y, integ.carry[K_IN_EVENT] != 0.0,
+                      forcing_constant=forcing_constant)
 
 
 def _result(exp, schedule, out, wall, regime) -> RunResult:
@@ -121,21 +132,10 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
         }, columns=TRAJECTORY_COLUMNS)
     final_strain = float(schedule.strain_at(out.t_reached))
     if regime is None:
-        k = int(schedule.table.interval_of(out.t_reached))
-        P = schedule.table.P[k]
-        g = out.trajectory[-1, 4] if out.trajectory is not None else event_rate(
-            out.t_reached, out.y_reached, P, schedule.table.F[k])
-        gdot = float(schedule.timeline.rate_at(out.t_reached, ends=True))
-        ratio = g / gdot if gdot > 0 else np.inf
         in_event = len(events["end_time_s"]) > 0 and not np.isfinite(events["end_time_s"][-1])
-        r = exp.regime
-        kw = dict(rate_ratio=ratio,
-                  stress_rate=P[I_G_OVER_P] * abs(1 - ratio) / max(abs(out.y_reached[0]), 1e-300),
-                  in_event=in_event, criteria=RegimeCriteria(r.cycles, r.spread, r.settle))
-        extrema = stress_extrema(out.log, schedule.pressure_at)
-        # the forcing of the last interval held since ... the test is as good as at a chunk end
-        regime = (classify(events, extrema, forcing_constant=out.status == SUCCESS, **kw)
-                  or classify_final(events, extrema, **kw))
+        # a run that reached its end is judged like a chunk end with nothing left to change
+        regime = _regime_at(exp, schedule, out.log, events, out.t_reached, out.y_reached, in_event,
+                            forcing_constant=out.status == SUCCESS, final=True)
         stopped_early = False
     else:
         stopped_early = out.status == SUCCESS and final_strain < schedule.timeline.final_strain
