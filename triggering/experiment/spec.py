@@ -60,10 +60,6 @@ class LoadingSegment:
     shear_rate_end: float | None = None
     pressure: float | None = None
 
-    @property
-    def is_ramp(self) -> bool:
-        return self.shear_rate_end is not None and self.shear_rate_end != self.shear_rate
-
 
 @dataclass(frozen=True)
 class Pulse:
