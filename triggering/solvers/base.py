@@ -14,14 +14,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .rodas import DOMAIN_ERROR, MAX_STEPS, SINGULAR, STEP_UNDERFLOW, SUCCESS
+from .rodas import DOMAIN_ERROR, MAX_STEPS, STEP_UNDERFLOW, SUCCESS
 
 STATUS_NAMES = {
     SUCCESS: "success",
     MAX_STEPS: "max_steps",
     STEP_UNDERFLOW: "step_underflow",
     DOMAIN_ERROR: "domain_error",
-    SINGULAR: "singular",
 }
 
 STATUS_WHY = {
@@ -30,7 +29,6 @@ STATUS_WHY = {
                     "(the solution changes faster than the solver can resolve)",
     DOMAIN_ERROR: "the state left the model's domain (chi <= 0 or a non-finite rate) "
                   "and no smaller step avoided it",
-    SINGULAR: "the Newton matrix I/(gamma h) - J was singular",
 }
 
 

@@ -58,7 +58,7 @@ from numba import njit
 FAC_MIN, FAC_MAX, SAFE = 0.2, 6.0, 0.9
 
 # Status codes; messages live in solvers.base.
-SUCCESS, MAX_STEPS, STEP_UNDERFLOW, DOMAIN_ERROR, SINGULAR = 0, 1, 2, 3, 4
+SUCCESS, MAX_STEPS, STEP_UNDERFLOW, DOMAIN_ERROR = 0, 1, 2, 3
 
 # Kinds of log rows.
 ROW_START, ROW_ON, ROW_OFF, ROW_EXT_UP, ROW_EXT_DOWN, ROW_SEGMENT_END = 0, 1, 2, 3, 4, 5
