@@ -93,7 +93,7 @@ BAD = [
      "vibration[0].start_strain", "reached by the loading (up to 1)", 9),
     (_vib("{kind: window, rho: 5e-4, start_time: 5, duration: 1}"),
      "vibration[0].start_time", "starts after the loading ends", 9),
-    (_bad("rho: 5.0e-4", "rho: -5.0e-4"), "vibration[0].rho", "> 0", 9),
+    (_bad("rho: 5.0e-4", "rho: -5.0e-4"), "vibration[0].rho", ">= 0", 9),
     (_bad("kind: window", "kind: gausian"), "vibration[0].kind", "did you mean 'gaussian'", 9),
     (_vib("{kind: window, rho: 5e-4, start_strain: 0.2}"), "vibration[0]",
      "exactly one of end_time, end_strain, duration", 9),

@@ -276,7 +276,7 @@ def _path(ctx: _Ctx, d: dict, k: str, key: str, required: bool = False) -> str |
 
 
 def _pulse(ctx: _Ctx, d: dict, key: str, kind: str) -> Pulse:
-    rho = _number(ctx, d, "rho", key, lo=0.0, lo_open=True, required=True)
+    rho = _number(ctx, d, "rho", key, lo=0.0, required=True)
     if kind == "gaussian":
         _one_of(ctx, d, key, ("center_time", "center_strain"), "where the pulse peaks")
     else:
@@ -291,7 +291,8 @@ def _pulse(ctx: _Ctx, d: dict, key: str, kind: str) -> Pulse:
         raise ctx.error(f"{key}.period", "required key is missing: a train (count > 1) needs a period (s)")
     p = Pulse(
         kind=kind, rho=rho,
-        chi_tilde=_number(ctx, d, "chi_tilde", key, lo=0.0, lo_open=True, default=default_chi_tilde(rho)),
+        chi_tilde=_number(ctx, d, "chi_tilde", key, lo=0.0, lo_open=True,
+                          default=default_chi_tilde(rho) if rho > 0 else None),
         start_time=_number(ctx, d, "start_time", key, unit="s"),
         start_strain=_number(ctx, d, "start_strain", key, lo=0.0),
         end_time=_number(ctx, d, "end_time", key, unit="s"),
@@ -411,7 +412,9 @@ def _vibration(ctx: _Ctx, v: Any) -> tuple:
             hint = f"; did you mean {near[0]!r}?" if near else ""
             raise ctx.error(f"{key}.kind", f"expected one of {', '.join(PULSE_KINDS)}, got {_describe(kind)}{hint}")
         _check_keys(ctx, d, ("kind", *PULSE_KEYS[kind]), key)
-        out.append(_waveform(ctx, d, key) if kind == "waveform" else _pulse(ctx, d, key, kind))
+        pulse = _waveform(ctx, d, key) if kind == "waveform" else _pulse(ctx, d, key, kind)
+        if kind == "waveform" or pulse.rho > 0:
+            out.append(pulse)   # rho = 0 is no vibration (a sweep's zero point): no terms at all
     return tuple(out)
 
 
