@@ -15,9 +15,10 @@ regime), the located stress extrema, and the state now:
   ``cycles`` of them meeting that test;
 * **steady sliding** (a fixed point): no event is open, the plastic strain
   rate matches the imposed rate to ``settle`` and the stress has stopped
-  moving, and after the first event's stress minimum the stress had no
-  further oscillation larger than ``settle`` relative (it creeps onto the
-  fixed point);
+  moving, and after the first event's stress minimum (or from the start,
+  if the first yield was too gentle to be an event: low rates under
+  vibration) the stress had no further oscillation larger than ``settle``
+  relative (it creeps onto the fixed point);
 * **decaying oscillation** (a spiral onto the fixed point, Fig. 6 at
   45 MPa under vibration): settled like steady sliding, but only after
   stress oscillations, or events, that died out.
@@ -50,9 +51,17 @@ class Regime:
     certain: bool
     reason: str
     n_events: int
+    amplitude_MPa: float = 0.0      # the cycle's stress drop (0 when sliding steadily)
+    period_s: float = float("nan")  # its recurrence time
 
     def as_dict(self) -> dict:
-        return {"regime": self.name, "regime_certain": self.certain, "regime_reason": self.reason}
+        return {"regime": self.name, "regime_certain": self.certain, "regime_reason": self.reason,
+                "cycle_amplitude_MPa": self.amplitude_MPa, "cycle_period_s": self.period_s}
+
+
+def _mean(x: np.ndarray) -> float:
+    x = x[np.isfinite(x)]
+    return float(np.mean(x)) if len(x) else float("nan")
 
 
 def _spread(x: np.ndarray) -> float:
@@ -93,11 +102,13 @@ def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event
         if s_rec < c.spread and s_drop < c.spread:
             return Regime("stick-slip", forcing_constant,
                           f"the last {c.cycles} events repeat: spread of recurrence {s_rec:.1e}, "
-                          f"of stress drop {s_drop:.1e}", n_all)
+                          f"of stress drop {s_drop:.1e}", n_all,
+                          _mean(drop[-c.cycles:]), _mean(rec[-c.cycles:]))
         if n >= 4 * c.cycles:
             return Regime("irregular", forcing_constant,
                           f"{n} events after the first without a limit cycle: spread of the last "
-                          f"{c.cycles} recurrences {s_rec:.1e}, stress drops {s_drop:.1e}", n_all)
+                          f"{c.cycles} recurrences {s_rec:.1e}, stress drops {s_drop:.1e}", n_all,
+                          _mean(drop[-c.cycles:]), _mean(rec[-c.cycles:]))
     sw = _swings(events, extrema)
     if len(sw["amplitude"]) >= 2 * c.cycles:
         m = 2 * c.cycles
@@ -109,14 +120,16 @@ def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event
             return Regime("stick-slip", forcing_constant,
                           f"the last {m} stress swings repeat ({rel:.1e} of the stress, "
                           f"spread {s_amp:.1e} in size, {s_dt:.1e} in duration); "
-                          f"{n} events after the first", n_all)
+                          f"{n} events after the first", n_all,
+                          _mean(amp), _mean(dur[0::2]) + _mean(dur[1::2]))
     settled = (not in_event) and abs(rate_ratio - 1.0) < c.settle and stress_rate < c.settle
-    if settled and n_all >= 1:
+    if settled:
         big = int(np.sum(sw["amplitude"] > c.settle * sw["level"]))
         if n == 0 and big == 0:
-            return Regime("steady sliding", forcing_constant,
-                          "one slip on first loading, then a monotone approach to steady sliding",
-                          n_all)
+            how = ("one slip on first loading, then a monotone approach" if n_all else
+                   "no slip event (the first yield is gentler than the event threshold), a monotone "
+                   "approach")
+            return Regime("steady sliding", forcing_constant, how + " to steady sliding", n_all)
         return Regime("decaying oscillation", forcing_constant,
                       f"settled onto steady sliding after {n} more events and {big} stress "
                       f"swings", n_all)
@@ -136,9 +149,12 @@ def classify_final(events, extrema, *, rate_ratio: float, stress_rate: float, in
         drops = np.asarray(events["stress_drop_MPa"], dtype=float)[1:]
         if len(drops) >= 3 and np.all(np.diff(drops[-3:]) < 0):
             return Regime("decaying oscillation", False,
-                          "stress drops still shrinking when the run ended", n_all)
+                          "stress drops still shrinking when the run ended", n_all,
+                          float(drops[-1]))
+        k = min(n, criteria.cycles)
         return Regime("stick-slip", False,
                       f"{n} events after the first; the limit-cycle test did not converge before "
-                      "the run ended", n_all)
+                      "the run ended", n_all, _mean(drops[-k:]),
+                      _mean(np.asarray(events["recurrence_s"], dtype=float)[1:][-k:]))
     return Regime("steady sliding" if n <= 0 else "decaying oscillation", False,
                   "not yet settled when the run ended", n_all)
