@@ -39,7 +39,7 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
     if early:
         tl = build_timeline(exp)
         strains = np.arange(exp.regime.chunk_strain, tl.final_strain, exp.regime.chunk_strain)
-        chunks = [tl.time_at(x) for x in strains]
+        chunks = tl.times_at(strains)
     schedule = build_schedule(exp, extra_times=chunks)
     warm_up()
     wall = time.perf_counter()
@@ -49,7 +49,7 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
         regime = None
     else:
         integ = start(exp, schedule)
-        regime = _advance(integ, exp, schedule, [schedule.row_at(t) for t in chunks])
+        regime = _advance(integ, exp, schedule, schedule.rows_at(chunks))
         out = integ.output()
     wall = time.perf_counter() - wall
     return _result(exp, schedule, out, wall, regime)
@@ -89,19 +89,24 @@ def _advance(integ, exp, schedule, stops) -> Regime | None:
     return None
 
 
-def _regime_at(exp, schedule, log, events, t, y, in_event, *, forcing_constant, final=False):
-    """The regime test at time t, state y: from the events and stress extrema
-    in ``log``, how far the plastic strain rate is from the imposed one and
-    how fast the stress still moves.  ``final``: a best guess if no test
-    holds (the end of a run)."""
+def _regime_inputs(exp, schedule, t, y, in_event) -> dict:
+    """What the regime test needs of the state at time t besides the log:
+    how far the plastic strain rate is from the imposed one, how fast the
+    stress still moves, whether a slip is under way."""
     k = int(schedule.table.interval_of(t))
     P = schedule.table.P[k]
     gdot = float(schedule.timeline.rate_at(t, ends=True))
     ratio = event_rate(t, y, P, schedule.table.F[k]) / gdot if gdot > 0 else np.inf
     r = exp.regime
-    kw = dict(rate_ratio=ratio, in_event=in_event,
-              stress_rate=P[I_G_OVER_P] * abs(1.0 - ratio) / max(abs(y[0]), 1e-300),
-              criteria=RegimeCriteria(r.cycles, r.spread, r.settle))
+    return dict(rate_ratio=ratio, in_event=in_event,
+                stress_rate=P[I_G_OVER_P] * abs(1.0 - ratio) / max(abs(y[0]), 1e-300),
+                criteria=RegimeCriteria(r.cycles, r.spread, r.settle))
+
+
+def _regime_at(exp, schedule, log, events, kw, *, forcing_constant, final=False):
+    """The regime test on the events and stress extrema in ``log`` and the
+    state ``kw`` (:func:`_regime_inputs`).  ``final``: a best guess if no
+    test holds (the end of a run)."""
     extrema = stress_extrema(log, schedule.pressure_at)
     regime = classify(events, extrema, forcing_constant=forcing_constant, **kw)
     if regime is None and final:
@@ -109,13 +114,28 @@ def _regime_at(exp, schedule, log, events, t, y, in_event, *, forcing_constant, 
     return regime
 
 
+def _may_decide(log, kw) -> bool:
+    """A necessary condition for :func:`classify` to decide, cheap enough
+    for every chunk: settled, or enough onsets or extrema in the log for
+    its limit-cycle tests."""
+    from .solvers.rodas import L_KIND, ROW_EXT_DOWN, ROW_EXT_UP, ROW_ON
+    c = kw["criteria"]
+    if not kw["in_event"] and abs(kw["rate_ratio"] - 1.0) < c.settle and kw["stress_rate"] < c.settle:
+        return True
+    kind = log[:, L_KIND]
+    return (np.count_nonzero(kind == ROW_ON) > c.cycles
+            or np.count_nonzero((kind == ROW_EXT_UP) | (kind == ROW_EXT_DOWN)) > 2 * c.cycles)
+
+
 def classify_now(integ, exp, schedule, forcing_constant: bool) -> Regime | None:
-    """The regime of an integration at its current point."""
+    """The regime of an integration at its current point (None: undecided)."""
     from .solvers.rodas import K_IN_EVENT
     log = integ.log[:integ.nlog]
+    kw = _regime_inputs(exp, schedule, integ.t, integ.y, integ.carry[K_IN_EVENT] != 0.0)
+    if not _may_decide(log, kw):
+        return None
     events = event_columns(log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
-    return _regime_at(exp, schedule, log, events, integ.t, integ.y, integ.carry[K_IN_EVENT] != 0.0,
-                      forcing_constant=forcing_constant)
+    return _regime_at(exp, schedule, log, events, kw, forcing_constant=forcing_constant)
 
 
 def _result(exp, schedule, out, wall, regime) -> RunResult:
@@ -134,8 +154,9 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
     if regime is None:
         in_event = len(events["end_time_s"]) > 0 and not np.isfinite(events["end_time_s"][-1])
         # a run that reached its end is judged like a chunk end with nothing left to change
-        regime = _regime_at(exp, schedule, out.log, events, out.t_reached, out.y_reached, in_event,
-                            forcing_constant=out.status == SUCCESS, final=True)
+        kw = _regime_inputs(exp, schedule, out.t_reached, out.y_reached, in_event)
+        regime = _regime_at(exp, schedule, out.log, events, kw, forcing_constant=out.status == SUCCESS,
+                            final=True)
         stopped_early = False
     else:
         stopped_early = out.status == SUCCESS and final_strain < schedule.timeline.final_strain

@@ -70,6 +70,18 @@ class Timeline:
     def pressure_at(self, t, ends: bool = True):
         return self.pressure[self.segment_of(t, ends)]
 
+    def times_at(self, strains) -> np.ndarray:
+        """:meth:`time_at` of each of ``strains`` (ascending)."""
+        x = np.asarray(strains, dtype=float)
+        k = np.clip(np.searchsorted(self.strain, x, side="left") - 1, 0, len(self.rate0) - 1)
+        d = x - self.strain[k]
+        r0, s = self.rate0[k], self.slope[k]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = self.t[k] + 2.0 * d / (r0 + np.sqrt(r0 * r0 + 2.0 * s * d))
+        t[x <= self.strain[0]] = self.t[0]
+        t[x > self.strain[-1]] = np.inf
+        return t
+
     def time_at(self, strain: float) -> float:
         """First time the total strain reaches ``strain`` (inf if never)."""
         if strain <= self.strain[0]:
@@ -210,17 +222,19 @@ class Schedule:
         """Index of the breakpoint at time t (the interval starting there)."""
         return int(np.searchsorted(self.table.t_edges, t, side="left"))
 
+    def rows_at(self, times) -> list[int]:
+        """:meth:`row_at` of each of ``times``."""
+        return np.searchsorted(self.table.t_edges, np.asarray(times, dtype=float), side="left").tolist()
+
     def constant_from(self) -> np.ndarray:
         """Per interval: the forcing and parameters do not change from its
         start to the end of the run."""
         tb = self.table
-        same = np.ones(len(tb), dtype=bool)
-        F = tb.F.copy()
-        F[:, 0] = 0.0                     # FT_T0 differs by construction
-        for i in range(len(tb) - 2, -1, -1):
-            same[i] = (same[i + 1] and tb.tscale[i] == 0 and np.array_equal(F[i], F[i + 1])
-                       and np.array_equal(tb.P[i], tb.P[i + 1]))
-        return same & (tb.tscale == 0)
+        F = tb.F[:, 1:]                   # FT_T0 (column 0) differs by construction
+        step_same = np.ones(len(tb), dtype=bool)
+        step_same[:-1] = np.all(F[:-1] == F[1:], axis=1) & np.all(tb.P[:-1] == tb.P[1:], axis=1)
+        ok = step_same & (tb.tscale == 0)
+        return np.logical_and.accumulate(ok[::-1])[::-1]   # ok here and at every later row
 
     def pressure_at(self, t) -> np.ndarray:
         """Pressure at times t; a time on a breakpoint has the pressure of
