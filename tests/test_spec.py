@@ -30,6 +30,12 @@ outputs: [trajectory, events, summary]
 
 @pytest.mark.parametrize("path", sorted((ROOT / "experiments").rglob("*.yaml")), ids=lambda p: p.stem)
 def test_shipped_experiments_are_valid(path):
+    import yaml
+    if "sweep" in (yaml.safe_load(path.read_text()) or {}):
+        from triggering.sweeps import load_sweep
+        sw = load_sweep(path)
+        assert sw.name == path.stem and len(sw.points) > 1
+        return
     exp = load(path)
     assert exp.name == path.stem
 

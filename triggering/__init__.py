@@ -12,7 +12,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-__all__ = ["run", "clock_advance", "load", "Experiment", "Material", "SpecError", "__version__"]
+__all__ = ["run", "clock_advance", "sweep", "load", "Experiment", "Material", "SpecError", "__version__"]
 
 
 def __getattr__(name):
@@ -23,6 +23,9 @@ def __getattr__(name):
     if name == "clock_advance":
         from .paired import clock_advance
         return clock_advance
+    if name == "sweep":
+        from .sweeps import sweep
+        return sweep
     if name in ("load", "SpecError"):
         from .experiment import load as _load
         return getattr(_load, name)

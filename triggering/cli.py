@@ -1,9 +1,11 @@
 """Command line: ``triggering run SPEC.yaml -o OUTDIR``, ``triggering validate SPEC.yaml``,
-``triggering report OUTDIR``, ``triggering stats OUTDIR... -o FILE``.
+``triggering report OUTDIR``, ``triggering stats OUTDIR... -o FILE``,
+``triggering sweep SPEC.yaml -o OUTDIR``.
 
 Exit codes: 0 success; 1 the integration failed (what was computed is
 still written, and summary.json says where and why); 2 invalid spec, or
-(report) nothing to plot in OUTDIR.
+(report) nothing to plot in OUTDIR; (sweep) 1 if any point failed (the
+others are finished and written).
 """
 from __future__ import annotations
 
@@ -30,7 +32,57 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("-o", "--output", default="catalog_statistics",
                     help="table to write, as .parquet and .csv (default: catalog_statistics)")
     st.add_argument("--n-boot", type=int, default=2000, help="bootstrap resamples (default 2000)")
+    sw = sub.add_parser("sweep", help="run every point of a spec's sweep: block (resumable)")
+    sw.add_argument("spec", help="experiment spec with a sweep: block (YAML)")
+    sw.add_argument("-o", "--outdir", help="output folder (default: results/<name>); a rerun into "
+                    "it skips finished points")
+    sw.add_argument("-j", "--workers", type=int, help="local worker processes (default: all cores)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler instead")
+    sw.add_argument("--dask-local", type=int, metavar="N",
+                    help="start a Dask LocalCluster of N worker processes and run on it")
+    sw.add_argument("--retry-failed", action="store_true", help="rerun points that failed before")
+    sw.add_argument("--batch", type=int, help="points per task (default: automatic)")
+    sw.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     return p
+
+
+def _sweep(args) -> int:
+    from .experiment.load import SpecError
+    from .sweeps import load_sweep, run_sweep
+
+    try:
+        sweep = load_sweep(args.spec)
+    except SpecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.scheduler and args.dask_local:
+        print("error: give --scheduler or --dask-local, not both", file=sys.stderr)
+        return 2
+    outdir = Path(args.outdir) if args.outdir else Path("results") / sweep.name
+    res = run_sweep(sweep, outdir, workers=args.workers, scheduler=args.scheduler,
+                    dask_local=args.dask_local, retry_failed=args.retry_failed, batch=args.batch,
+                    progress=not args.quiet)
+    failed = res.failed
+    if not args.quiet:
+        counts = res.table["regime"].value_counts(dropna=True) if len(res.table) else {}
+        print(f"{sweep.name}: {len(res.table)} of {len(sweep.points)} points ({res.n_run} run now, "
+              f"{res.n_skipped} finished before) in {res.wall_time_s:.1f} s; "
+              + ", ".join(f"{k}: {v}" for k, v in counts.items()))
+        print(f"  wrote {outdir / 'sweep.parquet'} (journal: {outdir / 'points'})")
+    for _, row in failed.head(10).iterrows():
+        label = ", ".join(f"{k}={row[k]}" for k in sweep.keys)
+        print(f"error: point {row['point']} ({label}): {row['status']}: {row['message']}", file=sys.stderr)
+    if len(failed):
+        print(f"error: {len(failed)} point(s) failed (status != success in sweep.parquet); "
+              "`--retry-failed` reruns them", file=sys.stderr)
+    return 1 if len(failed) else 0
+
+
+def _is_sweep(path: str) -> bool:
+    try:
+        return any(line.startswith("sweep:") for line in Path(path).read_text().splitlines())
+    except OSError:
+        return False
 
 
 def _stats(outdirs: list[str], output: str, n_boot: int) -> int:
@@ -59,6 +111,8 @@ def main(argv: list[str] | None = None) -> int:
         return _report(Path(args.outdir), args.dpi, args.quiet)
     if args.command == "stats":
         return _stats(args.outdirs, args.output, args.n_boot)
+    if args.command == "sweep":
+        return _sweep(args)
     from .experiment.load import SpecError, load
 
     if args.command == "validate":
@@ -67,12 +121,19 @@ def main(argv: list[str] | None = None) -> int:
         status = 0
         for spec in args.spec:
             try:
-                exp = load(spec)
+                if _is_sweep(spec):
+                    from .sweeps import load_sweep
+                    sw = load_sweep(spec)
+                    header = (f"# {spec}: valid sweep of {len(sw.points)} points over "
+                              f"{', '.join(sw.keys)}; its first point:")
+                    exp = sw.points[0].experiment
+                else:
+                    exp, header = load(spec), f"# {spec}: valid"
             except SpecError as exc:
                 print(f"error: {exc}", file=sys.stderr)
                 status = 2
                 continue
-            print(f"# {spec}: valid")
+            print(header)
             print(yaml.safe_dump(to_dict(exp), sort_keys=False), end="")
         return status
 

@@ -84,6 +84,13 @@ _SpecLoader.add_implicit_resolver(
 
 
 def parse(text: str, source: str = "<string>", base: Path | None = None) -> Experiment:
+    data, lines = read_yaml(text, source)
+    return from_dict(data, source, lines, base)
+
+
+def read_yaml(text: str, source: str = "<string>") -> tuple[Any, dict[str, int]]:
+    """The YAML document in ``text`` (YAML 1.2 scalars) and the line of
+    each key path in it (``loading[0].shear_rate`` -> line number)."""
     loader = _SpecLoader(text)
     try:
         node = loader.get_single_node()
@@ -97,7 +104,7 @@ def parse(text: str, source: str = "<string>", base: Path | None = None) -> Expe
     lines: dict[str, int] = {}
     if node is not None:
         _line_map(node, "", lines)
-    return from_dict(data, source, lines, base)
+    return data, lines
 
 
 def load(path: str | Path) -> Experiment:

@@ -1,0 +1,29 @@
+"""Parameter sweeps: a spec with a ``sweep:`` block, run point by point.
+
+    >>> import triggering
+    >>> res = triggering.sweep("experiments/paper/fig8.yaml", "results/fig8")
+    >>> res.table.groupby("vibration.0.rho").regime.value_counts()
+
+:mod:`.spec` reads the block into points, :mod:`.store` journals their
+rows in Parquet, :mod:`.execute` runs them on local processes or Dask.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from .execute import SweepResult, run_sweep
+from .spec import Sweep, load_sweep, parse_sweep, sweep_from_dict
+
+__all__ = ["sweep", "Sweep", "SweepResult", "load_sweep", "parse_sweep", "sweep_from_dict", "run_sweep"]
+
+
+def sweep(spec: Sweep | str | Path | dict, outdir: str | Path, **options) -> SweepResult:
+    """Run a sweep given as a :class:`Sweep`, a path to its YAML, or a
+    mapping; ``options`` as for :func:`run_sweep` (``workers``,
+    ``scheduler``, ``dask_local``, ``client``, ``retry_failed``, ``batch``,
+    ``progress``)."""
+    if isinstance(spec, dict):
+        spec = sweep_from_dict(spec)
+    elif not isinstance(spec, Sweep):
+        spec = load_sweep(spec)
+    return run_sweep(spec, outdir, **options)

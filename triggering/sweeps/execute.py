@@ -1,0 +1,212 @@
+"""Run a sweep's points: local processes, or a Dask cluster, one code path.
+
+Both back ends are ``concurrent.futures`` executors -- a
+``ProcessPoolExecutor`` on this machine, ``distributed.Client.get_executor``
+on a Dask cluster -- fed batches of points through a bounded window (a few
+batches per worker in flight), so memory stays flat and the journal
+(:mod:`.store`) grows as batches return.  A point that raises is recorded
+with its error (status ``error``) and the sweep goes on; a batch whose
+worker died is recorded the same way, and the pool replaced.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import os
+import random
+import sys
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from .spec import Point, Sweep
+from .store import Store
+
+ROW_COLUMNS = ["point", "key", "status", "message", "regime", "regime_certain", "regime_reason",
+               "cycle_amplitude_MPa", "cycle_period_s", "n_events", "mean_stress_drop_MPa",
+               "mean_recurrence_s", "final_strain", "final_mu", "final_chi", "steps",
+               "wall_time_s"]
+
+
+@dataclass
+class SweepResult:
+    """The table of a sweep (one row per point, sweep order) and what this
+    call did."""
+    sweep: Sweep
+    table: pd.DataFrame
+    outdir: Path
+    n_run: int                 # points computed by this call
+    n_skipped: int             # points found finished in the journal
+    wall_time_s: float
+
+    @property
+    def failed(self) -> pd.DataFrame:
+        """Rows whose point raised, or whose integration failed."""
+        return self.table[self.table["status"] != "success"] if len(self.table) else self.table
+
+    @property
+    def complete(self) -> bool:
+        return len(self.table) == len(self.sweep.points)
+
+
+def run_point(point: Point) -> dict:
+    """One point's row: its summary, or the error it raised."""
+    from ..runner import run
+
+    row = {"point": point.index, "key": point.key, **point.values}
+    t0 = time.perf_counter()
+    try:
+        s = run(point.experiment).summary
+    except Exception as exc:       # recorded, the sweep goes on
+        frame = traceback.extract_tb(exc.__traceback__)[-1]
+        row.update(status="error", message=f"{type(exc).__name__}: {exc} "
+                   f"(at {Path(frame.filename).name}:{frame.lineno})",
+                   wall_time_s=time.perf_counter() - t0)
+        return row
+    row.update(status=s["status"], message=s["message"], regime=s["regime"],
+               regime_certain=s["regime_certain"], regime_reason=s["regime_reason"],
+               cycle_amplitude_MPa=s["cycle_amplitude_MPa"], cycle_period_s=s["cycle_period_s"],
+               n_events=s["n_events"], mean_stress_drop_MPa=s["mean_stress_drop_MPa"],
+               mean_recurrence_s=s["mean_recurrence_s"], final_strain=s["final_strain"],
+               final_mu=s["final_state"]["mu"], final_chi=s["final_state"]["chi"],
+               steps=s["solver"]["steps_accepted"], wall_time_s=time.perf_counter() - t0)
+    return row
+
+
+def run_batch(points: list[Point]) -> list[dict]:
+    return [run_point(p) for p in points]
+
+
+def run_sweep(sweep: Sweep, outdir: str | Path, *, workers: int | None = None,
+              scheduler: str | None = None, dask_local: int | None = None, client=None,
+              retry_failed: bool = False, batch: int | None = None,
+              progress: bool = True) -> SweepResult:
+    """Run every point of ``sweep`` not yet finished in ``outdir``.
+
+    Where: ``client`` (a ``distributed.Client``), else ``scheduler`` (the
+    address of a Dask scheduler), else ``dask_local`` (start a Dask
+    ``LocalCluster`` of that many single-threaded worker processes), else
+    ``workers`` local processes (default: all cores).  ``retry_failed``
+    reruns points recorded with an error or a failed integration.
+    ``batch``: points per task (default: enough for ~16 tasks per worker,
+    at most 16)."""
+    t0 = time.perf_counter()
+    store = Store(outdir)
+    done = store.finished()
+    finished = set()
+    if len(done):
+        ok = done if not retry_failed else done[done["status"] == "success"]
+        finished = set(ok["key"])
+    todo = [p for p in sweep.points if p.key not in finished]
+    random.Random(0).shuffle(todo)           # expensive corners spread over the run and its ETA
+    n_run = len(todo)
+    if todo:
+        with _Backend(workers, scheduler, dask_local, client) as (submit, n_workers, replace):
+            size = batch or max(1, min(16, len(todo) // (16 * n_workers)))
+            batches = [todo[i:i + size] for i in range(0, len(todo), size)]
+            _drain(batches, submit, replace, store, 4 * n_workers, _progress(n_run, progress))
+    table = store.table([p.key for p in sweep.points])
+    if len(table):
+        store.write_table(table)
+    return SweepResult(sweep, table, Path(outdir), n_run, len(sweep.points) - n_run,
+                       time.perf_counter() - t0)
+
+
+def _drain(batches, submit, replace, store: Store, window: int, bar) -> None:
+    """Keep ``window`` batches in flight; journal each as it returns."""
+    pending: dict[cf.Future, list[Point]] = {}
+    queue = list(reversed(batches))
+    try:
+        while queue or pending:
+            while queue and len(pending) < window:
+                b = queue.pop()
+                pending[submit(run_batch, b)] = b
+            finished, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+            broken = False
+            for fut in finished:
+                b = pending.pop(fut)
+                try:
+                    rows = fut.result()
+                except Exception as exc:   # the worker died (or Dask gave up on it)
+                    broken = True
+                    rows = [{"point": p.index, "key": p.key, **p.values, "status": "error",
+                             "message": f"the worker running this batch died: {type(exc).__name__}: {exc}"}
+                            for p in b]
+                store.write(rows)
+                bar.update(len(rows), sum(r["status"] != "success" for r in rows))
+            if broken:
+                submit = replace()
+    finally:
+        bar.close()
+
+
+class _Backend:
+    """(submit, number of workers, replace) for the chosen back end."""
+
+    def __init__(self, workers, scheduler, dask_local, client):
+        self.args = workers, scheduler, dask_local, client
+        self._close = []
+
+    def __enter__(self):
+        workers, scheduler, dask_local, client = self.args
+        if client is None and (scheduler or dask_local):
+            from distributed import Client, LocalCluster
+            if scheduler:
+                client = Client(scheduler)
+            else:
+                cluster = LocalCluster(n_workers=dask_local, threads_per_worker=1, processes=True,
+                                       dashboard_address=None)
+                client = Client(cluster)
+                self._close.append(cluster.close)
+            self._close.insert(0, client.close)
+        if client is not None:
+            ex = client.get_executor(pure=False)
+            n = max(1, sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values()))
+            return ex.submit, n, lambda: ex.submit
+        n = workers or os.cpu_count() or 1
+        self.pool = _pool(n)
+
+        def replace():
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            self.pool = _pool(n)
+            return self.pool.submit
+        return self.pool.submit, n, replace
+
+    def __exit__(self, *exc):
+        if hasattr(self, "pool"):
+            self.pool.shutdown(wait=True, cancel_futures=True)
+        for close in self._close:
+            close()
+
+
+def _pool(n: int) -> cf.ProcessPoolExecutor:
+    import multiprocessing as mp
+    # forkserver: workers start from a clean server, not a copy of a parent
+    # that may hold threads (the progress bar, pyarrow, a notebook kernel)
+    method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+    return cf.ProcessPoolExecutor(n, mp_context=mp.get_context(method))
+
+
+class _progress:
+    """A tqdm bar (rate and time left) counting points and failures."""
+
+    def __init__(self, total: int, show: bool):
+        self.failed = 0
+        self.bar = None
+        if show and total:
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, unit="point", file=sys.stderr, dynamic_ncols=True,
+                            smoothing=0.1)
+
+    def update(self, n: int, failed: int) -> None:
+        self.failed += failed
+        if self.bar is not None:
+            if failed:
+                self.bar.set_postfix(failed=self.failed)
+            self.bar.update(n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
