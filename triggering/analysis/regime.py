@@ -21,7 +21,9 @@ regime), the located stress extrema, and the state now:
   relative (it creeps onto the fixed point);
 * **decaying oscillation** (a spiral onto the fixed point, Fig. 6 at
   45 MPa under vibration): settled like steady sliding, but only after
-  stress oscillations, or events, that died out.
+  stress oscillations, or events, that died out: the last swing between
+  located extrema is below ``settle`` relative too (at any extremum the
+  plastic rate equals the imposed one for an instant).
 
 A regime is *certain* when its test holds and the forcing stays constant
 for the rest of the run (an autonomous system on a limit cycle or at a
@@ -122,7 +124,12 @@ def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event
                           f"spread {s_amp:.1e} in size, {s_dt:.1e} in duration); "
                           f"{n} events after the first", n_all,
                           _mean(amp), _mean(dur[0::2]) + _mean(dur[1::2]))
-    settled = (not in_event) and abs(rate_ratio - 1.0) < c.settle and stress_rate < c.settle
+    # At every stress extremum gdot_pl = gdot and the stress stands still for
+    # an instant: an oscillation only counts as settled once its last swing
+    # has died out too.
+    last_small = len(sw["amplitude"]) == 0 or sw["amplitude"][-1] < c.settle * sw["level"][-1]
+    settled = ((not in_event) and abs(rate_ratio - 1.0) < c.settle and stress_rate < c.settle
+               and last_small)
     if settled:
         big = int(np.sum(sw["amplitude"] > c.settle * sw["level"]))
         if n == 0 and big == 0:
