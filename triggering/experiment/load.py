@@ -107,13 +107,17 @@ def read_yaml(text: str, source: str = "<string>") -> tuple[Any, dict[str, int]]
     return data, lines
 
 
+def read_spec_file(path: str | Path, what: str = "spec") -> str:
+    """The text of a spec file, or a SpecError naming it."""
+    try:
+        return Path(path).read_text()
+    except OSError as exc:
+        raise SpecError(str(path), "", f"cannot read the {what} file: {exc.strerror}") from None
+
+
 def load(path: str | Path) -> Experiment:
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise SpecError(str(path), "", f"cannot read the spec file: {exc.strerror}") from None
-    exp = parse(text, str(path), path.resolve().parent)
+    exp = parse(read_spec_file(path), str(path), path.resolve().parent)
     if exp.name == "":
         exp = _with_name(exp, path.stem)
     return exp

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..experiment.load import SpecError, from_dict, read_yaml
+from ..experiment.load import SpecError, from_dict, read_spec_file, read_yaml
 from ..experiment.overrides import OverrideError, with_overrides
 from ..experiment.spec import Experiment
 
@@ -69,11 +69,8 @@ class Sweep:
 
 def load_sweep(path: str | Path) -> Sweep:
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise SpecError(str(path), "", f"cannot read the sweep file: {exc.strerror}") from None
-    return parse_sweep(text, str(path), path.resolve().parent, default_name=path.stem)
+    return parse_sweep(read_spec_file(path, "sweep"), str(path), path.resolve().parent,
+                       default_name=path.stem)
 
 
 def parse_sweep(text: str, source: str = "<string>", base: Path | None = None,
