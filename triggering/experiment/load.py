@@ -23,7 +23,7 @@ from .spec import (DEFAULT_OUTPUTS, METHODS, OUTPUTS, PULSE_KINDS, ClockAdvance,
                    InitialState, LoadingSegment, Pulse, RegimeOptions, SolverOptions, WaveformPulse,
                    default_chi_tilde)
 
-__all__ = ["SpecError", "load", "parse", "from_dict"]
+__all__ = ["SpecError", "load", "parse", "from_dict", "read_yaml"]
 
 TOP_KEYS = ("name", "description", "material", "friction", "pressure", "initial", "loading",
             "vibration", "solver", "events", "regime", "clock_advance", "outputs")
@@ -83,7 +83,9 @@ _SpecLoader.add_implicit_resolver(
     re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"), list("-+0123456789"))
 
 
-def parse(text: str, source: str = "<string>", base: Path | None = None) -> Experiment:
+def read_yaml(text: str, source: str = "<string>") -> tuple[Any, dict[str, int]]:
+    """The YAML document in ``text`` (spec rules: YAML 1.2 numbers and
+    booleans) and the line of every key path (``loading[0].shear_rate``)."""
     loader = _SpecLoader(text)
     try:
         node = loader.get_single_node()
@@ -97,6 +99,11 @@ def parse(text: str, source: str = "<string>", base: Path | None = None) -> Expe
     lines: dict[str, int] = {}
     if node is not None:
         _line_map(node, "", lines)
+    return data, lines
+
+
+def parse(text: str, source: str = "<string>", base: Path | None = None) -> Experiment:
+    data, lines = read_yaml(text, source)
     return from_dict(data, source, lines, base)
 
 
