@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import re
 import textwrap
 
 import pandas as pd
@@ -28,7 +29,12 @@ outputs: [trajectory, events, summary]
 """
 
 
-@pytest.mark.parametrize("path", sorted((ROOT / "experiments").rglob("*.yaml")), ids=lambda p: p.stem)
+# experiments/paper/figN.yaml are figure specs (tests/test_figures.py), not experiments
+EXPERIMENTS = sorted(p for p in (ROOT / "experiments").rglob("*.yaml")
+                     if not (p.parent.name == "paper" and re.fullmatch(r"fig\d+", p.stem)))
+
+
+@pytest.mark.parametrize("path", EXPERIMENTS, ids=lambda p: p.stem)
 def test_shipped_experiments_are_valid(path):
     exp = load(path)
     assert exp.name == path.stem
