@@ -15,6 +15,7 @@ import pytest
 from conftest import PAPER, ROOT
 from test_report import check_png
 from triggering import figures
+from triggering.cli import main
 from triggering.experiment.load import SpecError
 
 
@@ -297,3 +298,29 @@ def test_steady_spec_errors(tmp_path):
     ]:
         with pytest.raises(SpecError, match=msg):
             load_spec(_spec(tmp_path, good.replace(old, new)))
+
+
+# --- the command line --------------------------------------------------------
+
+def test_cli_figures(tmp_path, capsys):
+    assert main(["figures", "-o", str(tmp_path), "--only", "2", "--dpi", "100", "--specs", str(PAPER)]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert out == [f"wrote {tmp_path / 'fig2.png'}: Fig. 2, {figures.module(2).TITLE}"]
+    assert main(["figures", "-o", str(tmp_path), "--only", "9"]) == 2
+
+
+def test_cli_figures_bad_spec(tmp_path, capsys):
+    (tmp_path / "fig2.yaml").write_text("figure: 2\nchi: {min: 0.5, max: 0.2}\n")
+    assert main(["figures", "-o", str(tmp_path), "--only", "2", "--specs", str(tmp_path)]) == 2
+    assert f"{tmp_path / 'fig2.yaml'}:2: chi.max: expected a value > min (0.5), got 0.2" in capsys.readouterr().err
+
+
+def test_cli_renders_a_plugged_in_module(fig8_stand_in, capsys):
+    out = fig8_stand_in / "out"
+    assert main(["figures", "-o", str(out), "--only", "8", "--specs", str(fig8_stand_in)]) == 0
+    assert capsys.readouterr().out == f"wrote {out / 'fig8.png'}: Fig. 8, a stand-in\n"
+
+
+def test_cli_skips_a_missing_module(fig8_absent, tmp_path, capsys):
+    assert main(["figures", "-o", str(tmp_path), "--only", "8"]) == 2
+    assert "fig8: skipped: not available yet (no module triggering.figures.fig8)" in capsys.readouterr().err

@@ -1,9 +1,11 @@
 """Command line: ``triggering run SPEC.yaml -o OUTDIR``, ``triggering validate SPEC.yaml``,
-``triggering report OUTDIR``, ``triggering stats OUTDIR... -o FILE``.
+``triggering report OUTDIR``, ``triggering stats OUTDIR... -o FILE``,
+``triggering figures -o DIR``.
 
 Exit codes: 0 success; 1 the integration failed (what was computed is
-still written, and summary.json says where and why); 2 invalid spec, or
-(report) nothing to plot in OUTDIR.
+still written, and summary.json says where and why; figures: a run of a
+figure failed); 2 invalid spec, or (report) nothing to plot in OUTDIR, or
+(figures) a figure asked for with --only is not available.
 """
 from __future__ import annotations
 
@@ -30,7 +32,45 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("-o", "--output", default="catalog_statistics",
                     help="table to write, as .parquet and .csv (default: catalog_statistics)")
     st.add_argument("--n-boot", type=int, default=2000, help="bootstrap resamples (default 2000)")
+    _figures_parser(sub)
     return p
+
+
+def _figures_parser(sub) -> None:
+    f = sub.add_parser("figures", help="the paper's Figs. 1-8 as PNG files, from experiments/paper/figN.yaml")
+    f.add_argument("-o", "--outdir", required=True, help="folder for figN.png")
+    f.add_argument("--only", type=int, nargs="+", metavar="N", help="just these figures (default: all available)")
+    f.add_argument("--dpi", type=int, default=300, help="resolution of the PNG files (default 300)")
+    f.add_argument("--specs", help="folder of the figure specs (default: experiments/paper)")
+
+
+def _figures(args) -> int:
+    from . import figures
+    from .experiment.load import SpecError
+
+    wanted = args.only or list(figures.NUMBERS)
+    status = 0
+    for n in wanted:
+        try:
+            mod = figures.module(n)
+        except ValueError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        if mod is None:
+            print(f"fig{n}: skipped: not available yet (no module triggering.figures.fig{n})",
+                  file=sys.stderr)
+            status = status or (2 if args.only else 0)
+            continue
+        try:
+            path = figures.render(n, args.outdir, spec_dir=args.specs, dpi=args.dpi)
+        except SpecError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        except RuntimeError as exc:          # a curve's integration failed
+            print(f"error: fig{n}: {exc}", file=sys.stderr)
+            return 1
+        print(f"wrote {path}: Fig. {n}, {mod.TITLE}")
+    return status
 
 
 def _stats(outdirs: list[str], output: str, n_boot: int) -> int:
@@ -59,6 +99,8 @@ def main(argv: list[str] | None = None) -> int:
         return _report(Path(args.outdir), args.dpi, args.quiet)
     if args.command == "stats":
         return _stats(args.outdirs, args.output, args.n_boot)
+    if args.command == "figures":
+        return _figures(args)
     from .experiment.load import SpecError, load
 
     if args.command == "validate":
