@@ -3,7 +3,7 @@
 # and 60 MPa (red), 100/s, no vibration.  The curves are the per-run specs
 # of this folder (fig3-*.yaml), cut at strain 4.
 # Choice (docs/choices.md, "Figures"): strain 0 to 4 -- the first loading
-# and, at 60 MPa, 7 cycles (8 at 40 MPa): enough to see the limit cycle,
+# and 6 more slips at 60 MPa (11 at 40 MPa): enough to see the limit cycle,
 # few enough to see each cycle.
 figure: 3
 title: stress and compactivity against strain, with and without friction

@@ -31,8 +31,9 @@ def compute(spec: SeriesSpec) -> dict:
     """The runs and, per curve, the fixed points unvibrated and vibrated
     (``fixed_points``: {False: SteadyState, True: SteadyState}), and the
     stress swing (max - min, MPa) and period (strain between successive
-    stress maxima) in the last strain unit before the vibration, in the
-    last one under it, and the largest swing just after it is switched on."""
+    stress maxima) in the last unit of strain before the vibration
+    (``before``), in the last one under it (``under``) and in the first
+    0.5 after it is switched on (``switch_on``)."""
     from .common import fixed_point
     data = series(spec)
     for d in data["curves"]:
