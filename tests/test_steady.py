@@ -34,7 +34,7 @@ def test_steady_state_solves_its_equations(mat, p, gdot, rho):
 
 def test_frictionless_unvibrated_steady_state_is_chi_hat():
     """Sec. II: without friction and vibration, chi_ss = chi_hat(q), q = tau gdot."""
-    for p, gdot in ((10, 1.0), (40, 100.0), (60, 1e4)):
+    for p, gdot in ((10, 1.0), (40, 100.0), (60, 1e4), (10, 4e5)):   # 4e5/s: chi_ss = 16, near q0
         P = pack(BEADS, p)
         ch = chi_hat(P[0] * gdot, BEADS.chi_hat0, BEADS.chi_hat1, BEADS.chi_hatA, BEADS.A, BEADS.q0,
                      math.nan)[0]

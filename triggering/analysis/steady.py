@@ -133,8 +133,8 @@ def steady_states(material: Material, pressure: float, shear_rate: float, rho: f
     (1/s), pressure (MPa) and vibration (rho, chi_tilde), in increasing chi.
 
     Roots of d chi/dt along d mu/dt = 0 are bracketed on a grid in chi from
-    where the layer can first flow at this rate up to chi = 5 and refined
-    to round-off.  A fixed point closer to another than the grid spacing
+    where the layer can first flow at this rate up to chi = 5 (further
+    while d chi/dt > 0 there) and refined to round-off.  A fixed point closer to another than the grid spacing
     could be missed; none occurs for the paper's parameters."""
     from scipy.optimize import brentq
 
@@ -142,7 +142,10 @@ def steady_states(material: Material, pressure: float, shear_rate: float, rho: f
     lo = m.chi_min * (1.0 + 1e-9)
     if not math.isfinite(lo):
         return []
-    grid = lo + (_CHI_TOP - lo) * np.linspace(0.0, 1.0, _GRID) ** 2   # denser at small chi
+    top = max(_CHI_TOP, 2.0 * lo)
+    while m.chi_rate(top) > 0 and top < 1e3:     # near q0, chi_hat and chi_ss grow without bound
+        top *= 2.0
+    grid = lo + (top - lo) * np.linspace(0.0, 1.0, _GRID) ** 2   # denser at small chi
     vals = [m.chi_rate(c) for c in grid]
     out = []
     for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
