@@ -23,7 +23,7 @@ from .spec import (DEFAULT_OUTPUTS, METHODS, OUTPUTS, PULSE_KINDS, ClockAdvance,
                    InitialState, LoadingSegment, Pulse, RegimeOptions, SolverOptions, WaveformPulse,
                    default_chi_tilde)
 
-__all__ = ["SpecError", "load", "parse", "from_dict"]
+__all__ = ["SpecError", "load", "parse", "from_dict", "read_yaml"]
 
 TOP_KEYS = ("name", "description", "material", "friction", "pressure", "initial", "loading",
             "vibration", "solver", "events", "regime", "clock_advance", "outputs")
