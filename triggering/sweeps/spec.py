@@ -146,6 +146,8 @@ def _axis_values(v: Any, where: str, source: str, lines: dict) -> tuple:
             raise err("expected {lin: [a, b], n: N} or {log: [a, b], n: N}, got keys "
                       f"{', '.join(map(str, v))}")
         kind, ends, n = kinds[0], v[kinds[0]], v["n"]
+        if isinstance(ends, list):
+            ends = [_as_number(x) for x in ends]     # "1.0e4" from a YAML 1.1 reader is a number
         if (not isinstance(ends, list) or len(ends) != 2
                 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
                            for x in ends)):
@@ -164,6 +166,15 @@ def _axis_values(v: Any, where: str, source: str, lines: dict) -> tuple:
     if isinstance(v, (int, float, str, bool)):
         return (v,)
     raise err(f"expected a list of values, {{lin: [a, b], n: N}} or {{log: [a, b], n: N}}, got {v!r}")
+
+
+def _as_number(x: Any) -> Any:
+    if isinstance(x, str):
+        try:
+            return float(x)
+        except ValueError:
+            return x
+    return x
 
 
 def _point_key(spec: dict, values: dict) -> str:
