@@ -179,3 +179,37 @@ def test_a_killed_sweep_restarts_and_ends_with_every_point_once(tmp_path):
     journal = pd.concat(pd.read_parquet(f) for f in (out / "points").glob("part-*.parquet"))
     assert sorted(journal["point"]) == list(range(40))       # each point computed once
     assert list(res.table["point"]) == list(range(40))
+
+
+def test_a_point_that_kills_its_worker_is_isolated_and_recorded(tmp_path):
+    """A batch lost with its worker runs again point by point; only the
+    point that kills the worker again is recorded as failed."""
+    from concurrent.futures import Future
+    from concurrent.futures.process import BrokenProcessPool
+
+    from triggering.sweeps.execute import _drain, _progress
+    from triggering.sweeps.store import Store
+
+    sw = parse_sweep(SMALL, "small.yaml")
+    points = list(sw.points[:6])
+    pools = []
+
+    def submit(task, batch):
+        f = Future()
+        if any(p.index == 2 for p in batch):
+            f.set_exception(BrokenProcessPool("a worker died"))
+        else:
+            f.set_result([{"point": p.index, "key": p.key, "status": "success", "message": ""}
+                          for p in batch])
+        return f
+
+    def replace():
+        pools.append(1)
+        return submit
+    store = Store(tmp_path)
+    _drain([points[:3], points[3:]], submit, replace, store, 2, _progress(6, False))
+    rows = store.finished().set_index("point")
+    assert sorted(rows.index) == list(range(6))
+    assert rows.loc[2, "status"] == "error" and "died" in rows.loc[2, "message"]
+    assert (rows.drop(index=2)["status"] == "success").all()
+    assert len(pools) == 2          # replaced after the lost batch, and after its lost point

@@ -6,7 +6,8 @@ on a Dask cluster -- fed batches of points through a bounded window (a few
 batches per worker in flight), so memory stays flat and the journal
 (:mod:`.store`) grows as batches return.  A point that raises is recorded
 with its error (status ``error``) and the sweep goes on; a batch whose
-worker died is recorded the same way, and the pool replaced.
+worker died is run again point by point in a new pool, and a point that
+kills its worker again is recorded the same way.
 """
 from __future__ import annotations
 
@@ -114,25 +115,34 @@ def run_sweep(sweep: Sweep, outdir: str | Path, *, workers: int | None = None,
                        time.perf_counter() - t0)
 
 
-def _drain(batches, submit, replace, store: Store, window: int, bar) -> None:
-    """Keep ``window`` batches in flight; journal each as it returns."""
-    pending: dict[cf.Future, list[Point]] = {}
-    queue = list(reversed(batches))
+def _drain(batches, submit, replace, store: Store, window: int, bar, task=None) -> None:
+    """Keep ``window`` batches in flight; journal each as it returns.
+
+    A batch whose worker died (a crash, not an exception in a point: those
+    are rows already) is run again point by point, in a fresh pool for
+    local runs, so that only the point that kills its worker is recorded as
+    failed."""
+    task = task or run_batch
+    pending: dict[cf.Future, tuple[list[Point], bool]] = {}
+    queue = [(b, False) for b in reversed(batches)]          # (points, a retry of a lost batch)
     try:
         while queue or pending:
             while queue and len(pending) < window:
-                b = queue.pop()
-                pending[submit(run_batch, b)] = b
+                b, retry = queue.pop()
+                pending[submit(task, b)] = (b, retry)
             finished, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
             broken = False
             for fut in finished:
-                b = pending.pop(fut)
+                b, retry = pending.pop(fut)
                 try:
                     rows = fut.result()
                 except Exception as exc:   # the worker died (or Dask gave up on it)
                     broken = True
+                    if not retry:
+                        queue.extend(([p], True) for p in reversed(b))
+                        continue
                     rows = [{"point": p.index, "key": p.key, **p.values, "status": "error",
-                             "message": f"the worker running this batch died: {type(exc).__name__}: {exc}"}
+                             "message": f"the worker running this point died: {type(exc).__name__}: {exc}"}
                             for p in b]
                 store.write(rows)
                 bar.update(len(rows), sum(r["status"] != "success" for r in rows))
