@@ -169,7 +169,7 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
 
 def _mean(x: np.ndarray) -> float | None:
     x = x[np.isfinite(x)]
-    return float(x.mean()) if len(x) else None
+    return float(np.add.reduce(x) / len(x)) if len(x) else None
 
 
 def _as_experiment(spec) -> Experiment:

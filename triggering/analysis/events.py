@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from numba import njit
 
 from ..solvers.rodas import (L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, ROW_EXT_DOWN,
                              ROW_EXT_UP, ROW_OFF, ROW_ON)
@@ -37,53 +38,94 @@ MAY_BE_EMPTY = ("end_time_s", "end_strain", "duration_s", "plastic_strain_releas
                 "recurrence_s", "cycle_phase")
 
 
+@njit(cache=True)
+def _scan(log, p, min_duration):
+    """The crossing log, row by row, to one row per event: onset, end,
+    peak stress, min stress, peak rate, p at onset, chi and plastic strain
+    at onset and at the end (NaN while open); events shorter than
+    ``min_duration`` dropped.  Stresses are mu times ``p`` (per row)."""
+    n = log.shape[0]
+    E = np.full((n, 10), np.nan)
+    m = 0
+    peak_run = -np.inf
+    min_run = np.inf
+    cur = -1
+    for r in range(n):
+        kind = int(log[r, L_KIND])
+        v = log[r, L_MAX_Y0] * p[r]
+        if v > peak_run:            # max()/min() of Python, NaN included
+            peak_run = v
+        v = log[r, L_MIN_Y0] * p[r]
+        if v < min_run:
+            min_run = v
+        if cur >= 0 and log[r, L_MAX_OBS] > E[cur, 4]:
+            E[cur, 4] = log[r, L_MAX_OBS]
+        if kind == ROW_ON:
+            if m > 0:
+                E[m - 1, 3] = min_run
+            cur = m
+            m += 1
+            E[cur, 0] = log[r, L_T]
+            E[cur, 2] = peak_run
+            E[cur, 4] = log[r, L_OBS]
+            E[cur, 5] = p[r]
+            E[cur, 6] = log[r, L_Y0 + 1]
+            E[cur, 7] = log[r, L_Y0 + 2]
+            min_run = log[r, L_Y0] * p[r]
+        elif kind == ROW_OFF and cur >= 0:
+            E[cur, 1] = log[r, L_T]
+            E[cur, 8] = log[r, L_Y0 + 1]
+            E[cur, 9] = log[r, L_Y0 + 2]
+            cur = -1
+            peak_run = log[r, L_Y0] * p[r]
+    if m > 0:
+        E[m - 1, 3] = min_run
+    keep = np.empty(m, dtype=np.bool_)
+    for i in range(m):
+        keep[i] = not (E[i, 1] - E[i, 0] < min_duration)
+    return E[:m][keep]
+
+
+def _median(x: np.ndarray) -> float:
+    """np.median of finite values, without its Python overhead."""
+    x = np.sort(x)
+    k = len(x) // 2
+    return float(x[k]) if len(x) % 2 else float((x[k - 1] + x[k]) / 2.0)
+
+
 def event_columns(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> dict:
     """The event catalog as a dict of numpy columns (:data:`EVENT_COLUMNS`);
     ``strain_at(t)`` maps time to total strain and ``pressure_at(t)`` to
     pressure (MPa) for the stresses s = mu p."""
-    log = log.copy()
-    p = pressure_at(log[:, L_T])
-    for col in (L_Y0, L_MAX_Y0, L_MIN_Y0):
-        log[:, col] *= p            # mu -> shear stress: extremes compare stresses
-    events: list[list] = []         # onset, end, peak, min, peak rate, p, chi0, gpl0, chi1, gpl1
-    peak_run = -np.inf
-    min_run = np.inf
-    cur = None
-    for r, row in enumerate(log.tolist()):
-        kind = int(row[L_KIND])
-        peak_run = max(peak_run, row[L_MAX_Y0])
-        min_run = min(min_run, row[L_MIN_Y0])
-        if cur is not None:
-            cur[4] = max(cur[4], row[L_MAX_OBS])
-        if kind == ROW_ON:
-            if events:
-                events[-1][3] = min_run
-            cur = [row[L_T], np.nan, peak_run, np.nan, row[L_OBS], p[r], row[L_Y0 + 1],
-                   row[L_Y0 + 2], np.nan, np.nan]
-            events.append(cur)
-            min_run = row[L_Y0]
-        elif kind == ROW_OFF and cur is not None:
-            cur[1], cur[8], cur[9] = row[L_T], row[L_Y0 + 1], row[L_Y0 + 2]
-            cur = None
-            peak_run = row[L_Y0]
-    if events:
-        events[-1][3] = min_run
-    E = np.array(events, dtype=float).reshape(-1, 10)
-    E = E[~(E[:, 1] - E[:, 0] < min_duration)]
+    log = np.ascontiguousarray(log, dtype=float)
+    p = np.asarray(pressure_at(log[:, L_T]), dtype=float)
+    E = _scan(log, p, float(min_duration))
     onset, end, peak, low = E[:, 0], E[:, 1], E[:, 2], E[:, 3]
-    recurrence = np.r_[np.nan, np.diff(onset)] if len(onset) else onset
-    median = np.nanmedian(recurrence) if len(onset) > 1 else np.nan
+    n = len(onset)
+    if n:
+        recurrence = np.empty(n)
+        recurrence[0] = np.nan
+        np.subtract(onset[1:], onset[:-1], out=recurrence[1:])
+    else:
+        recurrence = onset
+    median = _median(recurrence[1:]) if n > 1 else np.nan
+    # onset and end strains in one call; an open event's end is NaN
+    open_end = np.isnan(end)
+    strain = strain_at(np.concatenate((onset, np.where(open_end, 0.0, end))))
+    onset_strain, end_strain = strain[:n], strain[n:]
+    end_strain[open_end] = np.nan
+    drop = peak - low
     return {
-        "event": np.arange(1, len(E) + 1),
+        "event": np.arange(1, n + 1),
         "onset_time_s": onset,
-        "onset_strain": strain_at(onset),
+        "onset_strain": onset_strain,
         "end_time_s": end,
-        "end_strain": np.where(np.isfinite(end), strain_at(np.nan_to_num(end)), np.nan),
+        "end_strain": end_strain,
         "duration_s": end - onset,
         "peak_stress_MPa": peak,
         "min_stress_MPa": low,
-        "stress_drop_MPa": peak - low,
-        "stress_drop_over_p": (peak - low) / E[:, 5],
+        "stress_drop_MPa": drop,
+        "stress_drop_over_p": drop / E[:, 5],
         "plastic_strain_released": E[:, 9] - E[:, 7],
         "chi_onset": E[:, 6],
         "chi_jump": E[:, 8] - E[:, 6],
@@ -101,7 +143,8 @@ def event_table(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0
 def stress_extrema(log: np.ndarray, pressure_at) -> dict:
     """The located stress maxima and minima (d mu/dt = 0) in time order:
     numpy columns time_s, stress_MPa, is_max."""
-    rows = log[np.isin(log[:, L_KIND], (ROW_EXT_UP, ROW_EXT_DOWN))]
+    kind = log[:, L_KIND]
+    rows = log[(kind == ROW_EXT_UP) | (kind == ROW_EXT_DOWN)]
     t = rows[:, L_T]
     return {"time_s": t, "stress_MPa": rows[:, L_Y0] * pressure_at(t),
             "is_max": rows[:, L_KIND] == ROW_EXT_UP}

@@ -29,6 +29,7 @@ the test it comes closest to, and marked not certain.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,8 +57,17 @@ class Regime:
 
 
 def _spread(x: np.ndarray) -> float:
+    """std/|mean| of the finite values (inf for fewer than two or a zero
+    mean); the arithmetic of np.std and np.mean without their wrappers."""
     x = x[np.isfinite(x)]
-    return float(np.std(x) / abs(np.mean(x))) if len(x) > 1 and np.mean(x) != 0 else np.inf
+    n = len(x)
+    if n < 2:
+        return np.inf
+    m = np.add.reduce(x) / n
+    if m == 0:
+        return np.inf
+    d = x - m
+    return float(math.sqrt(np.add.reduce(d * d) / n) / abs(m))
 
 
 def _swings(events: dict, extrema: dict) -> dict:
@@ -68,8 +78,8 @@ def _swings(events: dict, extrema: dict) -> dict:
     if len(end) and np.isfinite(end[0]):
         keep = t > end[0]
         t, s = t[keep][1:], s[keep][1:]
-    return {"amplitude": np.abs(np.diff(s)), "duration": np.diff(t),
-            "level": np.abs(0.5 * (s[1:] + s[:-1])).clip(1e-300)}
+    return {"amplitude": np.abs(s[1:] - s[:-1]), "duration": t[1:] - t[:-1],
+            "level": np.maximum(np.abs(0.5 * (s[1:] + s[:-1])), 1e-300)}
 
 
 def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event: bool,
@@ -104,7 +114,7 @@ def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event
         amp, dur, level = sw["amplitude"][-m:], sw["duration"][-m:], sw["level"][-m:]
         # rises and drops take different times: compare alike
         s_amp, s_dt = _spread(amp), max(_spread(dur[0::2]), _spread(dur[1::2]))
-        rel = float(np.mean(amp / level))
+        rel = float(np.add.reduce(amp / level) / m)
         if s_amp < c.spread and s_dt < c.spread and rel > c.settle:
             return Regime("stick-slip", forcing_constant,
                           f"the last {m} stress swings repeat ({rel:.1e} of the stress, "
@@ -112,7 +122,7 @@ def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event
                           f"{n} events after the first", n_all)
     settled = (not in_event) and abs(rate_ratio - 1.0) < c.settle and stress_rate < c.settle
     if settled and n_all >= 1:
-        big = int(np.sum(sw["amplitude"] > c.settle * sw["level"]))
+        big = int((sw["amplitude"] > c.settle * sw["level"]).sum())
         if n == 0 and big == 0:
             return Regime("steady sliding", forcing_constant,
                           "one slip on first loading, then a monotone approach to steady sliding",

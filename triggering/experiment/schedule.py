@@ -26,6 +26,9 @@ from ..solvers.base import IntervalTable
 from .spec import Experiment, Pulse, WaveformPulse
 
 
+_EPS4 = 4.0 * np.finfo(float).eps
+
+
 class ScheduleError(ValueError):
     """A loading or pulse that cannot be placed; ``key`` is its spec path."""
 
@@ -54,8 +57,11 @@ class Timeline:
         return float(self.strain[-1])
 
     def segment_of(self, t, ends: bool = True):
-        k = np.searchsorted(self.t, t, side="left" if ends else "right") - 1
-        return np.clip(k, 0, len(self.rate0) - 1)
+        if len(self.rate0) == 1:     # one loading segment: no search
+            return np.zeros(np.shape(t), dtype=np.intp) if np.ndim(t) else 0
+        k = self.t.searchsorted(t, side="left" if ends else "right") - 1
+        # np.minimum/np.maximum: np.clip's Python wrapper costs more than the search
+        return np.minimum(np.maximum(k, 0), len(self.rate0) - 1)
 
     def strain_at(self, t):
         t = np.asarray(t, dtype=float)
@@ -115,17 +121,17 @@ def build_timeline(exp: Experiment) -> Timeline:
         # the strain a segment ends at is exact, not accumulated
         strain.append(seg.until_strain if seg.until_strain is not None else strain[-1] + 0.5 * (r0 + r1) * T)
         t.append(t[-1] + T)
-    ref = np.array([max(a, a + b * (t1 - t0)) for a, b, t0, t1 in zip(rate0, slope, t[:-1], t[1:])])
-    moving = np.flatnonzero(ref > 0)
-    if len(moving) == 0:
+    ref = [max(a, a + b * (t1 - t0)) for a, b, t0, t1 in zip(rate0, slope, t[:-1], t[1:])]
+    moving = [k for k, r in enumerate(ref) if r > 0]
+    if not moving:
         raise ScheduleError("loading", "expected at least one segment with a shear rate > 0")
     # holds take the event thresholds of the last moving segment (or the first, if they lead)
     for k in range(len(ref)):
         if ref[k] == 0:
-            before = moving[moving < k]
-            ref[k] = ref[before[-1]] if len(before) else ref[moving[0]]
+            before = [j for j in moving if j < k]
+            ref[k] = ref[before[-1]] if before else ref[moving[0]]
     return Timeline(np.array(t), np.array(strain), np.array(rate0), np.array(slope),
-                    np.array(pressure), ref)
+                    np.array(pressure), np.array(ref))
 
 
 # --- pulses -------------------------------------------------------------
@@ -263,10 +269,12 @@ def build_schedule(exp: Experiment, extra_times=()) -> Schedule:
                 half = 0.5 * taper * (b - a)
                 pulses.append((KIND_TUKEY, a, b, v.rho, taper, inv_ct, half if half > 0 else b - a))
                 cuts.append(np.array([a, a + half, b - half, b]))
-    bp = np.unique(np.concatenate(cuts))
+    bp = np.sort(np.concatenate(cuts))
     bp = bp[(bp >= 0.0) & (bp <= t_end)]
-    # drop breakpoints closer than round-off to a neighbour
-    keep = np.r_[True, np.diff(bp) > 4 * np.finfo(float).eps * np.maximum(1.0, bp[1:])]
+    # drop repeated breakpoints, and those closer than round-off to a neighbour
+    keep = np.empty(len(bp), dtype=bool)
+    keep[0] = True
+    np.greater(bp[1:] - bp[:-1], _EPS4 * np.maximum(1.0, bp[1:]), out=keep[1:])
     bp = bp[keep]
     bp[-1] = t_end
     a, b = bp[:-1], bp[1:]
@@ -294,8 +302,8 @@ def build_schedule(exp: Experiment, extra_times=()) -> Schedule:
         w_slope[on] += sl * inv_ct
     tscale = b - a
     overlaps = [((p[1] < b) & (p[2] > a)) for p in pulses]
-    count = np.sum(overlaps, axis=0) if pulses else np.zeros(n, dtype=int)
-    width = FT_PULSE0 + PULSE_STRIDE * int(np.max(count, initial=0))
+    count = int(np.sum(overlaps, axis=0).max(initial=0)) if pulses else 0
+    width = FT_PULSE0 + PULSE_STRIDE * count
     F = np.zeros((n, width))
     F[:, FT_T0], F[:, FT_GDOT], F[:, FT_GDOT_SLOPE] = a, gdot_a, gdot_slope
     F[:, FT_RHO], F[:, FT_RHO_SLOPE], F[:, FT_W], F[:, FT_W_SLOPE] = rho, rho_slope, w, w_slope
@@ -310,9 +318,16 @@ def build_schedule(exp: Experiment, extra_times=()) -> Schedule:
     F[:, FT_NPULSE] = slot
     tscale[~is_time_dependent(F)] = 0.0
 
-    Prow = {pr: pack(exp.material, pr) for pr in np.unique(tl.pressure)}
-    P = np.stack([Prow[pr] for pr in tl.pressure[seg]]) if n else np.zeros((0, N_PARAMS))
+    # one parameter row per loading segment (pack once per distinct pressure)
+    Prow: dict = {}
+    for pr in tl.pressure.tolist():
+        if pr not in Prow:
+            Prow[pr] = pack(exp.material, pr)
+    P_seg = np.array([Prow[pr] for pr in tl.pressure.tolist()])
+    P = P_seg[seg] if n else np.zeros((0, N_PARAMS))
     ref = tl.ref_rate[seg]
-    ext = np.where(gdot_slope == 0.0, gdot_a, 0.0)   # stress extrema only at constant rate
-    thr = np.column_stack([exp.events.on * ref, exp.events.off * ref, ext])
+    thr = np.empty((n, 3))
+    thr[:, 0] = exp.events.on * ref
+    thr[:, 1] = exp.events.off * ref
+    thr[:, 2] = np.where(gdot_slope == 0.0, gdot_a, 0.0)   # stress extrema only at constant rate
     return Schedule(tl, IntervalTable(bp, F, P, thr, tscale))

@@ -83,7 +83,8 @@ def forcing_at(t, F):
 
 def is_time_dependent(F: np.ndarray) -> np.ndarray:
     """Rows (or a row) whose forcing varies within the interval."""
-    F = np.atleast_2d(F)
+    if F.ndim == 1:
+        F = F[None, :]
     return (F[:, FT_GDOT_SLOPE] != 0.0) | (F[:, FT_RHO_SLOPE] != 0.0) | (F[:, FT_NPULSE] > 0.0)
 
 

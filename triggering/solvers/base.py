@@ -57,7 +57,8 @@ class IntervalTable:
     def _check(self):
         n = len(self.t_edges) - 1
         assert n >= 1 and self.F.shape[0] == self.P.shape[0] == self.thresholds.shape[0] == n
-        assert np.all(np.diff(self.t_edges) > 0), "breakpoints must increase"
+        e = self.t_edges
+        assert (e[1:] > e[:-1]).all(), "breakpoints must increase"
 
     def __len__(self) -> int:
         return len(self.t_edges) - 1
@@ -66,8 +67,8 @@ class IntervalTable:
         """Index of the interval holding time(s) t; a time on a breakpoint
         belongs to the interval it ends (``ends``) or starts."""
         side = "left" if ends else "right"
-        k = np.searchsorted(self.t_edges, t, side=side) - 1
-        return np.clip(k, 0, len(self) - 1)
+        k = self.t_edges.searchsorted(t, side=side) - 1
+        return np.minimum(np.maximum(k, 0), len(self) - 1)
 
 
 @dataclass
