@@ -255,33 +255,40 @@ def _initial_step(t0, t1, y0, f0, rtol, atol):
 
 
 @njit(inline="always")
+def _scratch(n, s, m):
+    """The integrator's work arrays for n unknowns, s stages, m dense-output
+    coefficients: allocated once per kernel call, not per interval."""
+    V = np.empty((9, n))
+    return (V, np.empty((n, n)), np.empty((n, n)), np.empty(n, dtype=np.int64), np.empty((s, n)),
+            np.empty((m, n)))
+
+
+@njit(inline="always")
 def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
-              thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats):
+              thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, scratch):
     """Advance ``y`` (in place) from t0 to t1 with constant forcing ``F``.
 
     Returns (status, t, traj, ntraj, log, nlog): the time reached, the
     (possibly reallocated) trajectory and log arrays and their fill counts.
     ``carry`` holds the open-event flag, running extremes and the next
     step size across calls; ``stats`` accumulates the counters.  ``tab``
-    is a :meth:`.tableaus.Tableau.as_tuple`.
+    is a :meth:`.tableaus.Tableau.as_tuple`; ``scratch`` is
+    :func:`_scratch`.
     """
     GAMMA, TA, TC, TCC, TD, TB, TH, err_exp = tab
     s = TCC.shape[0]
     n = y.shape[0]
-    f0 = np.empty(n)
-    fs = np.empty(n)
-    ft = np.zeros(n)
-    fm = np.empty(n)
-    J = np.empty((n, n))
-    W = np.empty((n, n))
-    piv = np.empty(n, dtype=np.int64)
-    K = np.empty((s, n))
-    u = np.empty(n)
-    ynew = np.empty(n)
-    cd = np.empty((TH.shape[0], n))
-    ytmp = np.empty(n)
-    ystar = np.empty(n)
-    yend = np.empty(n)
+    V, J, W, piv, K, cd = scratch
+    f0 = V[0]
+    fs = V[1]
+    ft = V[2]
+    fm = V[3]
+    u = V[4]
+    ynew = V[5]
+    ytmp = V[6]
+    ystar = V[7]
+    yend = V[8]
+    ft[:] = 0.0
 
     t = t0
     g_prev = obs(t, y, P, F)
@@ -511,13 +518,15 @@ def integrate_table(fun, obs, jump, sw, tab, t_edges, Fs, Ps, thr, tscale, y, ws
     ROW_SEGMENT_END log row.  Returns (status, t, traj, ntraj, log, nlog)."""
     status = SUCCESS
     t = t_edges[0]
+    scratch = _scratch(y.shape[0], tab[3].shape[0], tab[6].shape[0])
     for i in range(Fs.shape[0]):
         if i > 0 and jump(y, Ps[i - 1], Ps[i]):
             carry[K_MAX_Y0] = y[0]
             carry[K_MIN_Y0] = y[0]
         status, t, traj, ntraj, log, nlog = integrate(
-            fun, obs, sw, tab, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], tscale[i], ws, rtol, atol, hmax,
-            max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, store, traj, ntraj, log, nlog, stats)
+            fun, obs, sw, tab, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], tscale[i], ws, rtol,
+            atol, hmax, max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, store, traj, ntraj, log, nlog,
+            stats, scratch)
         log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, obs(t, y, Ps[i], Fs[i]), carry)
         if status != SUCCESS:
             break
