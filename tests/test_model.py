@@ -173,3 +173,16 @@ def test_jacobian_matches_finite_differences(state, rho, friction):
     scale = np.abs(Jn).max(axis=1, keepdims=True) + 1e-300
     assert np.all(np.abs(J - Jn) <= 1e-5 * scale), (J, Jn)
     assert np.all(J[:, 2] == 0.0)
+
+
+@pytest.mark.parametrize("rho", [0.0, 5e-4])
+def test_event_rate_and_switch_is_the_two_functions(rho):
+    # the integrator evaluates both through one function at each new step point
+    from triggering.model.stz import event_rate, event_rate_and_switch, yield_switch
+    P = pack(MAT, 60.0)
+    F = pack_forcing(100.0, rho=rho)
+    rng = np.random.default_rng(3)
+    for mu, chi in [*zip(rng.uniform(0.0, 1.5, 50), rng.uniform(0.05, 1.0, 50)), (0.5, 0.0), (0.5, -1.0)]:
+        y = np.array([mu, chi, 0.0])
+        g, s = event_rate_and_switch(0.0, y, P, F)
+        np.testing.assert_array_equal([g, s], [event_rate(0.0, y, P, F), yield_switch(0.0, y, P, F)])

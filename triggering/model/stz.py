@@ -351,6 +351,23 @@ def event_rate(t, y, P, F):
     return plastic_strain_rate(y[0], y[1], P, rho)
 
 
+@njit(cache=True)
+def event_rate_and_switch(t, y, P, F):
+    """(:func:`event_rate`, :func:`yield_switch`) at one point, sharing
+    the forcing, e^{-1/chi} and T; the same arithmetic as the two."""
+    gdot, rho, w = forcing_at(t, F)
+    mu = y[0]
+    chi = y[1]
+    if not chi > 0.0:
+        return math.nan, math.nan
+    M, _, e = mu_0_boltzmann(chi, P[I_MU1], P[I_MU2])
+    T = math.tanh(P[I_K_T] * mu / chi)
+    yv = mu * e / M * T
+    phi, _ = bias_deficit(yv, 0.5 * rho / P[I_R0])
+    g = 4.0 * P[I_EPS0] * P[I_R0] / P[I_TAU] * e * T * phi
+    return g, (math.nan if rho > 0.0 else yv - 1.0)
+
+
 def new_workspace() -> np.ndarray:
     """Scratch the right-hand side carries between calls (chi_hat's warm
     start: u, unused, L, du/dL)."""

@@ -12,8 +12,8 @@ from __future__ import annotations
 from numba import njit
 
 from ..model.parameters import I_PRESSURE
-from ..model.stz import (event_rate, new_workspace, shear_stress_continuous, stz_rates,
-                         yield_switch)
+from ..model.stz import (event_rate, event_rate_and_switch, new_workspace,
+                         shear_stress_continuous, stz_rates, yield_switch)
 from .rodas import integrate_table
 
 
@@ -51,7 +51,8 @@ def _make_kernel(digest: str):
                       store, traj, ntraj, log, nlog, stats):
         if len(digest) == 0:     # never true: makes the digest part of the cache key
             stats[0] = -1
-        return integrate_table(stz_rates, event_rate, pressure_jump, yield_switch, tab, t_edges,
+        return integrate_table(stz_rates, event_rate, pressure_jump, yield_switch, event_rate_and_switch,
+                               tab, t_edges,
                                Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax, max_steps, carry, store, traj,
                                ntraj, log, nlog, stats)
     return integrate_stz

@@ -35,6 +35,10 @@ Around the step this module adds what the slip experiments need:
   below round-off, or a state outside the model's domain that no step
   reduction cures.
 
+Each new step point evaluates both ``obs`` and ``sw`` through one function
+``obsw(t, y, P, F) -> (obs, sw)``, so that a problem can share their common
+work (:func:`obs_and_switch` builds it from the two otherwise).
+
 The right-hand side is any compiled function with the signature
 ``fun(t, y, P, F, ws, f, J, want_jac) -> bool`` that fills ``f = dy/dt``
 and, if ``want_jac``, the Jacobian ``J``; it returns False where ``y`` is
@@ -264,7 +268,7 @@ def _scratch(n, s, m):
 
 
 @njit(inline="always")
-def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
+def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
               thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, scratch):
     """Advance ``y`` (in place) from t0 to t1 with constant forcing ``F``.
 
@@ -273,7 +277,8 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
     ``carry`` holds the open-event flag, running extremes and the next
     step size across calls; ``stats`` accumulates the counters.  ``tab``
     is a :meth:`.tableaus.Tableau.as_tuple`; ``scratch`` is
-    :func:`_scratch`.
+    :func:`_scratch`; ``obsw(t, y, P, F)`` returns ``(obs, sw)`` at one
+    point (the two share most of their work).
     """
     GAMMA, TA, TC, TCC, TD, TB, TH, err_exp = tab
     s = TCC.shape[0]
@@ -384,7 +389,7 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
             err += (u[i] / sk) ** 2
         err = math.sqrt(err / n)
         # obs doubles as the domain check of the new point (NaN outside)
-        g_new = obs(t + h, ynew, P, F)
+        g_new, s_new = obsw(t + h, ynew, P, F)
         if not ok or not math.isfinite(err) or not math.isfinite(g_new):
             # outside the domain in some stage: shrink hard and retry
             n_domain += 1
@@ -418,7 +423,6 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
             th_end = 1.0
             switched = False
             if ws[1] != 0.0:
-                s_new = sw(t + h, ynew, P, F)
                 if (not math.isnan(s_new)) and ((s_new >= 0.0) != (ws[1] > 0.0)):
                     s_old = sw(t, y, P, F)
                     if math.isnan(s_old) or (s_old >= 0.0) == (s_new >= 0.0):
@@ -510,7 +514,7 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
 
 
 @njit(inline="always")
-def integrate_table(fun, obs, jump, sw, tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol,
+def integrate_table(fun, obs, jump, sw, obsw, tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol,
                     hmax, max_steps, carry, store, traj, ntraj, log, nlog, stats):
     """Integrate through every interval of a breakpoint table: row i runs
     from t_edges[i] to t_edges[i+1] with forcing Fs[i], parameters Ps[i]
@@ -524,7 +528,7 @@ def integrate_table(fun, obs, jump, sw, tab, t_edges, Fs, Ps, thr, tscale, y, ws
             carry[K_MAX_Y0] = y[0]
             carry[K_MIN_Y0] = y[0]
         status, t, traj, ntraj, log, nlog = integrate(
-            fun, obs, sw, tab, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], tscale[i], ws, rtol,
+            fun, obs, sw, obsw, tab, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], tscale[i], ws, rtol,
             atol, hmax, max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, store, traj, ntraj, log, nlog,
             stats, scratch)
         log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, obs(t, y, Ps[i], Fs[i]), carry)
@@ -537,6 +541,20 @@ def integrate_table(fun, obs, jump, sw, tab, t_edges, Fs, Ps, thr, tscale, y, ws
 def no_switch(t, y, P, F):
     """The switching function of a smooth problem."""
     return math.nan
+
+
+_OBSW = {}
+
+
+def obs_and_switch(obs, sw):
+    """``obsw`` for :func:`integrate` from separate ``obs`` and ``sw``."""
+    key = (obs, sw)
+    if key not in _OBSW:
+        @njit
+        def obsw(t, y, P, F):
+            return obs(t, y, P, F), sw(t, y, P, F)
+        _OBSW[key] = obsw
+    return _OBSW[key]
 
 
 class Integration:
@@ -552,11 +570,12 @@ class Integration:
 
     def __init__(self, fun, obs, jump, y0, table, *, workspace, rtol, atol, max_steps,
                  max_step=None, first_step=None, store=True, kernel=None, tableau=None,
-                 sw=None):
+                 sw=None, obsw=None):
         from .tableaus import RODAS4
 
         self.fun, self.obs, self.jump, self.kernel = fun, obs, jump, kernel
         self.sw = sw if sw is not None else no_switch
+        self.obsw = obsw if obsw is not None else obs_and_switch(obs, self.sw)
         self.table = table
         self.tab = (tableau or RODAS4).as_tuple()
         self.y = np.array(y0, dtype=float)
@@ -596,7 +615,7 @@ class Integration:
         if self.kernel is not None:
             out = self.kernel(*args)
         else:
-            out = integrate_table(self.fun, self.obs, self.jump, self.sw, *args)
+            out = integrate_table(self.fun, self.obs, self.jump, self.sw, self.obsw, *args)
         self.status, self.t, self.traj, self.ntraj, self.log, self.nlog = out
         self.status = int(self.status)
         self.row = stop if self.status == SUCCESS else int(tb.interval_of(self.t))
