@@ -84,6 +84,23 @@ def test_chi_hat_warm_start_follows_the_tangent():
         assert warm == pytest.approx(cold, rel=1e-13)
 
 
+def test_chi_hat_quadratic_warm_start():
+    # the right-hand side's warm start: tangent and curvature of u(L)
+    from triggering.model.stz import chi_hat_warm
+    c1, _, u, L, dudL, d2 = chi_hat_warm(1e-4, CHI0, CHI1, CHIA, A, Q0, math.nan, math.nan, 0.0, 0.0)
+    assert d2 != 0.0 and math.isfinite(d2)
+    for q in (1.001e-4, 1.1e-4, 3e-4, 0.5):
+        warm = chi_hat_warm(q, CHI0, CHI1, CHIA, A, Q0, u, L, dudL, d2)
+        cold = chi_hat(q, CHI0, CHI1, CHIA, A, Q0, math.nan)
+        assert warm[0] == pytest.approx(cold[0], rel=1e-13)
+        assert warm[1] == pytest.approx(cold[1], rel=1e-9)
+    # d2 against a difference of the slopes du/dL at neighbouring L
+    h = 1e-4
+    s_p = chi_hat_warm(1e-4 * math.exp(-h), CHI0, CHI1, CHIA, A, Q0, math.nan, math.nan, 0.0, 0.0)[4]
+    s_m = chi_hat_warm(1e-4 * math.exp(h), CHI0, CHI1, CHIA, A, Q0, math.nan, math.nan, 0.0, 0.0)[4]
+    assert d2 == pytest.approx((s_p - s_m) / (2 * h), rel=1e-5)
+
+
 def test_chi_hat_limits():
     assert chi_hat(0.0, CHI0, CHI1, CHIA, A, Q0, math.nan)[0] == CHI0
     assert chi_hat(Q0, CHI0, CHI1, CHIA, A, Q0, math.nan)[0] == math.inf
