@@ -59,7 +59,7 @@ def gaussian_envelope(t, start, end, sigma):
     return math.exp(-0.5 * z * z)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def forcing_at(t, F):
     """(gdot, rho, w) at time t: imposed shear rate (1/s), total vibration
     intensity rho and w = sum_i rho_i / chi_tilde_i."""

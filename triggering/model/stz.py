@@ -335,7 +335,7 @@ def stz_rates(t, y, P, F, ws, f, J, want_jac):
     return stz_core(y, P, gdot, rho, w, ws, f, J, want_jac)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def yield_switch(t, y, P, F):
     """Switching function of the yield kink: (mu/mu0) T - 1 where rho = 0,
     NaN where rho > 0 (eq:m_eq is smooth there).
@@ -359,14 +359,14 @@ def yield_switch(t, y, P, F):
     return mu * e / M * math.tanh(P[I_K_T] * mu / chi) - 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def event_rate(t, y, P, F):
     """Observable the integrator watches for slip events: gdot_pl (1/s)."""
     gdot, rho, w = forcing_at(t, F)
     return plastic_strain_rate(y[0], y[1], P, rho)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def event_rate_and_switch(t, y, P, F):
     """(:func:`event_rate`, :func:`yield_switch`) at one point, sharing
     the forcing, e^{-1/chi} and T; the same arithmetic as the two."""

@@ -86,7 +86,7 @@ def new_carry(h0: float = 0.0) -> np.ndarray:
     return c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lu(A, piv):
     """In-place LU with partial pivoting of a small dense matrix.
     Returns False if singular."""
@@ -116,28 +116,29 @@ def _lu(A, piv):
     return True
 
 
-@njit(cache=True)
-def _lu_solve(LU, piv, b):
+@njit(cache=True, inline="always")
+def _lu_solve(LU, piv, B, r):
+    """Solve LU x = B[r] in place (row r of B: no view of it is made)."""
     n = LU.shape[0]
     for k in range(n):
         p = piv[k]
         if p != k:
-            tmp = b[k]
-            b[k] = b[p]
-            b[p] = tmp
+            tmp = B[r, k]
+            B[r, k] = B[r, p]
+            B[r, p] = tmp
     for i in range(1, n):
-        s = b[i]
+        s = B[r, i]
         for j in range(i):
-            s -= LU[i, j] * b[j]
-        b[i] = s
+            s -= LU[i, j] * B[r, j]
+        B[r, i] = s
     for i in range(n - 1, -1, -1):
-        s = b[i]
+        s = B[r, i]
         for j in range(i + 1, n):
-            s -= LU[i, j] * b[j]
-        b[i] = s / LU[i, i]
+            s -= LU[i, j] * B[r, j]
+        B[r, i] = s / LU[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dense_eval(theta, y0, y1, cd, out):
     """Continuous extension: y(t0 + theta h) = (1-theta) y0 + theta (y1 +
     (1-theta)(cd[0] + theta (cd[1] + theta cd[2] ...)))."""
@@ -357,7 +358,7 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
         ok = True
         for i in range(n):
             K[0, i] = f0[i] + h * TD[0] * ft[i]
-        _lu_solve(W, piv, K[0])
+        _lu_solve(W, piv, K, 0)
         for st in range(1, s):
             for i in range(n):
                 acc = y[i]
@@ -370,7 +371,7 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
                 for j in range(st):
                     acc += (TC[st, j] / h) * K[j, i]
                 K[st, i] = acc
-            _lu_solve(W, piv, K[st])
+            _lu_solve(W, piv, K, st)
         stats[S_FUN] += s - 1
         # the stage calls use want_jac=False and leave J (at the step start) alone
 
