@@ -56,7 +56,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 # Step-size controller (rodas.f defaults): 0.2 <= h_new/h <= 6, safety 0.9.
 FAC_MIN, FAC_MAX, SAFE = 0.2, 6.0, 0.9
@@ -259,6 +261,23 @@ def _initial_step(t0, t1, y0, f0, rtol, atol):
     return min(h, 1e-3 * (t1 - t0))
 
 
+@intrinsic
+def _borrow(typingctx, a):
+    """A view of the array ``a`` that holds no reference to its memory
+    (NULL meminfo): handing it to an inlined function then costs no atomic
+    reference counting.  Only for arrays that outlive the view."""
+    if not isinstance(a, types.Array):
+        return None
+
+    def codegen(context, builder, sig, args):
+        view = context.make_array(sig.args[0])(context, builder, value=args[0])
+        view.meminfo = cgutils.get_null_value(view.meminfo.type)
+        view.parent = cgutils.get_null_value(view.parent.type)
+        return view._getvalue()
+
+    return a(a), codegen
+
+
 @njit(inline="always")
 def _scratch(n, s, m):
     """The integrator's work arrays for n unknowns, s stages, m dense-output
@@ -285,15 +304,25 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
     s = TCC.shape[0]
     n = y.shape[0]
     V, J, W, piv, K, cd = scratch
-    f0 = V[0]
-    fs = V[1]
-    ft = V[2]
-    fm = V[3]
-    u = V[4]
-    ynew = V[5]
-    ytmp = V[6]
-    ystar = V[7]
-    yend = V[8]
+    # borrowed views (see _borrow): the arrays outlive this call
+    J = _borrow(J)
+    W = _borrow(W)
+    piv = _borrow(piv)
+    K = _borrow(K)
+    cd = _borrow(cd)
+    f0 = _borrow(V[0])
+    fs = _borrow(V[1])
+    ft = _borrow(V[2])
+    fm = _borrow(V[3])
+    u = _borrow(V[4])
+    ynew = _borrow(V[5])
+    ytmp = _borrow(V[6])
+    ystar = _borrow(V[7])
+    yend = _borrow(V[8])
+    y = _borrow(y)
+    P = _borrow(P)
+    F = _borrow(F)
+    ws = _borrow(ws)
     ft[:] = 0.0
 
     t = t0
