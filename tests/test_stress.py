@@ -757,22 +757,19 @@ def test_known_bug_kink_step_accepted_with_large_error():
     assert not back.any(), float(np.max(-np.diff(gpl) / tol))
 
 
-@pytest.mark.xfail(strict=True,
-                   reason="Rodas chatters on steady creep along the rho = 0 yield kink at slow rates: "
-                          "step budget exhausted, thousands of spurious slip events")
-def test_known_bug_slow_creep_on_the_yield_kink_chatters():
-    """Frictional sand, 60 MPa, 1e-4/s, default rtol 1e-6, to strain 1.1:
-    one slip event (at strain 0.69), then steady creep with mu a mere
-    ~1.7e-10 (relative) above the yield surface (mu/mu0) T = 1, where
-    gdot_pl leaves 0 with a slope of ~1e5/s per unit of (mu/mu0) T - 1.
-    rtol 1e-6 lets mu err by ~1e4 times that distance: every excursion up
-    gives gdot_pl ~ 0.1/s (1000 x the imposed rate: an 'event'), every one
-    down jams the layer.  Rodas4/5P: 100,000 steps (the budget) reach
-    strain ~0.5 of the 1.1 with ~8,000 'slip events' of stress drops
-    ~1e-5 MPa, and chi drifts to 0.60 (0.37 at rtol 1e-9); unchanged at
-    b13d5db (branch switching at the kink: 21 switches).  rtol 1e-9 needs
-    14,500 steps and finds 1 event; scipy-radau at rtol 1e-6 needs 2,718
-    steps and finds 2."""
+def test_slow_creep_on_the_yield_kink():
+    """Regression (a strict xfail until the step size restarted small after
+    each branch switch): frictional sand, 60 MPa, 1e-4/s, default rtol
+    1e-6, to strain 1.1: one slip event (at strain 0.69), then steady creep
+    with mu a mere ~1.7e-10 (relative) above the yield surface
+    (mu/mu0) T = 1, where gdot_pl leaves 0 with a slope of ~1e5/s per unit
+    of (mu/mu0) T - 1.  The solution slides along the kink.  Before, each
+    switch kept the step size of the step that crossed it: every excursion
+    up gave gdot_pl ~ 0.1/s (1000 x the imposed rate: an 'event'), every
+    one down jammed the layer; 100,000 steps (the budget) reached strain
+    ~0.5 with ~8,000 'slip events' and chi drifted to 0.60.  Now ~4,400
+    steps and 1 event, chi 0.368 at the end (scipy-radau at rtol 1e-6:
+    0.368, 1 event)."""
     r = triggering.run(dict(pressure=60, loading=[dict(shear_rate=1e-4, until_strain=1.1)],
                             solver=dict(max_steps=100_000), outputs=["events", "summary"]))
     assert r.ok, r.summary["message"]

@@ -522,6 +522,10 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
                 # the function as written instead
                 if n_switch > 20 and 10 * n_switch > n_accepted_here:
                     ws[1] = 0.0
+                # the right-hand side has a kink here, where the error
+                # estimate of this step says nothing about the next one:
+                # restart from a step no longer than the part just taken
+                hnew = min(hnew, max(th_end, 0.01) * h)
             g_prev = g_new
             carry[K_MAX_Y0] = max(carry[K_MAX_Y0], y[0])
             carry[K_MIN_Y0] = min(carry[K_MIN_Y0], y[0])
