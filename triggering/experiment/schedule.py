@@ -65,12 +65,13 @@ class Timeline:
 
     def strain_at(self, t):
         t = np.asarray(t, dtype=float)
-        k = self.segment_of(t)
+        # one segment: its scalars broadcast (the same values as a gather)
+        k = 0 if len(self.rate0) == 1 else self.segment_of(t)
         tau = t - self.t[k]
         return self.strain[k] + self.rate0[k] * tau + 0.5 * self.slope[k] * tau * tau
 
     def rate_at(self, t, ends: bool = False):
-        k = self.segment_of(t, ends)
+        k = 0 if len(self.rate0) == 1 else self.segment_of(t, ends)
         return self.rate0[k] + self.slope[k] * (np.asarray(t) - self.t[k])
 
     def pressure_at(self, t, ends: bool = True):
