@@ -84,6 +84,23 @@ def test_chi_hat_warm_start_follows_the_tangent():
         assert warm == pytest.approx(cold, rel=1e-13)
 
 
+def test_chi_hat_quadratic_warm_start():
+    # the right-hand side's warm start: tangent and curvature of u(L)
+    from triggering.model.stz import chi_hat_warm
+    c1, _, u, L, dudL, d2 = chi_hat_warm(1e-4, CHI0, CHI1, CHIA, A, Q0, math.nan, math.nan, 0.0, 0.0)
+    assert d2 != 0.0 and math.isfinite(d2)
+    for q in (1.001e-4, 1.1e-4, 3e-4, 0.5):
+        warm = chi_hat_warm(q, CHI0, CHI1, CHIA, A, Q0, u, L, dudL, d2)
+        cold = chi_hat(q, CHI0, CHI1, CHIA, A, Q0, math.nan)
+        assert warm[0] == pytest.approx(cold[0], rel=1e-13)
+        assert warm[1] == pytest.approx(cold[1], rel=1e-9)
+    # d2 against a difference of the slopes du/dL at neighbouring L
+    h = 1e-4
+    s_p = chi_hat_warm(1e-4 * math.exp(-h), CHI0, CHI1, CHIA, A, Q0, math.nan, math.nan, 0.0, 0.0)[4]
+    s_m = chi_hat_warm(1e-4 * math.exp(h), CHI0, CHI1, CHIA, A, Q0, math.nan, math.nan, 0.0, 0.0)[4]
+    assert d2 == pytest.approx((s_p - s_m) / (2 * h), rel=1e-5)
+
+
 def test_chi_hat_limits():
     assert chi_hat(0.0, CHI0, CHI1, CHIA, A, Q0, math.nan)[0] == CHI0
     assert chi_hat(Q0, CHI0, CHI1, CHIA, A, Q0, math.nan)[0] == math.inf
@@ -173,3 +190,16 @@ def test_jacobian_matches_finite_differences(state, rho, friction):
     scale = np.abs(Jn).max(axis=1, keepdims=True) + 1e-300
     assert np.all(np.abs(J - Jn) <= 1e-5 * scale), (J, Jn)
     assert np.all(J[:, 2] == 0.0)
+
+
+@pytest.mark.parametrize("rho", [0.0, 5e-4])
+def test_event_rate_and_switch_is_the_two_functions(rho):
+    # the integrator evaluates both through one function at each new step point
+    from triggering.model.stz import event_rate, event_rate_and_switch, yield_switch
+    P = pack(MAT, 60.0)
+    F = pack_forcing(100.0, rho=rho)
+    rng = np.random.default_rng(3)
+    for mu, chi in [*zip(rng.uniform(0.0, 1.5, 50), rng.uniform(0.05, 1.0, 50)), (0.5, 0.0), (0.5, -1.0)]:
+        y = np.array([mu, chi, 0.0])
+        g, s = event_rate_and_switch(0.0, y, P, F)
+        np.testing.assert_array_equal([g, s], [event_rate(0.0, y, P, F), yield_switch(0.0, y, P, F)])

@@ -59,7 +59,7 @@ def gaussian_envelope(t, start, end, sigma):
     return math.exp(-0.5 * z * z)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def forcing_at(t, F):
     """(gdot, rho, w) at time t: imposed shear rate (1/s), total vibration
     intensity rho and w = sum_i rho_i / chi_tilde_i."""
@@ -83,7 +83,8 @@ def forcing_at(t, F):
 
 def is_time_dependent(F: np.ndarray) -> np.ndarray:
     """Rows (or a row) whose forcing varies within the interval."""
-    F = np.atleast_2d(F)
+    if F.ndim == 1:
+        F = F[None, :]
     return (F[:, FT_GDOT_SLOPE] != 0.0) | (F[:, FT_RHO_SLOPE] != 0.0) | (F[:, FT_NPULSE] > 0.0)
 
 

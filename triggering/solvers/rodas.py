@@ -35,6 +35,10 @@ Around the step this module adds what the slip experiments need:
   below round-off, or a state outside the model's domain that no step
   reduction cures.
 
+Each new step point evaluates both ``obs`` and ``sw`` through one function
+``obsw(t, y, P, F) -> (obs, sw)``, so that a problem can share their common
+work (:func:`obs_and_switch` builds it from the two otherwise).
+
 The right-hand side is any compiled function with the signature
 ``fun(t, y, P, F, ws, f, J, want_jac) -> bool`` that fills ``f = dy/dt``
 and, if ``want_jac``, the Jacobian ``J``; it returns False where ``y`` is
@@ -52,7 +56,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 # Step-size controller (rodas.f defaults): 0.2 <= h_new/h <= 6, safety 0.9.
 FAC_MIN, FAC_MAX, SAFE = 0.2, 6.0, 0.9
@@ -82,7 +88,7 @@ def new_carry(h0: float = 0.0) -> np.ndarray:
     return c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lu(A, piv):
     """In-place LU with partial pivoting of a small dense matrix.
     Returns False if singular."""
@@ -112,28 +118,29 @@ def _lu(A, piv):
     return True
 
 
-@njit(cache=True)
-def _lu_solve(LU, piv, b):
+@njit(cache=True, inline="always")
+def _lu_solve(LU, piv, B, r):
+    """Solve LU x = B[r] in place (row r of B: no view of it is made)."""
     n = LU.shape[0]
     for k in range(n):
         p = piv[k]
         if p != k:
-            tmp = b[k]
-            b[k] = b[p]
-            b[p] = tmp
+            tmp = B[r, k]
+            B[r, k] = B[r, p]
+            B[r, p] = tmp
     for i in range(1, n):
-        s = b[i]
+        s = B[r, i]
         for j in range(i):
-            s -= LU[i, j] * b[j]
-        b[i] = s
+            s -= LU[i, j] * B[r, j]
+        B[r, i] = s
     for i in range(n - 1, -1, -1):
-        s = b[i]
+        s = B[r, i]
         for j in range(i + 1, n):
-            s -= LU[i, j] * b[j]
-        b[i] = s / LU[i, i]
+            s -= LU[i, j] * B[r, j]
+        B[r, i] = s / LU[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dense_eval(theta, y0, y1, cd, out):
     """Continuous extension: y(t0 + theta h) = (1-theta) y0 + theta (y1 +
     (1-theta)(cd[0] + theta (cd[1] + theta cd[2] ...)))."""
@@ -254,34 +261,69 @@ def _initial_step(t0, t1, y0, f0, rtol, atol):
     return min(h, 1e-3 * (t1 - t0))
 
 
+@intrinsic
+def _borrow(typingctx, a):
+    """A view of the array ``a`` that holds no reference to its memory
+    (NULL meminfo): handing it to an inlined function then costs no atomic
+    reference counting.  Only for arrays that outlive the view."""
+    if not isinstance(a, types.Array):
+        return None
+
+    def codegen(context, builder, sig, args):
+        view = context.make_array(sig.args[0])(context, builder, value=args[0])
+        view.meminfo = cgutils.get_null_value(view.meminfo.type)
+        view.parent = cgutils.get_null_value(view.parent.type)
+        return view._getvalue()
+
+    return a(a), codegen
+
+
 @njit(inline="always")
-def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
-              thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats):
+def _scratch(n, s, m):
+    """The integrator's work arrays for n unknowns, s stages, m dense-output
+    coefficients: allocated once per kernel call, not per interval."""
+    V = np.empty((9, n))
+    return (V, np.empty((n, n)), np.empty((n, n)), np.empty(n, dtype=np.int64), np.empty((s, n)),
+            np.empty((m, n)))
+
+
+@njit(inline="always")
+def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
+              thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, scratch):
     """Advance ``y`` (in place) from t0 to t1 with constant forcing ``F``.
 
     Returns (status, t, traj, ntraj, log, nlog): the time reached, the
     (possibly reallocated) trajectory and log arrays and their fill counts.
     ``carry`` holds the open-event flag, running extremes and the next
     step size across calls; ``stats`` accumulates the counters.  ``tab``
-    is a :meth:`.tableaus.Tableau.as_tuple`.
+    is a :meth:`.tableaus.Tableau.as_tuple`; ``scratch`` is
+    :func:`_scratch`; ``obsw(t, y, P, F)`` returns ``(obs, sw)`` at one
+    point (the two share most of their work).
     """
     GAMMA, TA, TC, TCC, TD, TB, TH, err_exp = tab
     s = TCC.shape[0]
     n = y.shape[0]
-    f0 = np.empty(n)
-    fs = np.empty(n)
-    ft = np.zeros(n)
-    fm = np.empty(n)
-    J = np.empty((n, n))
-    W = np.empty((n, n))
-    piv = np.empty(n, dtype=np.int64)
-    K = np.empty((s, n))
-    u = np.empty(n)
-    ynew = np.empty(n)
-    cd = np.empty((TH.shape[0], n))
-    ytmp = np.empty(n)
-    ystar = np.empty(n)
-    yend = np.empty(n)
+    V, J, W, piv, K, cd = scratch
+    # borrowed views (see _borrow): the arrays outlive this call
+    J = _borrow(J)
+    W = _borrow(W)
+    piv = _borrow(piv)
+    K = _borrow(K)
+    cd = _borrow(cd)
+    f0 = _borrow(V[0])
+    fs = _borrow(V[1])
+    ft = _borrow(V[2])
+    fm = _borrow(V[3])
+    u = _borrow(V[4])
+    ynew = _borrow(V[5])
+    ytmp = _borrow(V[6])
+    ystar = _borrow(V[7])
+    yend = _borrow(V[8])
+    y = _borrow(y)
+    P = _borrow(P)
+    F = _borrow(F)
+    ws = _borrow(ws)
+    ft[:] = 0.0
 
     t = t0
     g_prev = obs(t, y, P, F)
@@ -345,7 +387,7 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
         ok = True
         for i in range(n):
             K[0, i] = f0[i] + h * TD[0] * ft[i]
-        _lu_solve(W, piv, K[0])
+        _lu_solve(W, piv, K, 0)
         for st in range(1, s):
             for i in range(n):
                 acc = y[i]
@@ -358,7 +400,7 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
                 for j in range(st):
                     acc += (TC[st, j] / h) * K[j, i]
                 K[st, i] = acc
-            _lu_solve(W, piv, K[st])
+            _lu_solve(W, piv, K, st)
         stats[S_FUN] += s - 1
         # the stage calls use want_jac=False and leave J (at the step start) alone
 
@@ -377,7 +419,7 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
             err += (u[i] / sk) ** 2
         err = math.sqrt(err / n)
         # obs doubles as the domain check of the new point (NaN outside)
-        g_new = obs(t + h, ynew, P, F)
+        g_new, s_new = obsw(t + h, ynew, P, F)
         if not ok or not math.isfinite(err) or not math.isfinite(g_new):
             # outside the domain in some stage: shrink hard and retry
             n_domain += 1
@@ -411,7 +453,6 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
             th_end = 1.0
             switched = False
             if ws[1] != 0.0:
-                s_new = sw(t + h, ynew, P, F)
                 if (not math.isnan(s_new)) and ((s_new >= 0.0) != (ws[1] > 0.0)):
                     s_old = sw(t, y, P, F)
                     if math.isnan(s_old) or (s_old >= 0.0) == (s_new >= 0.0):
@@ -481,6 +522,10 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
                 # the function as written instead
                 if n_switch > 20 and 10 * n_switch > n_accepted_here:
                     ws[1] = 0.0
+                # the right-hand side has a kink here, where the error
+                # estimate of this step says nothing about the next one:
+                # restart from a step no longer than the part just taken
+                hnew = min(hnew, max(th_end, 0.01) * h)
             g_prev = g_new
             carry[K_MAX_Y0] = max(carry[K_MAX_Y0], y[0])
             carry[K_MIN_Y0] = min(carry[K_MIN_Y0], y[0])
@@ -503,7 +548,7 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
 
 
 @njit(inline="always")
-def integrate_table(fun, obs, jump, sw, tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol,
+def integrate_table(fun, obs, jump, sw, obsw, tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol,
                     hmax, max_steps, carry, store, traj, ntraj, log, nlog, stats):
     """Integrate through every interval of a breakpoint table: row i runs
     from t_edges[i] to t_edges[i+1] with forcing Fs[i], parameters Ps[i]
@@ -511,13 +556,15 @@ def integrate_table(fun, obs, jump, sw, tab, t_edges, Fs, Ps, thr, tscale, y, ws
     ROW_SEGMENT_END log row.  Returns (status, t, traj, ntraj, log, nlog)."""
     status = SUCCESS
     t = t_edges[0]
+    scratch = _scratch(y.shape[0], tab[3].shape[0], tab[6].shape[0])
     for i in range(Fs.shape[0]):
         if i > 0 and jump(y, Ps[i - 1], Ps[i]):
             carry[K_MAX_Y0] = y[0]
             carry[K_MIN_Y0] = y[0]
         status, t, traj, ntraj, log, nlog = integrate(
-            fun, obs, sw, tab, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], tscale[i], ws, rtol, atol, hmax,
-            max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, store, traj, ntraj, log, nlog, stats)
+            fun, obs, sw, obsw, tab, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], tscale[i], ws, rtol,
+            atol, hmax, max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, store, traj, ntraj, log, nlog,
+            stats, scratch)
         log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, obs(t, y, Ps[i], Fs[i]), carry)
         if status != SUCCESS:
             break
@@ -528,6 +575,20 @@ def integrate_table(fun, obs, jump, sw, tab, t_edges, Fs, Ps, thr, tscale, y, ws
 def no_switch(t, y, P, F):
     """The switching function of a smooth problem."""
     return math.nan
+
+
+_OBSW = {}
+
+
+def obs_and_switch(obs, sw):
+    """``obsw`` for :func:`integrate` from separate ``obs`` and ``sw``."""
+    key = (obs, sw)
+    if key not in _OBSW:
+        @njit
+        def obsw(t, y, P, F):
+            return obs(t, y, P, F), sw(t, y, P, F)
+        _OBSW[key] = obsw
+    return _OBSW[key]
 
 
 class Integration:
@@ -543,11 +604,12 @@ class Integration:
 
     def __init__(self, fun, obs, jump, y0, table, *, workspace, rtol, atol, max_steps,
                  max_step=None, first_step=None, store=True, kernel=None, tableau=None,
-                 sw=None):
+                 sw=None, obsw=None):
         from .tableaus import RODAS4
 
         self.fun, self.obs, self.jump, self.kernel = fun, obs, jump, kernel
         self.sw = sw if sw is not None else no_switch
+        self.obsw = obsw if obsw is not None else obs_and_switch(obs, self.sw)
         self.table = table
         self.tab = (tableau or RODAS4).as_tuple()
         self.y = np.array(y0, dtype=float)
@@ -587,7 +649,7 @@ class Integration:
         if self.kernel is not None:
             out = self.kernel(*args)
         else:
-            out = integrate_table(self.fun, self.obs, self.jump, self.sw, *args)
+            out = integrate_table(self.fun, self.obs, self.jump, self.sw, self.obsw, *args)
         self.status, self.t, self.traj, self.ntraj, self.log, self.nlog = out
         self.status = int(self.status)
         self.row = stop if self.status == SUCCESS else int(tb.interval_of(self.t))
