@@ -28,8 +28,11 @@ The table is printed and written to ``benchmarks/results/bench_sweep.md``.
 """
 from __future__ import annotations
 
+
+import _checkout  # noqa: F401  (first: this checkout's triggering)
 import argparse
 import dataclasses
+import os
 import random
 import shutil
 import subprocess
@@ -57,8 +60,9 @@ def time_sweep(repeat: int) -> tuple[list[float], pd.DataFrame]:
         out = Path(tempfile.mkdtemp(prefix="bench-fig8-"))
         try:
             t0 = time.perf_counter()
+            env = {**os.environ, "PYTHONPATH": str(_checkout.ROOT)}      # this checkout's package
             subprocess.run([sys.executable, "-m", "triggering.cli", "sweep", str(SPEC), "-o", str(out), "-q"],
-                           check=True)
+                           check=True, env=env)
             times.append(time.perf_counter() - t0)
             table = pd.read_parquet(out / "sweep.parquet")
         finally:

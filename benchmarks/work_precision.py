@@ -69,6 +69,8 @@ Usage::
 """
 from __future__ import annotations
 
+
+import _checkout  # noqa: F401  (first: this checkout's triggering)
 import argparse
 import dataclasses
 import functools
