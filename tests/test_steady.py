@@ -80,11 +80,16 @@ def test_no_steady_state_where_the_rate_cannot_be_sustained():
         steady_state(SAND, 10, 1.0, rho=5e-4)
 
 
-def test_the_kernel_is_loaded_before_the_model_is_called_from_python():
-    """A kernel compiled after the model's functions were called from Python
-    links to their error_model='python' versions (a ZeroDivisionError out
-    of a run instead of a rejected step) and caches them: the solver loads
-    the kernel first."""
-    from triggering.solvers import bound
-    steady_state(SAND, 10, 100.0)
-    assert bound._warm
+def test_every_model_function_has_the_kernels_error_model():
+    """Called from Python before the kernel is compiled, a model function
+    must not bring numba's default error model into it (a division by zero
+    raising out of a run instead of a rejected step): each declares the
+    kernel's "numpy" model itself."""
+    from numba.core.registry import CPUDispatcher
+
+    from triggering.model import forcing, stz
+    found = [f for m in (stz, forcing) for f in vars(m).values()
+             if isinstance(f, CPUDispatcher) and f.__module__ == m.__name__]
+    assert len(found) > 10
+    assert all(f.targetoptions.get("error_model") == "numpy" for f in found), \
+        [f.__name__ for f in found if f.targetoptions.get("error_model") != "numpy"]

@@ -31,7 +31,6 @@ import numpy as np
 
 from ..model.parameters import I_TAU, Material, pack
 from ..model.stz import new_workspace, plastic_strain_rate, stz_core
-from ..solvers.bound import warm_up
 
 __all__ = ["SteadyState", "steady_states", "steady_state", "steady_curve"]
 
@@ -76,12 +75,6 @@ class _Model:
             raise ValueError(f"rho must be >= 0, got {rho!r}")
         if rho > 0 and not (chi_tilde and chi_tilde > 0):
             raise ValueError(f"a vibrated steady state needs chi_tilde > 0, got {chi_tilde!r}")
-        # the integrator's kernel first: the model's functions called from
-        # Python compile with numba's default error model ("python": a
-        # division by zero raises), and a kernel compiled after them links
-        # to those versions instead of its own ("numpy": inf, a rejected
-        # step) -- and caches them so
-        warm_up()
         self.P = pack(material, pressure)
         self.gdot, self.rho = float(shear_rate), float(rho)
         self.w = rho / chi_tilde if rho > 0 else 0.0

@@ -32,8 +32,13 @@ KIND_TUKEY, KIND_GAUSSIAN = 1.0, 2.0
 # A Gaussian is cut where it has fallen to exp(-GAUSS_CUT^2/2) = 1.3e-14 of its peak.
 GAUSS_CUT = 8.0
 
+# error_model="numpy" on every compiled model function, as on the kernel: a
+# division by zero gives inf or nan (a rejected step), never an exception,
+# whether a function is first compiled from Python or inside the kernel.
 
-@njit(cache=True)
+
+
+@njit(cache=True, error_model="numpy")
 def tukey_envelope(t, start, end, taper):
     """Tukey window on [start, end]: cosine tapers over the fraction
     ``taper`` of the length (half at each end), flat between; taper = 1 is
@@ -49,7 +54,7 @@ def tukey_envelope(t, start, end, taper):
     return 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def gaussian_envelope(t, start, end, sigma):
     """exp(-(t - c)^2 / (2 sigma^2)), c the midpoint of [start, end] (the
     cut points c -+ GAUSS_CUT sigma)."""
@@ -59,7 +64,7 @@ def gaussian_envelope(t, start, end, sigma):
     return math.exp(-0.5 * z * z)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def forcing_at(t, F):
     """(gdot, rho, w) at time t: imposed shear rate (1/s), total vibration
     intensity rho and w = sum_i rho_i / chi_tilde_i."""

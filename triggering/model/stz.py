@@ -37,8 +37,13 @@ from .parameters import (I_A, I_A0, I_CHI0, I_CHI1, I_CHIA, I_EPS0, I_EPS1, I_G_
 
 _SMALLEST_S = 1e-300
 
+# error_model="numpy" on every compiled model function, as on the kernel: a
+# division by zero gives inf or nan (a rejected step), never an exception,
+# whether a function is first compiled from Python or inside the kernel.
 
-@njit(cache=True)
+
+
+@njit(cache=True, error_model="numpy")
 def mu_0_boltzmann(chi, mu1, mu2):
     """mu_0(chi) e^{-1/chi} = mu1 e^{-1/chi} + mu2 (eq:mu_0), and its
     chi-derivative.  Returns (value, d/dchi, e^{-1/chi})."""
@@ -47,14 +52,14 @@ def mu_0_boltzmann(chi, mu1, mu2):
     return mu1 * e + mu2, mu1 * de, e
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def mu_0(chi, mu1, mu2):
     """Yield-stress parameter mu_0 = mu1 + mu2 e^{1/chi} (eq:mu_0).  For
     display only: the equations of motion use :func:`mu_0_boltzmann`."""
     return mu1 + mu2 * math.exp(1.0 / chi)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def calT(mu, chi, kT):
     """T(mu, chi) = tanh(eps0 mu / (epsZ chi)) (Sec. IV, from eq:calT and the
     second law), with kT = eps0/epsZ.  Returns (T, dT/dmu, dT/dchi)."""
@@ -64,7 +69,7 @@ def calT(mu, chi, kT):
     return T, kT / chi * sech2, -a / chi * sech2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bias_deficit(y, c):
     """phi = (T - m_eq)/T from eq:m_eq, with y = (mu/mu0) T and c = rho/(2 R0).
 
@@ -88,7 +93,7 @@ def bias_deficit(y, c):
     return phi, dphi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _chi_hat_cold(L, chi0, chi1, chiA, A):
     """Newton's method for s = ln(chi_hat - chi_hat0), from the asymptotes:
     in s both limits (chi_hat -> chi_hat0 as q -> 0, chi_hat ~ A/ln(q0/q)
@@ -111,7 +116,7 @@ def _chi_hat_cold(L, chi0, chi1, chiA, A):
     return math.exp(s)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chi_hat(q, chi0, chi1, chiA, A, q0, u_guess, L_guess=math.nan, dudL_guess=0.0):
     """Inverse of eq:vft (see :func:`chi_hat_warm`), warm-started along the
     tangent only.  Returns (chi_hat, q dchi_hat/dq, u, L, 1/F'(u))."""
@@ -120,7 +125,7 @@ def chi_hat(q, chi0, chi1, chiA, A, q0, u_guess, L_guess=math.nan, dudL_guess=0.
     return ch, ch_lnq, u, L, dudL
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chi_hat_warm(q, chi0, chi1, chiA, A, q0, u_guess, L_guess, dudL_guess, d2_guess):
     """Inverse of eq:vft: the chi_hat with 1/q = (1/q0) exp[A/chi_hat + alpha_eff(chi_hat)],
     alpha_eff from eq:alphaeff.
@@ -186,7 +191,7 @@ def chi_hat_warm(q, chi0, chi1, chiA, A, q0, u_guess, L_guess, dudL_guess, d2_gu
     return chi0 + u, -iFu, u, L, iFu, -Fuu * iFu * iFu * iFu
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def xi_friction(gdot_pl, xi0, tau_f):
     """Frictional noise strength xi = xi0 tanh[(tau_f gdot_pl)^2] (eq:xi).
     Returns (xi, dxi/dgdot_pl)."""
@@ -197,7 +202,7 @@ def xi_friction(gdot_pl, xi0, tau_f):
     return xi0 * t, xi0 * (1.0 - t * t) * 2.0 * tau_f * z
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def plastic_strain_rate(mu, chi, P, rho):
     """gdot_pl = (4 eps0 / tau) e^{-1/chi} R0 [T - m_eq] (eq:v_pl), in 1/s.
     Cheap (no chi_hat): used to locate slip events on the dense output."""
@@ -209,7 +214,7 @@ def plastic_strain_rate(mu, chi, P, rho):
     return 4.0 * P[I_EPS0] * P[I_R0] / P[I_TAU] * e * T * phi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac):
     """Right-hand side f = dy/dt of eq:sdot, eq:xdot, eq:v_pl at imposed
     shear rate ``gdot``, vibration intensity ``rho`` and w = sum rho_i /
@@ -327,7 +332,7 @@ def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac):
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def stz_rates(t, y, P, F, ws, f, J, want_jac):
     """The right-hand side at time t with the forcing row F (see
     :mod:`.forcing`), in the signature of :mod:`triggering.solvers.rodas`."""
@@ -335,7 +340,7 @@ def stz_rates(t, y, P, F, ws, f, J, want_jac):
     return stz_core(y, P, gdot, rho, w, ws, f, J, want_jac)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def yield_switch(t, y, P, F):
     """Switching function of the yield kink: (mu/mu0) T - 1 where rho = 0,
     NaN where rho > 0 (eq:m_eq is smooth there).
@@ -359,14 +364,14 @@ def yield_switch(t, y, P, F):
     return mu * e / M * math.tanh(P[I_K_T] * mu / chi) - 1.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def event_rate(t, y, P, F):
     """Observable the integrator watches for slip events: gdot_pl (1/s)."""
     gdot, rho, w = forcing_at(t, F)
     return plastic_strain_rate(y[0], y[1], P, rho)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def event_rate_and_switch(t, y, P, F):
     """(:func:`event_rate`, :func:`yield_switch`) at one point, sharing
     the forcing, e^{-1/chi} and T; the same arithmetic as the two."""
@@ -395,7 +400,7 @@ def pack_forcing(shear_rate: float, rho: float = 0.0, chi_tilde: float = 0.2) ->
     return forcing_row(0.0, shear_rate, rho=rho, w=rho / chi_tilde if rho > 0 else 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def shear_stress_continuous(mu, p_old, p_new):
     """mu after a pressure step: the elastically stored shear stress
     s = mu p does not jump, so mu does (our reading; the paper keeps p fixed)."""
