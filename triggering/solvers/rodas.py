@@ -254,6 +254,180 @@ def _initial_step(t0, t1, y0, f0, rtol, atol):
     return min(h, 1e-3 * (t1 - t0))
 
 
+
+
+@njit(inline="always")
+def step_guard(stats, max_steps, t, t1, h, n_domain):
+    """Before a step: the step budget and the round-off limit on h, and h
+    cut to end on t1 if it nearly does.  Returns (status, h, last); the
+    integration goes on where status is SUCCESS."""
+    if stats[S_ACCEPTED] + stats[S_REJECTED] >= max_steps:
+        return MAX_STEPS, h, False
+    hmin = 16.0 * 2.220446049250313e-16 * max(abs(t), 1e-300)
+    if h < hmin:
+        return (STEP_UNDERFLOW if n_domain == 0 else DOMAIN_ERROR), h, False
+    if t + 1.0001 * h >= t1:
+        return SUCCESS, t1 - t, True
+    return SUCCESS, h, False
+
+
+@njit(inline="always")
+def jacobian_at(fun, t, y, P, F, ws, f0, J, stats):
+    """f and its Jacobian at (t, y); False outside the domain."""
+    ok = fun(t, y, P, F, ws, f0, J, True)
+    stats[S_FUN] += 1
+    stats[S_JAC] += 1
+    return ok
+
+
+@njit(inline="always")
+def interval_start(fun, obs, sw, t, y, P, F, ws, f0, J, stats):
+    """At the start of an interval: the branch ws[1] (the sign of ``sw``,
+    0 where it is NaN), f and its Jacobian.  Returns (ok, obs), ok False
+    outside the domain."""
+    s_now = sw(t, y, P, F)
+    if math.isnan(s_now):
+        ws[1] = 0.0
+    else:
+        ws[1] = 1.0 if s_now >= 0.0 else -1.0
+    return jacobian_at(fun, t, y, P, F, ws, f0, J, stats), obs(t, y, P, F)
+
+
+@njit(inline="always")
+def err_norm(e, y, ynew, atol, rtol):
+    """RMS of e scaled by atol + rtol max(|y|, |ynew|)."""
+    n = y.shape[0]
+    err = 0.0
+    for i in range(n):
+        sk = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
+        err += (e[i] / sk) ** 2
+    return math.sqrt(err / n)
+
+
+@njit(inline="always")
+def outside(obs, t, h, ynew, P, F, err, ok, n_domain, stats):
+    """obs at the step's end, which doubles as the domain check of the new
+    point (NaN outside), and whether the step left the domain (``ok``
+    False: in some stage).  Returns (g_new, out, h, n_domain): a step that
+    left it is rejected, to be retried with h / 4."""
+    g_new = obs(t + h, ynew, P, F)
+    if ok and math.isfinite(err) and math.isfinite(g_new):
+        return g_new, False, h, 0
+    stats[S_REJECTED] += 1
+    return g_new, True, 0.25 * h, n_domain + 1
+
+
+@njit(inline="always")
+def gustafsson(quot, h, h_acc, err, err_acc, expo, safe, q_lo, q_hi):
+    """Gustafsson's predictive step-size correction (Hairer & Wanner,
+    Vol. II, Sec. IV.8): quot = h / h_new, the larger of the two."""
+    facgus = (h_acc / h) * (err * err / err_acc) ** expo / safe
+    return max(quot, max(q_lo, min(q_hi, facgus)))
+
+
+@njit(inline="always")
+def finish_step(obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, g_new, ws, thr_on, thr_off,
+                thr_ext, carry, store, traj, ntraj, log, nlog, stats, work, n_switch, n_accepted_here,
+                hnew, reject, hmax):
+    """What follows an accepted step from t to t + h with the dense output
+    (y, ynew, cd) of :func:`dense_eval`, common to the integrators: cut the
+    step at a root of ``sw`` and flip the branch, log the threshold
+    crossings inside it, move ``y`` (in place) to the step's end, update the
+    running extremes and the trajectory; the next step: ``hnew`` (the
+    controller's, at most h after a rejection, at most ``hmax``), carried to
+    the next interval unless this step ended one.  ``g_prev``, ``g_new``:
+    obs at the ends; ``work``: (3, n) scratch.  Returns (t, h_next, g_new,
+    switched, n_switch, traj, ntraj, log, nlog)."""
+    n = y.shape[0]
+    ytmp = work[0]
+    ystar = work[1]
+    yend = work[2]
+    # a switching point inside the step: the step ends there
+    th_end = 1.0
+    switched = False
+    if ws[1] != 0.0:
+        s_new = sw(t + h, ynew, P, F)
+        if (not math.isnan(s_new)) and ((s_new >= 0.0) != (ws[1] > 0.0)):
+            s_old = sw(t, y, P, F)
+            if math.isnan(s_old) or (s_old >= 0.0) == (s_new >= 0.0):
+                th_end = 0.0    # on the surface already at the start
+            else:
+                th_end = _locate(sw, P, F, 0.0, s_old, s_new, y, ynew, cd, t, h,
+                                 ytmp, stats, 1.0)
+            switched = True
+            stats[S_SWITCH] += 1
+            if th_end < 1.0:
+                dense_eval(th_end, y, ynew, cd, yend)
+                g_new = obs(t + th_end * h, yend, P, F)
+                last = False
+
+    # threshold crossings inside the step, in time order
+    th_on = 2.0
+    th_off = 2.0
+    th_up = 2.0
+    th_dn = 2.0
+    in_event = carry[K_IN_EVENT] != 0.0
+    if (not in_event) and g_prev < thr_on <= g_new:
+        th_on = _locate(obs, P, F, thr_on, g_prev - thr_on, g_new - thr_on,
+                        y, ynew, cd, t, h, ytmp, stats, th_end)
+    if in_event and g_prev > thr_off >= g_new:
+        th_off = _locate(obs, P, F, thr_off, g_prev - thr_off, g_new - thr_off,
+                         y, ynew, cd, t, h, ytmp, stats, th_end)
+    if thr_ext > 0.0:
+        if g_prev < thr_ext <= g_new:
+            th_up = _locate(obs, P, F, thr_ext, g_prev - thr_ext, g_new - thr_ext,
+                            y, ynew, cd, t, h, ytmp, stats, th_end)
+        elif g_prev > thr_ext >= g_new:
+            th_dn = _locate(obs, P, F, thr_ext, g_prev - thr_ext, g_new - thr_ext,
+                            y, ynew, cd, t, h, ytmp, stats, th_end)
+    while True:
+        th = min(th_on, th_off, th_up, th_dn)
+        if th > th_end:
+            break
+        if th == th_on:
+            kind = ROW_ON
+            th_on = 2.0
+            carry[K_IN_EVENT] = 1.0
+        elif th == th_off:
+            kind = ROW_OFF
+            th_off = 2.0
+            carry[K_IN_EVENT] = 0.0
+        elif th == th_up:
+            kind = ROW_EXT_UP
+            th_up = 2.0
+        else:
+            kind = ROW_EXT_DOWN
+            th_dn = 2.0
+        dense_eval(th, y, ynew, cd, ystar)
+        ts = min(t + th * h, t1)     # t + h rounds to t1 at an interval's end
+        g_star = obs(ts, ystar, P, F)
+        log, nlog = _log_row(log, nlog, kind, ts, ystar, g_star, carry)
+        if store:
+            traj, ntraj = _traj_row(traj, ntraj, ts, ystar, g_star)
+
+    t = t1 if last else t + th_end * h
+    for i in range(n):
+        y[i] = yend[i] if th_end < 1.0 else ynew[i]
+    if switched:
+        ws[1] = -ws[1]
+        n_switch += 1
+        # a solution sliding along the surface (slow creep on the
+        # yield kink) would switch at every step: there, integrate
+        # the function as written instead
+        if n_switch > 20 and 10 * n_switch > n_accepted_here:
+            ws[1] = 0.0
+    carry[K_MAX_Y0] = max(carry[K_MAX_Y0], y[0])
+    carry[K_MIN_Y0] = min(carry[K_MIN_Y0], y[0])
+    carry[K_MAX_OBS] = max(carry[K_MAX_OBS], g_new)
+    if store:
+        traj, ntraj = _traj_row(traj, ntraj, t, y, g_new)
+    if reject:
+        hnew = min(hnew, h)
+    if not last:
+        carry[K_H] = min(hnew, hmax)
+    return t, min(hnew, hmax), g_new, switched, n_switch, traj, ntraj, log, nlog
+
+
 @njit(inline="always")
 def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
               thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats):
@@ -279,21 +453,12 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
     u = np.empty(n)
     ynew = np.empty(n)
     cd = np.empty((TH.shape[0], n))
-    ytmp = np.empty(n)
-    ystar = np.empty(n)
-    yend = np.empty(n)
+    work = np.empty((3, n))
 
     t = t0
-    g_prev = obs(t, y, P, F)
-    s_now = sw(t, y, P, F)
-    if math.isnan(s_now):
-        ws[1] = 0.0
-    else:
-        ws[1] = 1.0 if s_now >= 0.0 else -1.0
-    if not fun(t, y, P, F, ws, f0, J, True):
+    ok, g_prev = interval_start(fun, obs, sw, t, y, P, F, ws, f0, J, stats)
+    if not ok:
         return DOMAIN_ERROR, t, traj, ntraj, log, nlog
-    stats[S_FUN] += 1
-    stats[S_JAC] += 1
     if tscale > 0.0:
         _dfdt(fun, t, y, P, F, ws, tscale, fs, fm, J, ft, stats)
     have_jac = True
@@ -310,22 +475,12 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
     n_switch = 0
 
     while t < t1:
-        if stats[S_ACCEPTED] + stats[S_REJECTED] >= max_steps:
-            status = MAX_STEPS
+        status, h, last = step_guard(stats, max_steps, t, t1, h, n_domain)
+        if status != SUCCESS:
             break
-        hmin = 16.0 * 2.220446049250313e-16 * max(abs(t), 1e-300)
-        if h < hmin:
-            status = STEP_UNDERFLOW if n_domain == 0 else DOMAIN_ERROR
-            break
-        last = False
-        if t + 1.0001 * h >= t1:
-            h = t1 - t
-            last = True
         if not have_jac:
-            if not fun(t, y, P, F, ws, f0, J, True):
+            if not jacobian_at(fun, t, y, P, F, ws, f0, J, stats):
                 return DOMAIN_ERROR, t, traj, ntraj, log, nlog
-            stats[S_FUN] += 1
-            stats[S_JAC] += 1
             if tscale > 0.0:
                 _dfdt(fun, t, y, P, F, ws, tscale, fs, fm, J, ft, stats)
             have_jac = True
@@ -362,7 +517,6 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
         stats[S_FUN] += s - 1
         # the stage calls use want_jac=False and leave J (at the step start) alone
 
-        err = 0.0
         for i in range(n):
             acc = y[i]
             for j in range(s):
@@ -372,20 +526,11 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
         # Not filtered through (I - gamma h J)^-1 (Shampine; Radau5): that saved
         # 10-30 % of the steps in stick, but hid a real error in a stiff,
         # strongly vibrated case (mu driven below 0, tests/test_stress.py).
-        for i in range(n):
-            sk = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
-            err += (u[i] / sk) ** 2
-        err = math.sqrt(err / n)
-        # obs doubles as the domain check of the new point (NaN outside)
-        g_new = obs(t + h, ynew, P, F)
-        if not ok or not math.isfinite(err) or not math.isfinite(g_new):
-            # outside the domain in some stage: shrink hard and retry
-            n_domain += 1
-            stats[S_REJECTED] += 1
-            h *= 0.25
+        err = err_norm(u, y, ynew, atol, rtol)
+        g_new, out, h, n_domain = outside(obs, t, h, ynew, P, F, err, ok, n_domain, stats)
+        if out:
             reject = True
             continue
-        n_domain = 0
 
         facq = max(1.0 / FAC_MAX, min(1.0 / FAC_MIN, err ** err_exp / SAFE))
         hnew = h / facq
@@ -394,9 +539,8 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
             stats[S_ACCEPTED] += 1
             n_accepted_here += 1
             if n_accepted_here > 1:
-                facgus = (h_acc / h) * (err * err / err_acc) ** err_exp / SAFE
-                facgus = max(1.0 / FAC_MAX, min(1.0 / FAC_MIN, facgus))
-                facq = max(facq, facgus)
+                facq = gustafsson(facq, h, h_acc, err, err_acc, err_exp, SAFE, 1.0 / FAC_MAX,
+                                  1.0 / FAC_MIN)
                 hnew = h / facq
             h_acc = h
             err_acc = max(1e-2, err)
@@ -407,93 +551,12 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
                         acc += TH[m, j] * K[j, i]
                     cd[m, i] = acc
 
-            # a switching point inside the step: the step ends there
-            th_end = 1.0
-            switched = False
-            if ws[1] != 0.0:
-                s_new = sw(t + h, ynew, P, F)
-                if (not math.isnan(s_new)) and ((s_new >= 0.0) != (ws[1] > 0.0)):
-                    s_old = sw(t, y, P, F)
-                    if math.isnan(s_old) or (s_old >= 0.0) == (s_new >= 0.0):
-                        th_end = 0.0    # on the surface already at the start
-                    else:
-                        th_end = _locate(sw, P, F, 0.0, s_old, s_new, y, ynew, cd, t, h,
-                                         ytmp, stats, 1.0)
-                    switched = True
-                    stats[S_SWITCH] += 1
-                    if th_end < 1.0:
-                        dense_eval(th_end, y, ynew, cd, yend)
-                        g_new = obs(t + th_end * h, yend, P, F)
-                        last = False
-
-            # threshold crossings inside the step, in time order
-            th_on = 2.0
-            th_off = 2.0
-            th_up = 2.0
-            th_dn = 2.0
-            in_event = carry[K_IN_EVENT] != 0.0
-            if (not in_event) and g_prev < thr_on <= g_new:
-                th_on = _locate(obs, P, F, thr_on, g_prev - thr_on, g_new - thr_on,
-                                y, ynew, cd, t, h, ytmp, stats, th_end)
-            if in_event and g_prev > thr_off >= g_new:
-                th_off = _locate(obs, P, F, thr_off, g_prev - thr_off, g_new - thr_off,
-                                 y, ynew, cd, t, h, ytmp, stats, th_end)
-            if thr_ext > 0.0:
-                if g_prev < thr_ext <= g_new:
-                    th_up = _locate(obs, P, F, thr_ext, g_prev - thr_ext, g_new - thr_ext,
-                                    y, ynew, cd, t, h, ytmp, stats, th_end)
-                elif g_prev > thr_ext >= g_new:
-                    th_dn = _locate(obs, P, F, thr_ext, g_prev - thr_ext, g_new - thr_ext,
-                                    y, ynew, cd, t, h, ytmp, stats, th_end)
-            while True:
-                th = min(th_on, th_off, th_up, th_dn)
-                if th > th_end:
-                    break
-                if th == th_on:
-                    kind = ROW_ON
-                    th_on = 2.0
-                    carry[K_IN_EVENT] = 1.0
-                elif th == th_off:
-                    kind = ROW_OFF
-                    th_off = 2.0
-                    carry[K_IN_EVENT] = 0.0
-                elif th == th_up:
-                    kind = ROW_EXT_UP
-                    th_up = 2.0
-                else:
-                    kind = ROW_EXT_DOWN
-                    th_dn = 2.0
-                dense_eval(th, y, ynew, cd, ystar)
-                ts = min(t + th * h, t1)     # t + h rounds to t1 at an interval's end
-                g_star = obs(ts, ystar, P, F)
-                log, nlog = _log_row(log, nlog, kind, ts, ystar, g_star, carry)
-                if store:
-                    traj, ntraj = _traj_row(traj, ntraj, ts, ystar, g_star)
-
-            t = t1 if last else t + th_end * h
-            for i in range(n):
-                y[i] = yend[i] if th_end < 1.0 else ynew[i]
-            if switched:
-                ws[1] = -ws[1]
-                n_switch += 1
-                # a solution sliding along the surface (slow creep on the
-                # yield kink) would switch at every step: there, integrate
-                # the function as written instead
-                if n_switch > 20 and 10 * n_switch > n_accepted_here:
-                    ws[1] = 0.0
-            g_prev = g_new
-            carry[K_MAX_Y0] = max(carry[K_MAX_Y0], y[0])
-            carry[K_MIN_Y0] = min(carry[K_MIN_Y0], y[0])
-            carry[K_MAX_OBS] = max(carry[K_MAX_OBS], g_new)
-            if store:
-                traj, ntraj = _traj_row(traj, ntraj, t, y, g_new)
+            t, h, g_prev, switched, n_switch, traj, ntraj, log, nlog = finish_step(
+                obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, g_new, ws, thr_on, thr_off,
+                thr_ext, carry, store, traj, ntraj, log, nlog, stats, work, n_switch, n_accepted_here,
+                hnew, reject, hmax)
             have_jac = False
-            if reject:
-                hnew = min(hnew, h)
             reject = False
-            if not last:
-                carry[K_H] = min(hnew, hmax)
-            h = min(hnew, hmax)
         else:
             stats[S_REJECTED] += 1
             reject = True
@@ -501,27 +564,35 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
     return status, t, traj, ntraj, log, nlog
 
 
+def table_integrator(integrate):
+    """``integrate_table`` for an interval integrator with the signature
+    of :func:`integrate` (this module's, or :func:`.radau5.integrate`)."""
 
-@njit(inline="always")
-def integrate_table(fun, obs, jump, sw, tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol,
-                    hmax, max_steps, carry, store, traj, ntraj, log, nlog, stats):
-    """Integrate through every interval of a breakpoint table: row i runs
-    from t_edges[i] to t_edges[i+1] with forcing Fs[i], parameters Ps[i]
-    and thresholds thr[i] = (on, off, ext).  Each interval's end writes a
-    ROW_SEGMENT_END log row.  Returns (status, t, traj, ntraj, log, nlog)."""
-    status = SUCCESS
-    t = t_edges[0]
-    for i in range(Fs.shape[0]):
-        if i > 0 and jump(y, Ps[i - 1], Ps[i]):
-            carry[K_MAX_Y0] = y[0]
-            carry[K_MIN_Y0] = y[0]
-        status, t, traj, ntraj, log, nlog = integrate(
-            fun, obs, sw, tab, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], tscale[i], ws, rtol, atol, hmax,
-            max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, store, traj, ntraj, log, nlog, stats)
-        log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, obs(t, y, Ps[i], Fs[i]), carry)
-        if status != SUCCESS:
-            break
-    return status, t, traj, ntraj, log, nlog
+    @njit(inline="always")
+    def integrate_table(fun, obs, jump, sw, tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol,
+                        hmax, max_steps, carry, store, traj, ntraj, log, nlog, stats):
+        """Integrate through every interval of a breakpoint table: row i runs
+        from t_edges[i] to t_edges[i+1] with forcing Fs[i], parameters Ps[i]
+        and thresholds thr[i] = (on, off, ext).  Each interval's end writes a
+        ROW_SEGMENT_END log row.  Returns (status, t, traj, ntraj, log, nlog)."""
+        status = SUCCESS
+        t = t_edges[0]
+        for i in range(Fs.shape[0]):
+            if i > 0 and jump(y, Ps[i - 1], Ps[i]):
+                carry[K_MAX_Y0] = y[0]
+                carry[K_MIN_Y0] = y[0]
+            status, t, traj, ntraj, log, nlog = integrate(
+                fun, obs, sw, tab, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], tscale[i], ws, rtol, atol, hmax,
+                max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, store, traj, ntraj, log, nlog, stats)
+            log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, obs(t, y, Ps[i], Fs[i]), carry)
+            if status != SUCCESS:
+                break
+        return status, t, traj, ntraj, log, nlog
+
+    return integrate_table
+
+
+integrate_table = table_integrator(integrate)
 
 
 @njit(cache=True)
@@ -543,10 +614,11 @@ class Integration:
 
     def __init__(self, fun, obs, jump, y0, table, *, workspace, rtol, atol, max_steps,
                  max_step=None, first_step=None, store=True, kernel=None, tableau=None,
-                 sw=None):
+                 sw=None, table_fn=None):
         from .tableaus import RODAS4
 
         self.fun, self.obs, self.jump, self.kernel = fun, obs, jump, kernel
+        self.table_fn = integrate_table if table_fn is None else table_fn
         self.sw = sw if sw is not None else no_switch
         self.table = table
         self.tab = (tableau or RODAS4).as_tuple()
@@ -587,7 +659,7 @@ class Integration:
         if self.kernel is not None:
             out = self.kernel(*args)
         else:
-            out = integrate_table(self.fun, self.obs, self.jump, self.sw, *args)
+            out = self.table_fn(self.fun, self.obs, self.jump, self.sw, *args)
         self.status, self.t, self.traj, self.ntraj, self.log, self.nlog = out
         self.status = int(self.status)
         self.row = stop if self.status == SUCCESS else int(tb.interval_of(self.t))
