@@ -27,18 +27,24 @@ def _final(summary):
     return np.array([s["mu"], s["chi"], s["plastic_strain"]])
 
 
-def test_convergence_order_is_four():
-    """Error of the final state against Radau at rtol 1e-12, on a smooth
-    scene (vibrated: rho > 0 keeps eq:m_eq smooth) with five slip events.
-    Rodas4 is fourth order: error ~ steps^-4."""
+def observed_order(method, rtols):
+    """(order, steps, errors): the final-state error against Radau at rtol
+    1e-12 on a smooth scene (vibrated: rho > 0 keeps eq:m_eq smooth) with
+    five slip events, at each rtol; order = -slope of log error against
+    log steps."""
     ref = _final(triggering.run(_spec("scipy-radau", 1e-12)).summary)
     steps, errs = [], []
-    for rtol in (1e-5, 1e-6, 1e-7, 1e-8, 1e-9):
-        s = triggering.run(_spec("rodas", rtol)).summary
+    for rtol in rtols:
+        s = triggering.run(_spec(method, rtol)).summary
         assert s["n_events"] == 5
         steps.append(s["solver"]["steps_accepted"])
         errs.append(np.max(np.abs(_final(s) - ref) / np.abs(ref)))
-    order = -np.polyfit(np.log(steps), np.log(errs), 1)[0]
+    return -np.polyfit(np.log(steps), np.log(errs), 1)[0], steps, errs
+
+
+def test_convergence_order_is_four():
+    """Rodas4 is fourth order: error ~ steps^-4."""
+    order, steps, errs = observed_order("rodas", (1e-5, 1e-6, 1e-7, 1e-8, 1e-9))
     assert np.all(np.diff(errs) < 0), errs
     assert 3.6 <= order <= 5.5, (order, steps, errs)
     # and the tolerance is honoured: error within a small multiple of rtol

@@ -5,8 +5,8 @@ outputs are checked against what must hold for *any* input in the box:
 
 * pressure 1 to 1000 MPa (with optional pressure steps), imposed shear rate
   1e-4 to 1e5 /s (rate steps, ramps, holds), frictional or frictionless
-  grains, initial mu 0 to 1 and chi 0.05 to 1, rtol 1e-3 to 1e-12, Rodas4
-  and Rodas5P (the compiled methods; scipy-radau has no step budget);
+  grains, initial mu 0 to 1 and chi 0.05 to 1, rtol 1e-3 to 1e-12, Rodas4,
+  Rodas5P and Radau5 (the compiled methods; scipy-radau has no step budget);
 * 0 to 3 vibration pulses (window, hann, tukey, gaussian, some repeated as
   trains), peak rho 1e-10 to 0.1 (no pulse: rho = 0), placed by time or
   strain, as short as one inertial time tau = a sqrt(rho_G / p)
@@ -201,7 +201,7 @@ def experiments(draw) -> dict:
     tau = float(inertial_time(max(pressures)))
     n_pulses = draw(st.sampled_from([0, 0, 1, 1, 2, 3]))
     vibration = [draw(pulses(total, t_end, tau)) for _ in range(n_pulses)]
-    solver = dict(method=draw(st.sampled_from(["rodas", "rodas", "rodas5p"])),
+    solver = dict(method=draw(st.sampled_from(["rodas", "rodas", "rodas5p", "radau5"])),
                   rtol=draw(log_uniform(RTOL_MIN, RTOL_MAX)), max_steps=MAX_STEPS)
     if draw(st.integers(0, 4)) == 0:
         solver["max_step"] = t_end * 10.0 ** -draw(st.floats(0.0, 3.0))
@@ -577,7 +577,7 @@ def test_thousand_cycles_do_not_drift(capsys):
 # --- failures the box found: minimal reproducers as regression tests -------
 
 
-@pytest.mark.parametrize("method", ["rodas", "rodas5p"])
+@pytest.mark.parametrize("method", ["rodas", "rodas5p", "radau5"])
 def test_root_finder_survives_a_step_ending_on_a_threshold(method):
     """Found by the box (HEAD 28cca23 raised ZeroDivisionError out of
     triggering.run).  A step that ends with gdot_pl exactly equal to the
@@ -631,7 +631,7 @@ def test_short_smooth_pulse_late_in_a_slow_run():
     assert window.ok and r.ok, r.summary["message"]
 
 
-@pytest.mark.parametrize("method", ["rodas", "rodas5p"])
+@pytest.mark.parametrize("method", ["rodas", "rodas5p", "radau5"])
 def test_first_slip_at_high_pressure_is_passed(method):
     """Frictionless beads, 1000 MPa, 1/s: elastic loading to the yield
     point mu = mu0(0.18) = 1.257 at strain 11.53, one big slip, steady
@@ -648,7 +648,7 @@ def test_first_slip_at_high_pressure_is_passed(method):
     assert r.summary["final_state"]["plastic_strain"] > 30
 
 
-@pytest.mark.parametrize("method", ["rodas", "rodas5p"])
+@pytest.mark.parametrize("method", ["rodas", "rodas5p", "radau5"])
 def test_jamming_step_keeps_plastic_strain_monotone(method):
     """Found by the box (HEAD 28cca23; passes at b13d5db, which integrates
     the yield kink branch by branch).  1000 MPa, 1.7/s, mu = chi = 0.56,

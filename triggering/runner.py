@@ -16,11 +16,13 @@ from .experiment.spec import Experiment
 from .model.stz import event_rate, new_workspace, stz_rates
 from .results import RunResult
 from .solvers import radau, rodas
-from .solvers.bound import integrate_stz, pressure_jump, warm_up
+from .solvers.bound import integrate_stz, integrate_stz_radau5, pressure_jump, warm_up
+from .solvers.radau5 import RADAU5
 from .solvers.tableaus import RODAS4, RODAS5P
 from .solvers.base import STATUS_NAMES, STATUS_WHY, SUCCESS
 
-TABLEAUS = {"rodas": RODAS4, "rodas4": RODAS4, "rodas5p": RODAS5P}
+TABLEAUS = {"rodas": RODAS4, "rodas4": RODAS4, "rodas5p": RODAS5P, "radau5": RADAU5}
+KERNELS = {"radau5": integrate_stz_radau5}      # the others: integrate_stz
 
 TRAJECTORY_COLUMNS = ["time_s", "strain", "shear_stress_MPa", "mu", "chi",
                       "plastic_strain_rate", "plastic_strain", "rho"]
@@ -56,9 +58,10 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
 
 
 def start(exp: Experiment, schedule) -> rodas.Integration:
-    """A Rodas integration of ``exp`` on ``schedule``, not yet advanced."""
+    """A Rodas (or Radau5) integration of ``exp`` on ``schedule``, not yet advanced."""
+    m = exp.solver.method
     return rodas.Integration(stz_rates, event_rate, pressure_jump, _y0(exp), schedule.table,
-                             kernel=integrate_stz, tableau=TABLEAUS[exp.solver.method],
+                             kernel=KERNELS.get(m, integrate_stz), tableau=TABLEAUS[m],
                              **_solver_options(exp))
 
 

@@ -15,7 +15,7 @@ from ..model.parameters import Material
 OUTPUTS = ("trajectory", "events", "summary", "regime", "statistics")
 DEFAULT_OUTPUTS = ("trajectory", "events", "summary")
 PULSE_KINDS = ("window", "hann", "tukey", "gaussian", "waveform")
-METHODS = ("rodas", "rodas4", "rodas5p", "scipy-radau")   # rodas = rodas4
+METHODS = ("rodas", "rodas4", "rodas5p", "radau5", "scipy-radau")   # rodas = rodas4
 
 # Paper, Sec. V.C and the Fig. 8 discussion: chi_tilde = 0.18 at rho = 5e-4,
 # 0.16 at rho = 2e-3 (and 0.2 "in the absence of vibration").

@@ -1,4 +1,4 @@
-"""The Rodas4 integrator bound to the STZ right-hand side.
+"""The integrators (Rodas, Radau5) bound to the STZ right-hand side.
 
 numba cannot cache a function that receives jitted functions as arguments
 (they become dynamic globals), so the generic integrator of :mod:`.rodas`
@@ -14,7 +14,7 @@ from numba import njit
 from ..model.parameters import I_PRESSURE
 from ..model.stz import (event_rate, new_workspace, shear_stress_continuous, stz_rates,
                          yield_switch)
-from .rodas import integrate_table
+from . import radau5, rodas
 
 
 @njit(cache=True)
@@ -43,7 +43,7 @@ def _sources_digest() -> str:
     return h.hexdigest()[:16]
 
 
-def _make_kernel(digest: str):
+def _make_kernel(digest: str, integrate_table):
     # error_model="numpy": a division by zero anywhere in the kernel gives
     # inf/NaN, which the integrator rejects as a step, instead of raising
     @njit(cache=True, error_model="numpy")
@@ -57,14 +57,15 @@ def _make_kernel(digest: str):
     return integrate_stz
 
 
-integrate_stz = _make_kernel(_sources_digest())
+integrate_stz = _make_kernel(_sources_digest(), rodas.integrate_table)
+integrate_stz_radau5 = _make_kernel(_sources_digest(), radau5.integrate_table)
 
 
 _warm = False
 
 
 def warm_up() -> None:
-    """Load (or compile) everything a Rodas run calls, once per process and
+    """Load (or compile) everything a Rodas or Radau5 run calls, once per process and
     outside any timing, so that a run's reported wall time is integration
     only."""
     global _warm
@@ -80,6 +81,8 @@ def warm_up() -> None:
     table = IntervalTable(np.array([0.0, 1e-9]), pack_forcing(100.0)[None, :],
                           pack(Material(), 60.0)[None, :], np.array([[1e3, 2e2, 1e2]]))
     for store in (True, False):
-        solve(stz_rates, event_rate, pressure_jump, np.array([1e-4, 0.18, 0.0]), table,
-              workspace=new_workspace(), rtol=1e-6, atol=1e-9, max_steps=10, store=store, kernel=integrate_stz)
+        for kernel, tab in ((integrate_stz, None), (integrate_stz_radau5, radau5.RADAU5)):
+            solve(stz_rates, event_rate, pressure_jump, np.array([1e-4, 0.18, 0.0]), table,
+                  workspace=new_workspace(), rtol=1e-6, atol=1e-9, max_steps=10, store=store,
+                  kernel=kernel, tableau=tab)
     _warm = True
