@@ -20,6 +20,8 @@ system (numba complex128).  As in radau5.f:
 * the step-size controller: h_new = h / max(1/8, min(5, err^(1/4) / fac))
   with fac = safety * (1 + 2 nit)/(nit_used + 2 nit), and Gustafsson's
   predictive correction;
+* the dense output is the collocation polynomial (cubic through y0 and
+  the three stages), written in the form of :func:`.rodas.dense_eval`.
 
 Two additions to radau5.f, for the relaxation after a slip, where the
 error estimate allows steps several times larger than the ones on which
@@ -32,9 +34,11 @@ instead of 0.5; (ii) after a failed iteration at h_f, the step is capped
 at NEWT_BACKOFF h_f, the cap growing by NEWT_REGROW per accepted step; and
 an accepted step of contraction theta > THETA_REF caps the next at
 h THETA_REF/theta.  (On that scene: 336 rejected steps instead of 1341,
-30 % less work at rtol 1e-4.)
-* the dense output is the collocation polynomial (cubic through y0 and
-  the three stages), written in the form of :func:`.rodas.dense_eval`.
+a quarter fewer RHS evaluations.)  And where the branch switched at the
+yield kink, the next step starts from zero increments and assumes no
+contraction (theta/(1 - theta) = 1): a first iteration accepted on the
+previous branch's theta gave a step with an error of ~12 tolerance
+weights (the stress suite's jamming case).
 
 The rtol given is used as it is (radau5.f maps it to 0.1 rtol^(2/3)
 first; scipy's Radau does not).  The Jacobian is the analytic one of the
