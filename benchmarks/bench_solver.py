@@ -1,4 +1,4 @@
-"""Run time against accuracy: this project's Rodas4 solver versus scipy.
+"""Run time against accuracy: this project's Rodas4 and Radau5 solvers versus scipy.
 
 What is measured
 ----------------
@@ -10,8 +10,10 @@ mu = 1e-4, chi = 0.18, without vibration (rho = 0).  It has 19 slip events.
 Two ways of computing it are timed at a ladder of relative tolerances
 ``rtol`` (``atol = 1e-3 rtol`` throughout, the project's default):
 
-1. ``rodas`` -- ``triggering.run(spec)`` with ``solver: {method: rodas}``
-   and ``outputs: [events, summary]`` (no trajectory stored).  The time is
+1. ``rodas`` and ``radau5`` -- ``triggering.run(spec)`` with ``solver:
+   {method: rodas}`` (or ``radau5``, the compiled Radau IIA) and ``outputs:
+   [events, summary]`` (no trajectory stored), measured in the same
+   round-robin.  The time is
    that of the whole call, best of N = 5 repeats after one warm-up run, so
    numba compilation and cache loading are excluded.  Separately, the wall time of a fresh
    ``python -c "import triggering; triggering.run(...)"`` subprocess is
@@ -41,9 +43,10 @@ k-th); reported are
 or ``inf`` for both when the number of events differs from the reference.
 
 Outputs: a table of run time, steps and errors; a table of speed ratios
-(for each rodas point and each baseline method, the cheapest baseline run
-whose onset error is <= the rodas run's onset error, divided by the rodas
-time); one line checking the performance targets.  All of it is printed
+(for each point of ours and each baseline method, the cheapest baseline
+run whose onset error is <= our run's onset error, divided by our time);
+one line checking the performance targets (those at rtol 1e-6 on rodas; the
+Radau ratio's minimum over the points of either method).  All of it is printed
 and written to ``benchmarks/results/bench_solver.md`` with machine info.
 
 Usage::
@@ -169,31 +172,34 @@ def best_interleaved(calls: dict, repeats: int) -> dict:
     return best
 
 
-def project_run(rtol: float, wall: float, repeats: int, res) -> Run:
+PROJECT_METHODS = ["rodas", "radau5"]
+
+
+def project_run(method: str, rtol: float, wall: float, repeats: int, res) -> Run:
     """A :class:`Run` from a ``triggering.run`` result and its best time."""
     s = res.summary["solver"]
     if res.summary["status"] != "success":
-        return Run("rodas", rtol, wall, repeats, note=res.summary["message"])
-    return Run("rodas", rtol, wall, repeats, steps=s["steps_accepted"],
+        return Run(method, rtol, wall, repeats, note=res.summary["message"])
+    return Run(method, rtol, wall, repeats, steps=s["steps_accepted"],
                rhs_evals=s["rhs_evaluations"], events=res.events,
                note=f"integration alone {1e3 * s['wall_time_s']:.3g} ms")
 
 
 def sweep_project(rtols: list[float], repeats: int) -> list[Run]:
-    """``triggering.run`` with Rodas4 at each rtol, timing the whole call
-    (spec parsing, integration, event table).  One warm-up run per rtol
-    (numba compilation or cache loading), then ``repeats`` round-robin
-    passes over the rtols; the best time per rtol is kept.  Round-robin
+    """``triggering.run`` with each of PROJECT_METHODS at each rtol, timing
+    the whole call (spec parsing, integration, event table).  One warm-up
+    run per point (numba compilation or cache loading), then ``repeats``
+    round-robin passes over all points; the best time per point is kept.  Round-robin
     spreads the repeats over time, so a burst of load from other users of
     the machine does not spoil all of them."""
     import triggering
 
-    specs = {rtol: project_spec("rodas", rtol) for rtol in rtols}
-    best = best_interleaved({rtol: functools.partial(triggering.run, spec)
-                             for rtol, spec in specs.items()}, repeats)
-    runs = [project_run(rtol, wall, repeats, res) for rtol, (wall, res) in best.items()]
+    specs = {(m, rtol): project_spec(m, rtol) for m in PROJECT_METHODS for rtol in rtols}
+    best = best_interleaved({k: functools.partial(triggering.run, spec)
+                             for k, spec in specs.items()}, repeats)
+    runs = [project_run(m, rtol, wall, repeats, res) for (m, rtol), (wall, res) in best.items()]
     for r in runs:
-        progress(f"  rodas  rtol={r.rtol:.0e}: {1e3 * r.wall_s:.2f} ms")
+        progress(f"  {r.method:6s} rtol={r.rtol:.0e}: {1e3 * r.wall_s:.2f} ms")
     return runs
 
 
@@ -355,12 +361,12 @@ def cheapest_within(baselines: list[Run], error: float) -> Run | None:
     return min(ok, key=lambda b: b.wall_s) if ok else None
 
 
-def speed_ratios(rodas: list[Run], baselines: list[Run], methods: list[str]) -> list[dict]:
-    """For each rodas run and each method: the pairing of
-    :func:`cheapest_within` and the time ratio baseline/rodas."""
+def speed_ratios(ours: list[Run], baselines: list[Run], methods: list[str]) -> list[dict]:
+    """For each of our runs and each method: the pairing of
+    :func:`cheapest_within` and the time ratio baseline/ours."""
     rows = []
-    for r in rodas:
-        row = {"rodas": r}
+    for r in ours:
+        row = {"ours": r}
         for m in methods:
             ok = r.done and math.isfinite(r.onset_err)
             b = cheapest_within([x for x in baselines if x.method == m], r.onset_err) if ok else None
@@ -376,7 +382,7 @@ class Targets:
     a fresh process < 2 s (best of the subprocess runs)."""
     rodas_1e6_ms: float
     radau_ratio: float | None          # at the rodas rtol = 1e-6 point
-    radau_ratio_min: float | None      # over all paired rodas points
+    radau_ratio_min: float | None      # over all paired points of ours
     first_run_s: float
 
     def line(self) -> str:
@@ -384,7 +390,8 @@ class Targets:
             return "PASS" if ok else "FAIL"
         rr = ("not reached" if self.radau_ratio is None else f"{self.radau_ratio:.0f}x")
         rmin = ("" if self.radau_ratio_min is None
-                else f"; min over all paired rodas points {self.radau_ratio_min:.0f}x")
+                else f"; min over all paired points of {'/'.join(PROJECT_METHODS)} "
+                f"{self.radau_ratio_min:.0f}x")
         return (f"Targets: rodas at rtol 1e-6 = {self.rodas_1e6_ms:.2f} ms <= 10 ms: "
                 f"{verdict(self.rodas_1e6_ms <= 10)} | Radau time / rodas time at equal or smaller "
                 f"onset error, rodas rtol 1e-6 = {rr} >= 300x: "
@@ -395,9 +402,10 @@ class Targets:
 
 def targets(ratios: list[dict], first_run: list[float]) -> Targets:
     """The three performance targets, from the speed ratios and first-run times."""
-    at6 = next(row for row in ratios if math.isclose(row["rodas"].rtol, 1e-6))
+    at6 = next(row for row in ratios
+               if row["ours"].method == "rodas" and math.isclose(row["ours"].rtol, 1e-6))
     radau = [row["Radau"][1] for row in ratios if row.get("Radau")]
-    return Targets(rodas_1e6_ms=1e3 * at6["rodas"].wall_s,
+    return Targets(rodas_1e6_ms=1e3 * at6["ours"].wall_s,
                    radau_ratio=at6["Radau"][1] if at6.get("Radau") else None,
                    radau_ratio_min=min(radau) if radau else None,
                    first_run_s=min(first_run))
@@ -450,24 +458,24 @@ def runs_table(runs: list[Run], extra=(), note=lambda r: r.note) -> str:
 
 
 def ratios_table(ratios: list[dict], methods: list[str]) -> str:
-    head = "| rodas rtol | rodas onset error | rodas time (ms) | " + " | ".join(
-        f"{m} / rodas" for m in methods) + " |"
-    lines = [head, "|---|---:|---:|" + "---|" * len(methods)]
+    head = "| ours | rtol | onset error | time (ms) | " + " | ".join(
+        f"{m} / ours" for m in methods) + " |"
+    lines = [head, "|---|---|---:|---:|" + "---|" * len(methods)]
     for row in ratios:
-        r = row["rodas"]
+        r = row["ours"]
         cells = []
         for m in methods:
             pair = row[m]
             cells.append("not reached" if pair is None else
                          f"{pair[1]:.0f}x ({m} rtol {pair[0].rtol:.0e}, {fmt_ms(pair[0].wall_s)} ms)")
-        lines.append(f"| {r.rtol:.0e} | {fmt_err(r.onset_err)} | {fmt_ms(r.wall_s)} | "
+        lines.append(f"| {r.method} | {r.rtol:.0e} | {fmt_err(r.onset_err)} | {fmt_ms(r.wall_s)} | "
                      + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
-PAIRING_RULE = ("Pairing rule: for each rodas point, the cheapest run of the baseline method whose "
-                "onset-time rel. error is <= the rodas point's onset-time rel. error (and whose event "
-                "count matches the reference); ratio = that run's wall time / the rodas wall time. "
+PAIRING_RULE = ("Pairing rule: for each point of ours, the cheapest run of the baseline method whose "
+                "onset-time rel. error is <= our point's onset-time rel. error (and whose event "
+                "count matches the reference); ratio = that run's wall time / our wall time. "
                 "\"not reached\" if no run of that method is accurate enough.")
 
 
@@ -525,7 +533,7 @@ def report(info: dict, ref_info: dict, runs: list[Run], ratio_table: str, first_
         f"Reference: triggering.run with solver {ref_info['solver']} ({ref_info['n_events']} events, "
         f"{ref_info['steps']} steps, {ref_info['wall_s']:.1f} s when computed); {ref_info['cache']}.",
         "",
-        "rodas: triggering.run(spec) (whole call), best of N after a warm-up. "
+        "rodas, radau5: triggering.run(spec) (whole call), best of N after a warm-up, round-robin. "
         "Radau/BDF/LSODA: solve_ivp on a plain-Python RHS with brentq chi_hat and "
         "finite-difference Jacobian, plus event extraction; steps = accepted steps; "
         "RHS evals include Jacobian evaluations.",
@@ -581,19 +589,19 @@ def main(argv=None) -> int:
     ref, ref_info = reference_events()
     if len(ref) != EXPECTED_EVENTS:
         progress(f"warning: the reference has {len(ref)} events, expected {EXPECTED_EVENTS}")
-    progress("project solver (rodas):")
-    rodas = sweep_project(plan.rodas_rtols, plan.rodas_repeats)
+    progress(f"project solvers ({', '.join(PROJECT_METHODS)}):")
+    ours = sweep_project(plan.rodas_rtols, plan.rodas_repeats)
     first_run = first_run_cost(runs=plan.first_runs)
     progress(f"  first-run subprocess: {', '.join(f'{t:.2f}' for t in first_run)} s")
     progress("plain-Python baselines (solve_ivp):")
     baselines = sweep_baselines(plan.methods, plan.baseline_rtols, plan.baseline_optional,
                                 plan.skip_over_s, plan.optional_budget_s)
-    score(rodas + baselines, ref)
+    score(ours + baselines, ref)
 
-    ratios = speed_ratios(rodas, baselines, plan.methods)
+    ratios = speed_ratios(ours, baselines, plan.methods)
     target_line = targets(ratios, first_run).line()
     physics_line = physics_check(baselines)
-    text = report(info, ref_info, rodas + baselines, ratios_table(ratios, plan.methods), first_run,
+    text = report(info, ref_info, ours + baselines, ratios_table(ratios, plan.methods), first_run,
                   target_line, physics_line, time.perf_counter() - t_start, args.quick)
     publish(text, RESULTS_FILE)
     return 0

@@ -16,7 +16,8 @@ mu = 1e-4, chi = 0.18; Lieou, Elbanna, Langer & Carlson, PRE 92, 022209
 Methods, every rtol from 1e-3 to 1e-10 (one a decade; ``--quick``: 1e-4,
 1e-6, 1e-8), atol = 1e-3 rtol, all measured in the same run:
 
-* ``rodas`` (Rodas4) and ``rodas5p`` -- ``triggering.run(spec)`` with
+* ``rodas`` (Rodas4), ``rodas5p`` and ``radau5`` (the compiled Radau IIA
+  of order 5) -- ``triggering.run(spec)`` with
   ``outputs: [events, summary]``, the whole call timed, best of N
   round-robin passes over all (method, rtol) of the scene after one
   warm-up run each (compilation and cache loading excluded);
@@ -47,7 +48,7 @@ measure.
 Outputs: per scene, the table of runs; per scene and error level (1e-4,
 1e-8), the cheapest run of each method that reaches it and the time ratios
 (baseline / ours); PASS/FAIL against the issue's targets (>= 300x Radau,
->= 20x LSODA, using the faster of rodas/rodas5p); what skipping unneeded
+>= 20x LSODA, using the fastest of rodas/rodas5p/radau5); what skipping unneeded
 work saves (best of N, interleaved): (a) no trajectory, outputs [events,
 summary] vs [trajectory, events, summary]; (b) no vibration terms at rho =
 0, against a window of rho = 1e-300 over the whole run (falling back to
@@ -101,7 +102,7 @@ RESULTS_MD = HERE / "results" / "work_precision.md"
 RESULTS_PNG = HERE / "results" / "work_precision.png"
 
 REFERENCE = SolverOptions(method="scipy-radau", rtol=1e-12)
-PROJECT_METHODS = ["rodas", "rodas5p"]
+PROJECT_METHODS = ["rodas", "rodas5p", "radau5"]
 BASELINE_METHODS = ["Radau", "BDF", "LSODA"]
 LEVELS = [1e-4, 1e-8]
 TARGETS = {"Radau": 300.0, "LSODA": 20.0}      # issue 6: at equal error, ours >= N x faster
@@ -345,7 +346,7 @@ class LevelResult:
     level: float
     baselines: list[str]      # the baseline methods that were run
     cheapest: dict            # method -> Point | None
-    ours: Point | None        # the faster of rodas/rodas5p at this level
+    ours: Point | None        # the fastest of PROJECT_METHODS at this level
     ratios: dict = field(default_factory=dict)   # baseline -> {ours-method: ratio or None}
     bounds: dict = field(default_factory=dict)   # baseline -> lower bound on the ratio vs ours, if not reached
 
@@ -375,7 +376,7 @@ def level_results(scene: Scene, points: list[Point]) -> list[LevelResult]:
 def verdict_line(lr: LevelResult) -> str:
     head = f"{lr.scene.key} @ {lr.scene.measure} error {lr.level:.0e}:"
     if lr.ours is None:
-        return f"{head} FAIL (neither rodas nor rodas5p reaches it at any rtol tried)"
+        return f"{head} FAIL (none of {'/'.join(PROJECT_METHODS)} reaches it at any rtol tried)"
     parts, ok_all = [], True
     for b, target in TARGETS.items():
         r = lr.ratios[b].get("best")
@@ -543,7 +544,7 @@ def level_table(lrs: list[LevelResult]) -> str:
     baselines = lrs[0].baselines
     methods = PROJECT_METHODS + baselines
     lines = ["| error level | " + " | ".join(methods) + " | "
-             + " | ".join(f"{b}/rodas, /rodas5p, /best" for b in baselines) + " |",
+             + " | ".join(f"{b}/" + ", /".join(PROJECT_METHODS) + ", /best" for b in baselines) + " |",
              "|---|" + "---|" * (len(methods) + len(baselines))]
     for lr in lrs:
         cells = []
@@ -571,7 +572,7 @@ def scene_section(scene: Scene, ref: Reference, points: list[Point], lrs: list[L
         runs_table(points),
         "",
         f"Cheapest run of each method reaching the {scene.measure}-error level, and time ratios "
-        f"baseline / ours (best = the faster of rodas and rodas5p there):",
+        f"baseline / ours (best = the fastest of {', '.join(PROJECT_METHODS)} there):",
         "",
         level_table(lrs),
         "",
@@ -588,7 +589,7 @@ def diagram(results: list[tuple[Scene, list[Point]]], path: Path) -> None:
     fig, axes = plt.subplots(nrow, ncol, figsize=(6.0 * ncol, 4.6 * nrow), squeeze=False)
     for ax in axes.flat[len(results):]:
         ax.set_visible(False)
-    styles = {"rodas": ("C0", "o"), "rodas5p": ("C1", "s"), "Radau": ("C2", "^"),
+    styles = {"rodas": ("C0", "o"), "rodas5p": ("C1", "s"), "radau5": ("C5", "P"), "Radau": ("C2", "^"),
               "BDF": ("C3", "v"), "LSODA": ("C4", "D")}
     for ax, (scene, points) in zip(axes.flat, results):
         for m, (color, marker) in styles.items():
@@ -678,7 +679,7 @@ def main(argv=None) -> int:
         "",
         "Machine: " + "; ".join(f"{k}: {v}" for k, v in info.items()),
         "",
-        "rodas (Rodas4), rodas5p: `triggering.run(spec)` with outputs [events, summary], whole call, "
+        "rodas (Rodas4), rodas5p, radau5 (compiled Radau IIA): `triggering.run(spec)` with outputs [events, summary], whole call, "
         f"best of {plan.project_repeats} round-robin passes after a warm-up. Radau/BDF/LSODA: "
         "`solve_ivp` on the plain-Python RHS of `_baseline.py` (brentq chi_hat, finite-difference "
         f"Jacobian), restarted at every breakpoint of the package's schedule, plus event extraction, "
@@ -690,7 +691,7 @@ def main(argv=None) -> int:
         "",
     ] + sections + [
         "## Targets (at equal error: >= 300x faster than Radau, >= 20x faster than LSODA; "
-        "ours = the faster of rodas/rodas5p)",
+        f"ours = the fastest of {'/'.join(PROJECT_METHODS)})",
         "",
     ] + verdicts + [
         "",
