@@ -38,7 +38,12 @@ a quarter fewer RHS evaluations.)  And where the branch switched at the
 yield kink, the next step starts from zero increments and assumes no
 contraction (theta/(1 - theta) = 1): a first iteration accepted on the
 previous branch's theta gave a step with an error of ~12 tolerance
-weights (the stress suite's jamming case).
+weights (the stress suite's jamming case).  Likewise a first iteration
+whose correction exceeds one tolerance weight is never accepted on the
+last step's contraction alone: after a stretch of linear behaviour
+(theta ~ 0, as in elastic loading) radau5.f's test accepts any first
+iteration, and one at the yield point drove mu from 0.34 to -0.30 in one
+step (frictionless, 9.7 MPa, 4e-4/s, rtol 1e-3: a stress-suite case).
 
 The rtol given is used as it is (radau5.f maps it to 0.1 rtol^(2/3)
 first; scipy's Radau does not).  The Jacobian is the analytic one of the
@@ -262,7 +267,9 @@ def integrate(fun, obs, sw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, 
             for k in range(3):
                 for i in range(n):
                     Z[k, i] = TT[k, 0] * W[0, i] + TT[k, 1] * W[1, i] + TT[k, 2] * W[2, i]
-            if faccon * dyno <= fnewt:
+            # a first iteration is trusted on the last step's contraction
+            # only if its correction is within one tolerance weight
+            if faccon * dyno <= fnewt and (newt > 1 or dyno <= 1.0):
                 converged = True
                 break
         if ok and not converged:
