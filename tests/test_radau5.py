@@ -147,3 +147,22 @@ def test_first_iteration_not_trusted_at_the_yield_point():
                         "outputs": ["trajectory", "summary"]})
     assert r.summary["status"] in ("success", "max_steps")
     assert r.trajectory.mu.min() > 0.33, r.trajectory.mu.min()
+
+
+def test_kernels_load_from_the_cache_in_a_new_process():
+    """Both kernels compile once and load from numba's on-disk cache
+    afterwards (a dispatcher in the kernel's closure made every process
+    compile it anew, ~50 s)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    spec = {"pressure": 60, "loading": [{"shear_rate": 100, "until_strain": 0.1}], "outputs": ["summary"]}
+    for m in ("rodas", "radau5"):     # compiled and cached here first
+        assert triggering.run(dict(spec, solver={"method": m})).ok
+    code = ("import triggering\nfrom triggering.solvers import bound\n"
+            f"for m in ('rodas', 'radau5'): triggering.run(dict({spec!r}, solver={{'method': m}}))\n"
+            "for k in (bound.integrate_stz, bound.integrate_stz_radau5):\n"
+            "    print(sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values()))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=Path(__file__).resolve().parents[1],
+                         capture_output=True, text=True, timeout=300, check=True).stdout.split()
+    assert out[-4:] == ["1", "0", "1", "0"], out    # hits, misses of each kernel

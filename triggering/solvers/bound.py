@@ -43,22 +43,33 @@ def _sources_digest() -> str:
     return h.hexdigest()[:16]
 
 
-def _make_kernel(digest: str, integrate_table):
+def _make_kernel(digest: str, name: str, table_integrator):
+    """The STZ binding of ``table_integrator`` (e.g.
+    :data:`.rodas.integrate_table`), compiled as ``name``, the sources
+    digest in its closure.  The integrator goes in through the function's
+    globals, not its closure: numba's cache key pickles the closure, and a
+    pickled dispatcher carries a per-process id, so the kernel would be
+    compiled anew in every process."""
+    import types
+
+    def kernel(tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax, max_steps, carry,
+               store, traj, ntraj, log, nlog, stats):
+        if len(digest) == 0 or len(name) == 0:     # never true: puts both in the cache key
+            stats[0] = -1
+        return TABLE_INTEGRATOR(stz_rates, event_rate, pressure_jump, yield_switch, tab, t_edges,
+                                Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax, max_steps, carry, store,
+                                traj, ntraj, log, nlog, stats)
+
+    fn = types.FunctionType(kernel.__code__, dict(globals(), TABLE_INTEGRATOR=table_integrator), name,
+                            None, kernel.__closure__)
+    fn.__qualname__ = name
     # error_model="numpy": a division by zero anywhere in the kernel gives
     # inf/NaN, which the integrator rejects as a step, instead of raising
-    @njit(cache=True, error_model="numpy")
-    def integrate_stz(tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax, max_steps, carry,
-                      store, traj, ntraj, log, nlog, stats):
-        if len(digest) == 0:     # never true: makes the digest part of the cache key
-            stats[0] = -1
-        return integrate_table(stz_rates, event_rate, pressure_jump, yield_switch, tab, t_edges,
-                               Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax, max_steps, carry, store, traj,
-                               ntraj, log, nlog, stats)
-    return integrate_stz
+    return njit(cache=True, error_model="numpy")(fn)
 
 
-integrate_stz = _make_kernel(_sources_digest(), rodas.integrate_table)
-integrate_stz_radau5 = _make_kernel(_sources_digest(), radau5.integrate_table)
+integrate_stz = _make_kernel(_sources_digest(), "integrate_stz", rodas.integrate_table)
+integrate_stz_radau5 = _make_kernel(_sources_digest(), "integrate_stz_radau5", radau5.integrate_table)
 
 
 _warm = False
