@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from .analysis.events import event_columns, stress_extrema
-from .analysis.regime import Regime, RegimeCriteria, classify, classify_final
+from .analysis.regime import Regime, RegimeCriteria, classify, classify_final, may_decide
 from .experiment.load import load
 from .experiment.schedule import build_schedule, build_timeline
 from .model.parameters import I_G_OVER_P
@@ -106,7 +106,7 @@ def _regime_inputs(exp, schedule, t, y, in_event) -> dict:
                 criteria=RegimeCriteria(r.cycles, r.spread, r.settle))
 
 
-def _regime_at(exp, schedule, log, events, kw, *, forcing_constant, final=False):
+def _regime_at(schedule, log, events, kw, *, forcing_constant, final=False):
     """The regime test on the events and stress extrema in ``log`` and the
     state ``kw`` (:func:`_regime_inputs`).  ``final``: a best guess if no
     test holds (the end of a run)."""
@@ -118,16 +118,12 @@ def _regime_at(exp, schedule, log, events, kw, *, forcing_constant, final=False)
 
 
 def _may_decide(log, kw) -> bool:
-    """A necessary condition for :func:`classify` to decide, cheap enough
-    for every chunk: settled, or enough onsets or extrema in the log for
-    its limit-cycle tests."""
+    """:func:`~triggering.analysis.regime.may_decide` on the counts of onset
+    and extremum rows in ``log``."""
     from .solvers.rodas import L_KIND, ROW_EXT_DOWN, ROW_EXT_UP, ROW_ON
-    c = kw["criteria"]
-    if not kw["in_event"] and abs(kw["rate_ratio"] - 1.0) < c.settle and kw["stress_rate"] < c.settle:
-        return True
     kind = log[:, L_KIND]
-    return (np.count_nonzero(kind == ROW_ON) > c.cycles
-            or np.count_nonzero((kind == ROW_EXT_UP) | (kind == ROW_EXT_DOWN)) > 2 * c.cycles)
+    return may_decide(int(np.count_nonzero(kind == ROW_ON)),
+                      int(np.count_nonzero((kind == ROW_EXT_UP) | (kind == ROW_EXT_DOWN))), **kw)
 
 
 def classify_now(integ, exp, schedule, forcing_constant: bool) -> Regime | None:
@@ -138,7 +134,7 @@ def classify_now(integ, exp, schedule, forcing_constant: bool) -> Regime | None:
     if not _may_decide(log, kw):
         return None
     events = event_columns(log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
-    return _regime_at(exp, schedule, log, events, kw, forcing_constant=forcing_constant)
+    return _regime_at(schedule, log, events, kw, forcing_constant=forcing_constant)
 
 
 def _result(exp, schedule, out, wall, regime) -> RunResult:
@@ -158,7 +154,7 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
         in_event = len(events["end_time_s"]) > 0 and not np.isfinite(events["end_time_s"][-1])
         # a run that reached its end is judged like a chunk end with nothing left to change
         kw = _regime_inputs(exp, schedule, out.t_reached, out.y_reached, in_event)
-        regime = _regime_at(exp, schedule, out.log, events, kw, forcing_constant=out.status == SUCCESS,
+        regime = _regime_at(schedule, out.log, events, kw, forcing_constant=out.status == SUCCESS,
                             final=True)
         stopped_early = False
     else:

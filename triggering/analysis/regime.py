@@ -93,6 +93,22 @@ def _swings(events: dict, extrema: dict) -> dict:
             "level": np.maximum(np.abs(0.5 * (s[1:] + s[:-1])), 1e-300)}
 
 
+def _settled_now(rate_ratio: float, stress_rate: float, in_event: bool, c: RegimeCriteria) -> bool:
+    """The instantaneous part of settling: no slip under way, the plastic
+    rate at the imposed one and the stress at rest, to ``settle``."""
+    return (not in_event) and abs(rate_ratio - 1.0) < c.settle and stress_rate < c.settle
+
+
+def may_decide(n_onsets: int, n_extrema: int, *, rate_ratio: float, stress_rate: float,
+               in_event: bool, criteria: RegimeCriteria = RegimeCriteria()) -> bool:
+    """A necessary condition for :func:`classify` to decide, cheap enough to
+    test at every chunk end before the event catalog is built: settled now,
+    or enough onsets (or located extrema) for its limit-cycle tests."""
+    c = criteria
+    return (_settled_now(rate_ratio, stress_rate, in_event, c) or n_onsets > c.cycles
+            or n_extrema > 2 * c.cycles)
+
+
 def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event: bool,
              forcing_constant: bool, criteria: RegimeCriteria = RegimeCriteria()) -> Regime | None:
     """The regime, or None if none of the tests holds yet.
@@ -138,8 +154,7 @@ def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event
     # an instant: an oscillation only counts as settled once its last swing
     # has died out too.
     last_small = len(sw["amplitude"]) == 0 or sw["amplitude"][-1] < c.settle * sw["level"][-1]
-    settled = ((not in_event) and abs(rate_ratio - 1.0) < c.settle and stress_rate < c.settle
-               and last_small)
+    settled = _settled_now(rate_ratio, stress_rate, in_event, c) and last_small
     if settled:
         big = int((sw["amplitude"] > c.settle * sw["level"]).sum())
         if n == 0 and big == 0:
