@@ -24,6 +24,7 @@ stops as soon as its regime is certain.
 """
 from __future__ import annotations
 
+import copy
 import hashlib
 import itertools
 import json
@@ -34,7 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from ..experiment.load import SpecError, from_dict, read_spec_file, read_yaml
-from ..experiment.overrides import OverrideError, with_overrides
+from ..experiment.overrides import OverrideError, set_key
 from ..experiment.spec import Experiment
 
 SWEEP_OUTPUTS = ("regime", "summary")
@@ -108,7 +109,7 @@ def sweep_from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | N
             if h in seen:
                 continue                                # the same point from two products
             seen.add(h)
-            exp = _point_experiment(spec, values, source, lines, base, name, grid)
+            exp = _point_experiment(spec, values, source, lines, base, name)
             points.append(Point(len(points), values, h, exp))
     return Sweep(name, source, tuple(tuple(g) for g in grids), tuple(points))
 
@@ -187,14 +188,15 @@ def _bracketed(dotted: str) -> str:
     return re.sub(r"\.(\d+)(?=\.|$)", r"[\1]", dotted)
 
 
-def _point_experiment(spec, values, source, lines, base, name, grid) -> Experiment:
+def _point_experiment(spec, values, source, lines, base, name) -> Experiment:
     label = ", ".join(f"{k}={_fmt(v)}" for k, v in values.items())
-    try:
-        data = with_overrides(spec, values)
-    except OverrideError as exc:
-        axis = next(a.key for a in grid if a.key.startswith(exc.key.split(".")[0]))
-        raise SpecError(source, f"sweep.{axis}", f"no such key in the spec: {exc}",
-                        lines.get(f"sweep.{axis}")) from None
+    data = copy.deepcopy(spec)
+    for axis, value in values.items():
+        try:
+            set_key(data, axis, value)
+        except OverrideError as exc:
+            raise SpecError(source, f"sweep.{axis}", f"no such key in the spec: {exc}",
+                            lines.get(f"sweep.{axis}")) from None
     data["name"] = f"{name} [{label}]"
     try:
         return from_dict(data, f"{source} (point {label})", {}, base)
