@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -20,8 +21,8 @@ from numba import njit
 
 from ..model.forcing import (FT_GDOT, FT_GDOT_SLOPE, FT_NPULSE, FT_PULSE0, FT_RHO, FT_RHO_SLOPE,
                              FT_T0, FT_W, FT_W_SLOPE, GAUSS_CUT, KIND_GAUSSIAN, KIND_TUKEY,
-                             PULSE_STRIDE, forcing_at, is_time_dependent)
-from ..model.parameters import N_PARAMS, pack
+                             PK_END, PK_START, PULSE_STRIDE, forcing_at)
+from ..model.parameters import pack
 from ..solvers.base import IntervalTable
 from .spec import Experiment, Pulse, WaveformPulse
 
@@ -64,6 +65,11 @@ class Timeline:
         return np.minimum(np.maximum(k, 0), len(self.rate0) - 1)
 
     def strain_at(self, t):
+        if isinstance(t, float):       # a scalar: the same arithmetic on Python floats
+            k = 0 if len(self.rate0) == 1 else int(self.segment_of(t))
+            tau = t - float(self.t[k])
+            return (float(self.strain[k]) + float(self.rate0[k]) * tau
+                    + 0.5 * float(self.slope[k]) * tau * tau)
         t = np.asarray(t, dtype=float)
         # one segment: its scalars broadcast (the same values as a gather)
         k = 0 if len(self.rate0) == 1 else self.segment_of(t)
@@ -259,17 +265,22 @@ def _rho_series(t, idx, Fs):
 
 def build_schedule(exp: Experiment, extra_times=()) -> Schedule:
     """The breakpoint table of ``exp``; ``extra_times`` (s) are added as
-    breakpoints (places where a run may pause: chunk ends, branch points)."""
+    breakpoints (places where a run may pause: chunk ends, branch points).
+
+    Pulses are placed here (in Python, where a misplaced one is reported by
+    its key); the table itself is assembled by :func:`_assemble`."""
     tl = build_timeline(exp)
     t_end = tl.t_end
     cuts = [tl.t, np.asarray(extra_times, dtype=float)]
-    windows, pulses, records = [], [], []
+    windows, pulses, rec_t, rec_rho, rec_inv_ct = [], [], [], [], []
     for i, v in enumerate(exp.vibration):
         key = f"vibration[{i}]"
         inv_ct = 1.0 / v.chi_tilde
         if isinstance(v, WaveformPulse):
             tr, rr = record_rho(v, tl, key)
-            records.append((tr, rr, inv_ct))
+            rec_t.append(tr)
+            rec_rho.append(rr)
+            rec_inv_ct.append(inv_ct)
             cuts.append(tr[(tr > 0) & (tr < t_end)])
             continue
         for a, b in pulse_times(v, tl, key):
@@ -284,65 +295,101 @@ def build_schedule(exp: Experiment, extra_times=()) -> Schedule:
                 half = 0.5 * taper * (b - a)
                 pulses.append((KIND_TUKEY, a, b, v.rho, taper, inv_ct, half if half > 0 else b - a))
                 cuts.append(np.array([a, a + half, b - half, b]))
-    bp = np.sort(np.concatenate(cuts))
-    bp = bp[(bp >= 0.0) & (bp <= t_end)]
-    # drop repeated breakpoints, and those closer than round-off to a neighbour
-    keep = np.empty(len(bp), dtype=bool)
-    keep[0] = True
-    np.greater(bp[1:] - bp[:-1], _EPS4 * np.maximum(1.0, bp[1:]), out=keep[1:])
-    bp = bp[keep]
-    bp[-1] = t_end
-    a, b = bp[:-1], bp[1:]
-    n = len(a)
-    mid = 0.5 * (a + b)
-
-    seg = tl.segment_of(mid)
-    gdot_a = tl.rate0[seg] + tl.slope[seg] * (a - tl.t[seg])
-    gdot_slope = tl.slope[seg]
-    rho = np.zeros(n)
-    rho_slope = np.zeros(n)
-    w = np.zeros(n)
-    w_slope = np.zeros(n)
-    for (ta, tb, r, inv_ct) in windows:
-        on = (mid > ta) & (mid < tb)
-        rho[on] += r
-        w[on] += r * inv_ct
-    for (tr, rr, inv_ct) in records:
-        on = (mid > tr[0]) & (mid < tr[-1])
-        ra, rb = np.interp(a[on], tr, rr), np.interp(b[on], tr, rr)
-        sl = (rb - ra) / (b[on] - a[on])
-        rho[on] += ra
-        rho_slope[on] += sl
-        w[on] += ra * inv_ct
-        w_slope[on] += sl * inv_ct
-    tscale = b - a
-    overlaps = [((p[1] < b) & (p[2] > a)) for p in pulses]
-    count = int(np.sum(overlaps, axis=0).max(initial=0)) if pulses else 0
-    width = FT_PULSE0 + PULSE_STRIDE * count
-    F = np.zeros((n, width))
-    F[:, FT_T0], F[:, FT_GDOT], F[:, FT_GDOT_SLOPE] = a, gdot_a, gdot_slope
-    F[:, FT_RHO], F[:, FT_RHO_SLOPE], F[:, FT_W], F[:, FT_W_SLOPE] = rho, rho_slope, w, w_slope
-    slot = np.zeros(n, dtype=int)
-    for p, on in zip(pulses, overlaps):
-        rows = np.flatnonzero(on)
-        base = FT_PULSE0 + PULSE_STRIDE * slot[rows]
-        for j, value in enumerate(p[:6]):
-            F[rows, base + j] = value
-        tscale[rows] = np.minimum(tscale[rows], p[6])
-        slot[rows] += 1
-    F[:, FT_NPULSE] = slot
-    tscale[~is_time_dependent(F)] = 0.0
-
     # one parameter row per loading segment (pack once per distinct pressure)
     Prow: dict = {}
     for pr in tl.pressure.tolist():
         if pr not in Prow:
             Prow[pr] = pack(exp.material, pr)
     P_seg = np.array([Prow[pr] for pr in tl.pressure.tolist()])
-    P = P_seg[seg] if n else np.zeros((0, N_PARAMS))
-    ref = tl.ref_rate[seg]
-    thr = np.empty((n, 3))
-    thr[:, 0] = exp.events.on * ref
-    thr[:, 1] = exp.events.off * ref
-    thr[:, 2] = np.where(gdot_slope == 0.0, gdot_a, 0.0)   # stress extrema only at constant rate
+    rec_off = np.array([0, *itertools.accumulate(len(r) for r in rec_t)], dtype=np.int64)
+    bp, F, P, thr, tscale = _assemble(
+        np.concatenate(cuts), t_end, tl.t, tl.rate0, tl.slope, tl.ref_rate, P_seg,
+        np.array(windows, dtype=float).reshape(-1, 4), np.array(pulses, dtype=float).reshape(-1, 7),
+        np.concatenate(rec_t) if rec_t else _NONE, np.concatenate(rec_rho) if rec_rho else _NONE,
+        rec_off, np.array(rec_inv_ct, dtype=float), float(exp.events.on), float(exp.events.off))
     return Schedule(tl, IntervalTable(bp, F, P, thr, tscale))
+
+
+_NONE = np.zeros(0)
+
+
+@njit(cache=True)
+def _assemble(cuts, t_end, seg_t, seg_rate0, seg_slope, seg_ref, P_seg, windows, pulses,
+              rec_t, rec_rho, rec_off, rec_inv_ct, on, off):
+    """The table's arrays (t_edges, F, P, thresholds, tscale) from the
+    breakpoint candidates ``cuts`` and the placed forcing: the loading
+    segments (start times ``seg_t``, rates, reference rates, parameter
+    rows), ``windows`` (start, end, rho, 1/chi_tilde), analytic ``pulses``
+    (the six PK_* values, then their time scale) and sampled records
+    (concatenated times and rho, split at ``rec_off``).  Compiled: it is
+    most of the fixed cost of a short run, in many small array steps."""
+    bp = np.sort(cuts)
+    bp = bp[(bp >= 0.0) & (bp <= t_end)]
+    # drop repeated breakpoints, and those closer than round-off to a neighbour
+    keep = np.empty(len(bp), dtype=np.bool_)
+    keep[0] = True
+    for i in range(1, len(bp)):
+        keep[i] = bp[i] - bp[i - 1] > _EPS4 * max(1.0, bp[i])
+    bp = bp[keep]
+    bp[-1] = t_end
+    n = len(bp) - 1
+    a, b = bp[:-1], bp[1:]
+    mid = 0.5 * (a + b)
+    # the loading segment of each interval (that of its midpoint)
+    nseg = len(seg_rate0)
+    seg = np.zeros(n, dtype=np.int64)
+    if nseg > 1:
+        seg = np.minimum(np.maximum(np.searchsorted(seg_t, mid) - 1, 0), nseg - 1)
+
+    count = 0
+    if len(pulses):
+        for i in range(n):
+            c = 0
+            for k in range(len(pulses)):
+                if pulses[k, PK_START] < b[i] and pulses[k, PK_END] > a[i]:
+                    c += 1
+            count = max(count, c)
+    F = np.zeros((n, FT_PULSE0 + PULSE_STRIDE * count))
+    tscale = b - a
+    thr = np.empty((n, 3))
+    P = np.empty((n, P_seg.shape[1]))
+    for i in range(n):
+        k = seg[i]
+        gdot_a = seg_rate0[k] + seg_slope[k] * (a[i] - seg_t[k])
+        F[i, FT_T0] = a[i]
+        F[i, FT_GDOT] = gdot_a
+        F[i, FT_GDOT_SLOPE] = seg_slope[k]
+        for j in range(len(windows)):
+            if windows[j, 0] < mid[i] and mid[i] < windows[j, 1]:
+                F[i, FT_RHO] += windows[j, 2]
+                F[i, FT_W] += windows[j, 2] * windows[j, 3]
+        P[i] = P_seg[k]
+        thr[i, 0] = on * seg_ref[k]
+        thr[i, 1] = off * seg_ref[k]
+        thr[i, 2] = gdot_a if seg_slope[k] == 0.0 else 0.0   # stress extrema only at constant rate
+    # records: linear between samples (every sample is a breakpoint)
+    for r in range(len(rec_inv_ct)):
+        tr, rr = rec_t[rec_off[r]:rec_off[r + 1]], rec_rho[rec_off[r]:rec_off[r + 1]]
+        on_r = (mid > tr[0]) & (mid < tr[-1])
+        ra, rb = np.interp(a[on_r], tr, rr), np.interp(b[on_r], tr, rr)
+        sl = (rb - ra) / (b[on_r] - a[on_r])
+        rows = np.flatnonzero(on_r)
+        for j in range(len(rows)):
+            i = rows[j]
+            F[i, FT_RHO] += ra[j]
+            F[i, FT_RHO_SLOPE] += sl[j]
+            F[i, FT_W] += ra[j] * rec_inv_ct[r]
+            F[i, FT_W_SLOPE] += sl[j] * rec_inv_ct[r]
+    # analytic pulses: each overlapping one in the next free slot of the row
+    for k in range(len(pulses)):
+        for i in range(n):
+            if pulses[k, PK_START] < b[i] and pulses[k, PK_END] > a[i]:
+                base = FT_PULSE0 + PULSE_STRIDE * int(F[i, FT_NPULSE])
+                for j in range(PULSE_STRIDE):
+                    F[i, base + j] = pulses[k, j]
+                tscale[i] = min(tscale[i], pulses[k, PULSE_STRIDE])
+                F[i, FT_NPULSE] += 1.0
+    for i in range(n):
+        if F[i, FT_GDOT_SLOPE] == 0.0 and F[i, FT_RHO_SLOPE] == 0.0 and F[i, FT_NPULSE] == 0.0:
+            tscale[i] = 0.0      # constant forcing: df/dt = 0
+    return bp, F, P, thr, tscale

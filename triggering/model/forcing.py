@@ -86,13 +86,6 @@ def forcing_at(t, F):
     return gdot, max(rho, 0.0), max(w, 0.0)
 
 
-def is_time_dependent(F: np.ndarray) -> np.ndarray:
-    """Rows (or a row) whose forcing varies within the interval."""
-    if F.ndim == 1:
-        F = F[None, :]
-    return (F[:, FT_GDOT_SLOPE] != 0.0) | (F[:, FT_RHO_SLOPE] != 0.0) | (F[:, FT_NPULSE] > 0.0)
-
-
 def forcing_row(t0: float, gdot: float, gdot_slope: float = 0.0, rho: float = 0.0,
                 rho_slope: float = 0.0, w: float = 0.0, w_slope: float = 0.0,
                 pulses=(), width: int | None = None) -> np.ndarray:
