@@ -38,12 +38,17 @@ MAY_BE_EMPTY = ("end_time_s", "end_strain", "duration_s", "plastic_strain_releas
                 "recurrence_s", "cycle_phase")
 
 
+# rows of the array _scan returns (one column per event)
+(_ONSET, _END, _DURATION, _PEAK, _LOW, _DROP, _DROP_OVER_P, _RELEASED, _CHI_ONSET, _CHI_JUMP,
+ _PEAK_RATE, _RECURRENCE, _PHASE) = range(13)
+
+
 @njit(cache=True)
 def _scan(log, p, min_duration):
-    """The crossing log, row by row, to one row per event: onset, end,
-    peak stress, min stress, peak rate, p at onset, chi and plastic strain
-    at onset and at the end (NaN while open); events shorter than
-    ``min_duration`` dropped.  Stresses are mu times ``p`` (per row)."""
+    """The crossing log, row by row, to the event catalog: one column per
+    event, rows ``_ONSET`` ... ``_PHASE`` (NaN where an event is still open
+    or has no predecessor); events shorter than ``min_duration`` dropped.
+    Stresses are mu times ``p`` (per log row)."""
     n = log.shape[0]
     E = np.full((n, 10), np.nan)
     m = 0
@@ -83,14 +88,27 @@ def _scan(log, p, min_duration):
     keep = np.empty(m, dtype=np.bool_)
     for i in range(m):
         keep[i] = not (E[i, 1] - E[i, 0] < min_duration)
-    return E[:m][keep]
-
-
-def _median(x: np.ndarray) -> float:
-    """np.median of finite values, without its Python overhead."""
-    x = np.sort(x)
-    k = len(x) // 2
-    return float(x[k]) if len(x) % 2 else float((x[k - 1] + x[k]) / 2.0)
+    E = E[:m][keep]
+    k = E.shape[0]
+    C = np.empty((13, k))
+    for i in range(k):
+        C[_ONSET, i] = E[i, 0]
+        C[_END, i] = E[i, 1]
+        C[_DURATION, i] = E[i, 1] - E[i, 0]
+        C[_PEAK, i] = E[i, 2]
+        C[_LOW, i] = E[i, 3]
+        C[_DROP, i] = E[i, 2] - E[i, 3]
+        C[_DROP_OVER_P, i] = (E[i, 2] - E[i, 3]) / E[i, 5]
+        C[_RELEASED, i] = E[i, 9] - E[i, 7]
+        C[_CHI_ONSET, i] = E[i, 6]
+        C[_CHI_JUMP, i] = E[i, 8] - E[i, 6]
+        C[_PEAK_RATE, i] = E[i, 4]
+        C[_RECURRENCE, i] = E[i, 0] - E[i - 1, 0] if i > 0 else np.nan
+    # cycle phase: recurrence over the median recurrence
+    median = np.median(C[_RECURRENCE, 1:]) if k > 1 else np.nan
+    for i in range(k):
+        C[_PHASE, i] = C[_RECURRENCE, i] / median
+    return C
 
 
 def event_columns(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> dict:
@@ -98,40 +116,31 @@ def event_columns(log: np.ndarray, strain_at, pressure_at, min_duration: float =
     ``strain_at(t)`` maps time to total strain and ``pressure_at(t)`` to
     pressure (MPa) for the stresses s = mu p."""
     log = np.ascontiguousarray(log, dtype=float)
-    p = np.asarray(pressure_at(log[:, L_T]), dtype=float)
-    E = _scan(log, p, float(min_duration))
-    onset, end, peak, low = E[:, 0], E[:, 1], E[:, 2], E[:, 3]
-    n = len(onset)
-    if n:
-        recurrence = np.empty(n)
-        recurrence[0] = np.nan
-        np.subtract(onset[1:], onset[:-1], out=recurrence[1:])
-    else:
-        recurrence = onset
-    median = _median(recurrence[1:]) if n > 1 else np.nan
+    C = _scan(log, np.asarray(pressure_at(log[:, L_T]), dtype=float), float(min_duration))
+    n = C.shape[1]
     # onset and end strains in one call; an open event's end is NaN
-    open_end = np.isnan(end)
-    strain = strain_at(np.concatenate((onset, np.where(open_end, 0.0, end))))
+    end = C[_END]
+    open_end = end != end
+    strain = strain_at(np.concatenate((C[_ONSET], np.where(open_end, 0.0, end))))
     onset_strain, end_strain = strain[:n], strain[n:]
     end_strain[open_end] = np.nan
-    drop = peak - low
     return {
         "event": np.arange(1, n + 1),
-        "onset_time_s": onset,
+        "onset_time_s": C[_ONSET],
         "onset_strain": onset_strain,
         "end_time_s": end,
         "end_strain": end_strain,
-        "duration_s": end - onset,
-        "peak_stress_MPa": peak,
-        "min_stress_MPa": low,
-        "stress_drop_MPa": drop,
-        "stress_drop_over_p": drop / E[:, 5],
-        "plastic_strain_released": E[:, 9] - E[:, 7],
-        "chi_onset": E[:, 6],
-        "chi_jump": E[:, 8] - E[:, 6],
-        "peak_plastic_strain_rate": E[:, 4],
-        "recurrence_s": recurrence,
-        "cycle_phase": recurrence / median,
+        "duration_s": C[_DURATION],
+        "peak_stress_MPa": C[_PEAK],
+        "min_stress_MPa": C[_LOW],
+        "stress_drop_MPa": C[_DROP],
+        "stress_drop_over_p": C[_DROP_OVER_P],
+        "plastic_strain_released": C[_RELEASED],
+        "chi_onset": C[_CHI_ONSET],
+        "chi_jump": C[_CHI_JUMP],
+        "peak_plastic_strain_rate": C[_PEAK_RATE],
+        "recurrence_s": C[_RECURRENCE],
+        "cycle_phase": C[_PHASE],
     }
 
 
