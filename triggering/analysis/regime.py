@@ -86,9 +86,10 @@ def _swings(events: dict, extrema: dict) -> dict:
     event's stress minimum (the transient of first loading is not one)."""
     t, s = extrema["time_s"], extrema["stress_MPa"]
     end = events["end_time_s"]
-    if len(end) and np.isfinite(end[0]):
-        keep = t > end[0]
-        t, s = t[keep][1:], s[keep][1:]
+    if len(end) and math.isfinite(end[0]):
+        # the extrema are in time order: those after the end, less the first
+        k = int(t.searchsorted(end[0], side="right")) + 1
+        t, s = t[k:], s[k:]
     return {"amplitude": np.abs(s[1:] - s[:-1]), "duration": t[1:] - t[:-1],
             "level": np.maximum(np.abs(0.5 * (s[1:] + s[:-1])), 1e-300)}
 

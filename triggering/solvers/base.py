@@ -67,6 +67,8 @@ class IntervalTable:
         """Index of the interval holding time(s) t; a time on a breakpoint
         belongs to the interval it ends (``ends``) or starts."""
         side = "left" if ends else "right"
+        if isinstance(t, float):       # a scalar: without numpy's array ufuncs
+            return min(max(int(self.t_edges.searchsorted(t, side=side)) - 1, 0), len(self) - 1)
         k = self.t_edges.searchsorted(t, side=side) - 1
         return np.minimum(np.maximum(k, 0), len(self) - 1)
 
