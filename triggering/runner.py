@@ -1,13 +1,14 @@
 """Run one experiment: schedule, integrate, tabulate."""
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .analysis.events import event_columns, stress_extrema
+from .analysis.events import catalog
 from .analysis.regime import Regime, RegimeCriteria, classify, classify_final, may_decide
 from .experiment.load import load
 from .experiment.schedule import build_schedule, build_timeline
@@ -96,21 +97,23 @@ def _regime_inputs(exp, schedule, t, y, in_event) -> dict:
     """What the regime test needs of the state at time t besides the log:
     how far the plastic strain rate is from the imposed one, how fast the
     stress still moves, whether a slip is under way."""
+    t = float(t)
     k = int(schedule.table.interval_of(t))
     P = schedule.table.P[k]
     gdot = float(schedule.timeline.rate_at(t, ends=True))
-    ratio = event_rate(t, y, P, schedule.table.F[k]) / gdot if gdot > 0 else np.inf
+    ratio = event_rate(t, y, P, schedule.table.F[k]) / gdot if gdot > 0 else math.inf
     r = exp.regime
-    return dict(rate_ratio=ratio, in_event=in_event,
-                stress_rate=P[I_G_OVER_P] * abs(1.0 - ratio) / max(abs(y[0]), 1e-300),
+    # Python floats: comparisons of numpy scalars cost a microsecond each
+    return dict(rate_ratio=ratio, in_event=bool(in_event),
+                stress_rate=float(P[I_G_OVER_P]) * abs(1.0 - ratio) / max(abs(float(y[0])), 1e-300),
                 criteria=RegimeCriteria(r.cycles, r.spread, r.settle))
 
 
-def _regime_at(schedule, log, events, kw, *, forcing_constant, final=False):
-    """The regime test on the events and stress extrema in ``log`` and the
-    state ``kw`` (:func:`_regime_inputs`).  ``final``: a best guess if no
-    test holds (the end of a run)."""
-    extrema = stress_extrema(log, schedule.pressure_at)
+def _regime_at(events, extrema, kw, *, forcing_constant, final=False):
+    """The regime test on the events and stress extrema of a log
+    (:func:`~triggering.analysis.events.catalog`) and the state ``kw``
+    (:func:`_regime_inputs`).  ``final``: a best guess if no test holds
+    (the end of a run)."""
     regime = classify(events, extrema, forcing_constant=forcing_constant, **kw)
     if regime is None and final:
         regime = classify_final(events, extrema, **kw)
@@ -133,12 +136,12 @@ def classify_now(integ, exp, schedule, forcing_constant: bool) -> Regime | None:
     kw = _regime_inputs(exp, schedule, integ.t, integ.y, integ.carry[K_IN_EVENT] != 0.0)
     if not _may_decide(log, kw):
         return None
-    events = event_columns(log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
-    return _regime_at(schedule, log, events, kw, forcing_constant=forcing_constant)
+    events, extrema = catalog(log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
+    return _regime_at(events, extrema, kw, forcing_constant=forcing_constant)
 
 
 def _result(exp, schedule, out, wall, regime) -> RunResult:
-    events = event_columns(out.log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
+    events, extrema = catalog(out.log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
     trajectory = None
     if out.trajectory is not None:
         tr = out.trajectory
@@ -154,8 +157,7 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
         in_event = len(events["end_time_s"]) > 0 and not np.isfinite(events["end_time_s"][-1])
         # a run that reached its end is judged like a chunk end with nothing left to change
         kw = _regime_inputs(exp, schedule, out.t_reached, out.y_reached, in_event)
-        regime = _regime_at(schedule, out.log, events, kw, forcing_constant=out.status == SUCCESS,
-                            final=True)
+        regime = _regime_at(events, extrema, kw, forcing_constant=out.status == SUCCESS, final=True)
         stopped_early = False
     else:
         stopped_early = out.status == SUCCESS and final_strain < schedule.timeline.final_strain
@@ -188,6 +190,8 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
 
 
 def _mean(x: np.ndarray) -> float | None:
+    if len(x) < 2:       # one event: no recurrence
+        return float(x[0]) if len(x) and math.isfinite(x[0]) else None
     x = x[np.isfinite(x)]
     return float(np.add.reduce(x) / len(x)) if len(x) else None
 

@@ -38,19 +38,21 @@ MAY_BE_EMPTY = ("end_time_s", "end_strain", "duration_s", "plastic_strain_releas
                 "recurrence_s", "cycle_phase")
 
 
-# rows of the array _scan returns (one column per event)
+# rows of the event array _scan returns (one column per event)
 (_ONSET, _END, _DURATION, _PEAK, _LOW, _DROP, _DROP_OVER_P, _RELEASED, _CHI_ONSET, _CHI_JUMP,
- _PEAK_RATE, _RECURRENCE, _PHASE) = range(13)
+ _PEAK_RATE, _RECURRENCE, _PHASE, _ONSET_STRAIN, _END_STRAIN) = range(15)
 
 
 @njit(cache=True)
-def _scan(log, p, min_duration):
-    """The crossing log, row by row, to the event catalog: one column per
-    event, rows ``_ONSET`` ... ``_PHASE`` (NaN where an event is still open
-    or has no predecessor); events shorter than ``min_duration`` dropped.
-    Stresses are mu times ``p`` (per log row)."""
+def _scan(log, p, strain, min_duration):
+    """The crossing log, row by row, to the event catalog and the stress
+    extrema.  Events: one column per event, rows ``_ONSET`` ...
+    ``_END_STRAIN`` (NaN where an event is still open or has no
+    predecessor); events shorter than ``min_duration`` dropped.  Extrema:
+    rows time, stress, is_max (1.0 or 0.0).  Stresses are mu times ``p``,
+    strains ``strain`` (both per log row)."""
     n = log.shape[0]
-    E = np.full((n, 10), np.nan)
+    E = np.full((n, 12), np.nan)
     m = 0
     peak_run = -np.inf
     min_run = np.inf
@@ -76,11 +78,13 @@ def _scan(log, p, min_duration):
             E[cur, 5] = p[r]
             E[cur, 6] = log[r, L_Y0 + 1]
             E[cur, 7] = log[r, L_Y0 + 2]
+            E[cur, 10] = strain[r]
             min_run = log[r, L_Y0] * p[r]
         elif kind == ROW_OFF and cur >= 0:
             E[cur, 1] = log[r, L_T]
             E[cur, 8] = log[r, L_Y0 + 1]
             E[cur, 9] = log[r, L_Y0 + 2]
+            E[cur, 11] = strain[r]
             cur = -1
             peak_run = log[r, L_Y0] * p[r]
     if m > 0:
@@ -90,7 +94,7 @@ def _scan(log, p, min_duration):
         keep[i] = not (E[i, 1] - E[i, 0] < min_duration)
     E = E[:m][keep]
     k = E.shape[0]
-    C = np.empty((13, k))
+    C = np.empty((15, k))
     for i in range(k):
         C[_ONSET, i] = E[i, 0]
         C[_END, i] = E[i, 1]
@@ -104,32 +108,40 @@ def _scan(log, p, min_duration):
         C[_CHI_JUMP, i] = E[i, 8] - E[i, 6]
         C[_PEAK_RATE, i] = E[i, 4]
         C[_RECURRENCE, i] = E[i, 0] - E[i - 1, 0] if i > 0 else np.nan
+        C[_ONSET_STRAIN, i] = E[i, 10]
+        C[_END_STRAIN, i] = E[i, 11]
     # cycle phase: recurrence over the median recurrence
     median = np.median(C[_RECURRENCE, 1:]) if k > 1 else np.nan
     for i in range(k):
         C[_PHASE, i] = C[_RECURRENCE, i] / median
-    return C
+    n_ext = 0
+    for r in range(n):
+        if log[r, L_KIND] == ROW_EXT_UP or log[r, L_KIND] == ROW_EXT_DOWN:
+            n_ext += 1
+    X = np.empty((3, n_ext))
+    j = 0
+    for r in range(n):
+        if log[r, L_KIND] == ROW_EXT_UP or log[r, L_KIND] == ROW_EXT_DOWN:
+            X[0, j] = log[r, L_T]
+            X[1, j] = log[r, L_Y0] * p[r]
+            X[2, j] = 1.0 if log[r, L_KIND] == ROW_EXT_UP else 0.0
+            j += 1
+    return C, X
 
 
-def event_columns(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> dict:
-    """The event catalog as a dict of numpy columns (:data:`EVENT_COLUMNS`);
-    ``strain_at(t)`` maps time to total strain and ``pressure_at(t)`` to
-    pressure (MPa) for the stresses s = mu p."""
+def catalog(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> tuple[dict, dict]:
+    """The event catalog (:func:`event_columns`) and the stress extrema
+    (:func:`stress_extrema`) of ``log``, from one pass over it."""
     log = np.ascontiguousarray(log, dtype=float)
-    C = _scan(log, np.asarray(pressure_at(log[:, L_T]), dtype=float), float(min_duration))
-    n = C.shape[1]
-    # onset and end strains in one call; an open event's end is NaN
-    end = C[_END]
-    open_end = end != end
-    strain = strain_at(np.concatenate((C[_ONSET], np.where(open_end, 0.0, end))))
-    onset_strain, end_strain = strain[:n], strain[n:]
-    end_strain[open_end] = np.nan
-    return {
-        "event": np.arange(1, n + 1),
+    t = log[:, L_T]
+    C, X = _scan(log, np.asarray(pressure_at(t), dtype=float), np.asarray(strain_at(t), dtype=float),
+                 float(min_duration))
+    events = {
+        "event": np.arange(1, C.shape[1] + 1),
         "onset_time_s": C[_ONSET],
-        "onset_strain": onset_strain,
-        "end_time_s": end,
-        "end_strain": end_strain,
+        "onset_strain": C[_ONSET_STRAIN],
+        "end_time_s": C[_END],
+        "end_strain": C[_END_STRAIN],
         "duration_s": C[_DURATION],
         "peak_stress_MPa": C[_PEAK],
         "min_stress_MPa": C[_LOW],
@@ -142,6 +154,14 @@ def event_columns(log: np.ndarray, strain_at, pressure_at, min_duration: float =
         "recurrence_s": C[_RECURRENCE],
         "cycle_phase": C[_PHASE],
     }
+    return events, {"time_s": X[0], "stress_MPa": X[1], "is_max": X[2] != 0.0}
+
+
+def event_columns(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> dict:
+    """The event catalog as a dict of numpy columns (:data:`EVENT_COLUMNS`);
+    ``strain_at(t)`` maps time to total strain and ``pressure_at(t)`` to
+    pressure (MPa) for the stresses s = mu p."""
+    return catalog(log, strain_at, pressure_at, min_duration)[0]
 
 
 def event_table(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> pd.DataFrame:
@@ -152,8 +172,4 @@ def event_table(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0
 def stress_extrema(log: np.ndarray, pressure_at) -> dict:
     """The located stress maxima and minima (d mu/dt = 0) in time order:
     numpy columns time_s, stress_MPa, is_max."""
-    kind = log[:, L_KIND]
-    rows = log[(kind == ROW_EXT_UP) | (kind == ROW_EXT_DOWN)]
-    t = rows[:, L_T]
-    return {"time_s": t, "stress_MPa": rows[:, L_Y0] * pressure_at(t),
-            "is_max": rows[:, L_KIND] == ROW_EXT_UP}
+    return catalog(log, lambda t: np.zeros_like(t), pressure_at)[1]

@@ -157,7 +157,7 @@ def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event
     last_small = len(sw["amplitude"]) == 0 or sw["amplitude"][-1] < c.settle * sw["level"][-1]
     settled = _settled_now(rate_ratio, stress_rate, in_event, c) and last_small
     if settled:
-        big = int((sw["amplitude"] > c.settle * sw["level"]).sum())
+        big = int(np.count_nonzero(sw["amplitude"] > c.settle * sw["level"]))
         if n == 0 and big == 0:
             how = ("one slip on first loading, then a monotone approach" if n_all else
                    "no slip event (the first yield is gentler than the event threshold), a monotone "
