@@ -138,14 +138,16 @@ def test_first_iteration_not_trusted_at_the_yield_point():
     """Found by the stress box: frictionless, 9.7 MPa, 4e-4/s, rtol 1e-3.
     After elastic loading (linear: contraction ~ 0) radau5.f's test accepted
     the first Newton iteration at the yield point, a step that took mu from
-    0.34 to -0.30.  (The run then creeps along the yield kink, where radau5
-    needs ~200,000 steps to Rodas4's 724: here the budget stops it.)"""
+    0.34 to -0.30.  (The run then creeps just above the yield kink, where
+    radau5 took ~780,000 steps while every numerical dip below yield
+    switched to the jammed branch and the sliding fallback followed; with
+    such switches refused, ~3,400.)"""
     r = triggering.run({"pressure": 9.693554282531776, "friction": False,
                         "initial": {"mu": 0.4020822310919959, "chi": 0.5},
                         "loading": [{"shear_rate": 0.0003924189758484536, "until_strain": 0.4446584533271457}],
                         "solver": {"method": "radau5", "rtol": 1e-3, "max_steps": 20_000},
                         "outputs": ["trajectory", "summary"]})
-    assert r.summary["status"] in ("success", "max_steps")
+    assert r.summary["status"] == "success", r.summary["message"]
     assert r.trajectory.mu.min() > 0.33, r.trajectory.mu.min()
 
 

@@ -110,10 +110,11 @@ EPS0, MU1, MU2, A0 = 1.5, 0.3, 3.7e-3, 0.01
 # Violation codes that are known package bugs, each reproduced by the
 # strict-xfail test named here.  They are counted, not failed, in the box.
 KNOWN_BUGS = {
-    # accepted steps with errors of ~100-1000 step tolerances next to the
+    # accepted steps with errors of ~10-1000 step tolerances next to the
     # yield kink of eq:m_eq (rho = 0), at slow rates: plastic strain runs
-    # backwards (mostly rtol >= 1.4e-5, once at 2.9e-7 in 1000 cases)
-    "plastic": "test_known_bug_kink_step_accepted_with_large_error",
+    # backwards (mostly rtol >= 1.4e-5, once at 2.9e-7 in 1000 cases; since
+    # spurious branch switches are refused, only at the first yield)
+    "plastic": "test_known_bug_first_flowing_step_at_yield_runs_plastic_strain_back",
     # a located crossing written 1 ulp after the end of its interval (and
     # after the row of the interval's end): time runs back by an ulp
     # final strain off by (shear rate) x (round-off of the absolute time):
@@ -734,22 +735,44 @@ def test_pressure_drop_does_not_run_away(spec):
 # Each encodes the right behaviour; ``strict=True`` turns a fix into a
 # failure (XPASS) that says: delete the xfail mark and the KNOWN_BUGS entry.
 
-@pytest.mark.xfail(strict=True,
-                   reason="Rodas4 accepts steps with errors of hundreds of tolerances next to the "
-                          "rho = 0 yield kink at a slow rate")
-def test_known_bug_kink_step_accepted_with_large_error():
-    """1000 MPa, 1e-4/s, mu = chi = 0.5, rtol 1e-3, to strain 0.2: after the
-    first slip the layer creeps along the yield surface (mu/mu0) T = 1, and
-    Rodas4 accepts steps that move the plastic strain *backwards* by ~300
-    step weights (b13d5db; 31 at 28cca23), i.e. mu up faster than pure
-    elastic loading allows; Rodas5P: below 5.  In the box: code 'plastic'
-    (also seen once at rtol 2.9e-7, just before a first slip at 1000 MPa
-    and t = 6.8e4 s: frictionless, 1e-4/s, mu = 0.5, chi = 0.18, rtol
-    3e-7, strain 7 gave ~1100 weights at b13d5db; step-sequence dependent,
-    gone at 1fafe2b)."""
+def test_kink_step_accepted_with_large_error():
+    """Regression (a strict xfail until spurious branch switches were
+    refused): 1000 MPa, 1e-4/s, mu = chi = 0.5, rtol 1e-3, to strain 0.2:
+    after the first slip the layer creeps along the yield surface
+    (mu/mu0) T = 1, and Rodas4 accepted steps that moved the plastic strain
+    *backwards* by ~300 step weights (b13d5db; 31 at 28cca23, 73 at
+    0fa90f9), i.e. mu up faster than pure elastic loading allows.  The
+    cause: each numerical dip below yield switched to the jammed branch
+    (21 switches), which set off the sliding fallback, the kinked formula
+    integrated as written.  The layer never jams here (at the surface
+    d mu/dt = (G/p) gdot > 0 on both branches): now 0 switches, at most
+    ~0.2 step weights back."""
     r = triggering.run(dict(pressure=1000, initial=dict(mu=0.5, chi=0.5),
                             loading=[dict(shear_rate=1e-4, until_strain=0.2)],
                             solver=dict(method="rodas", rtol=1e-3)))
+    tr = r.trajectory
+    mu, gpl = tr.mu.to_numpy(), tr.plastic_strain.to_numpy()
+    tol = _step_tolerance(gpl[1:], r.summary["solver"]["rtol"], r.summary["solver"]["atol"])
+    back = (mu[:-1] > 0) & (mu[1:] > 0) & (np.diff(gpl) < -tol)
+    assert not back.any(), float(np.max(-np.diff(gpl) / tol))
+    assert r.summary["solver"]["branch_switches"] == 0
+
+
+@pytest.mark.xfail(strict=True,
+                   reason="Rodas4's first step on the flowing branch after the first yield at a "
+                          "slow rate runs the plastic strain back by ~17 step weights")
+def test_known_bug_first_flowing_step_at_yield_runs_plastic_strain_back():
+    """Found by the box (0fa90f9 and after the fix of spurious branch
+    switches alike): frictional sand, 29 MPa, 1e-4/s, mu = 0.834, chi =
+    0.2, rtol 1e-3.  Elastic loading reaches yield at t = 39.8 s (mu =
+    0.8491); the first accepted step on the flowing branch (0.44 s, ending
+    above yield, so not cut) takes the plastic strain from there down by
+    1.7e-5, 17 step weights: its stages lie below yield, where the flowing
+    branch, continued analytically, flows backwards."""
+    r = triggering.run({"pressure": 29.17566390320763, "friction": True,
+                        "initial": {"mu": 0.8342508107206745, "chi": 0.2},
+                        "loading": [{"shear_rate": 1e-4, "until_strain": 0.01}],
+                        "solver": {"method": "rodas", "rtol": 1e-3}})
     tr = r.trajectory
     mu, gpl = tr.mu.to_numpy(), tr.plastic_strain.to_numpy()
     tol = _step_tolerance(gpl[1:], r.summary["solver"]["rtol"], r.summary["solver"]["atol"])
@@ -774,6 +797,44 @@ def test_slow_creep_on_the_yield_kink():
                             solver=dict(max_steps=100_000), outputs=["events", "summary"]))
     assert r.ok, r.summary["message"]
     assert 1 <= r.summary["n_events"] <= 3      # the slip at strain 0.69 is real
+
+
+def test_creep_just_above_yield_is_not_taken_for_sliding():
+    """Regression (7b10191 to 0fa90f9): frictionless, 9.7 MPa, 4e-4/s,
+    rtol 1e-3 (a stress-box case).  After the first relaxation the layer
+    creeps ~2e-9 above the yield surface (mu/mu0) T = 1 to strain 0.44,
+    chi falling from 0.50 to 0.34; scipy-radau at rtol 1e-10 and 1e-12: no
+    event, final mu = 0.3730435, chi = 0.3367702.  The flowing side never
+    reaches the surface (there d mu/dt = (G/p) gdot > 0, and d chi/dt = 0,
+    on both branches), but at rtol 1e-3 a step's end dips below it now and
+    then.  Each dip switched to the jammed branch, whose first step left it
+    again at once; with the step restarted small after each switch
+    (7b10191) the dips came every ~12 steps, and at 28 switches (more
+    than one per 10 steps) the sliding fallback integrated the kinked
+    formula as written for the rest of the run: 194,297 accepted and
+    121,440 rejected steps, 18,861 'slip events' of ~1e-3 MPa, final chi
+    0.303.  Now a switch is made only where the other branch's field
+    leads into its side: no switch, ~1,100 steps.  The remaining ~80 events
+    at rtol 1e-3 are spurious too (the plastic rate, with a slope of
+    ~2e5/s per unit of (mu/mu0) T - 1 there, follows errors of 1e-7 in
+    mu, far below the tolerance); at rtol 1e-5 there is none, as in the
+    reference."""
+    spec = {"pressure": 9.693554282531776, "friction": False,
+            "initial": {"mu": 0.4020822310919959, "chi": 0.5},
+            "loading": [{"shear_rate": 0.0003924189758484536, "until_strain": 0.4446584533271457}],
+            "solver": {"method": "rodas", "rtol": 1e-3}, "outputs": ["events", "summary"]}
+    reference = {"mu": 0.3730435213156938, "chi": 0.33677016543430466}   # scipy-radau, rtol 1e-10
+    r = triggering.run(spec)
+    s = r.summary
+    assert r.ok, s["message"]
+    sv = s["solver"]
+    assert sv["steps_accepted"] + sv["steps_rejected"] < 3_000, sv
+    assert sv["branch_switches"] == 0, sv
+    assert s["n_events"] <= 150, s["n_events"]
+    for k, v in reference.items():
+        assert s["final_state"][k] == pytest.approx(v, rel=2e-3), (k, s["final_state"])
+    tight = triggering.run(dict(spec, solver={"method": "rodas", "rtol": 1e-5}))
+    assert tight.ok and tight.summary["n_events"] == 0, tight.summary["n_events"]
 
 
 def test_crossing_row_stays_in_its_interval():

@@ -34,7 +34,7 @@ instead of 0.5; (ii) after a failed iteration at h_f, the step is capped
 at NEWT_BACKOFF h_f, the cap growing by NEWT_REGROW per accepted step; and
 an accepted step of contraction theta > THETA_REF caps the next at
 h THETA_REF/theta.  (On that scene: 336 rejected steps instead of 1341,
-a quarter fewer RHS evaluations.)  And where the branch switched at the
+a quarter fewer RHS evaluations.)  And where a step was cut at the
 yield kink, the next step starts from zero increments and assumes no
 contraction (theta/(1 - theta) = 1): a first iteration accepted on the
 previous branch's theta gave a step with an error of ~12 tolerance
@@ -332,15 +332,15 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
             for i in range(n):
                 y_old[i] = y[i]
             h_old = h
-            t, h, g_prev, switched, n_switch, traj, ntraj, log, nlog = finish_step(
-                obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new, ws, thr_on, thr_off,
-                thr_ext, carry, store, traj, ntraj, log, nlog, stats, work, n_switch, n_accepted_here,
-                hnew, reject, hmax)
+            t, h, g_prev, cut, n_switch, traj, ntraj, log, nlog = finish_step(
+                fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new, ws,
+                (thr_on, thr_off, thr_ext), carry, store, traj, ntraj, log, nlog, stats, work, J,
+                n_switch, n_accepted_here, hnew, reject, hmax)
             reject = False
             # the polynomial predicts the next stages, and theta the next
-            # contraction, unless the step was cut and the branch changed
-            have_guess = not switched
-            if switched:
+            # contraction, unless the step was cut at the surface
+            have_guess = not cut
+            if cut:
                 faccon = 1.0
             if t < t1 and not jacobian_at(fun, t, y, P, F, ws, f0, J, stats):
                 return DOMAIN_ERROR, t, traj, ntraj, log, nlog

@@ -25,11 +25,16 @@ Around the step this module adds what the slip experiments need:
   switching function ``sw(t, y, P, F)`` (NaN where there is none) selects
   the branch by its sign, ``ws[1]`` = +1 or -1, which ``fun`` reads; where
   an accepted step ends with the other sign, the step is cut at the root
-  of ``sw`` on the dense output and the branch flips, so no step
-  integrates across the kink (the standard treatment of discontinuous
-  ODEs: Hairer, Norsett & Wanner, Vol. I, Sec. II.6).  A solution that
-  slides along the surface (more than 20 switches, one per 10 steps, in
-  an interval) would chatter: there the function is integrated as
+  of ``sw`` on the dense output, so no step integrates across the kink
+  (the standard treatment of discontinuous ODEs: Hairer, Norsett &
+  Wanner, Vol. I, Sec. II.6).  The branch flips there only if the other
+  branch's field leads into its side (d sw/dt along it, by a central
+  difference); where it leads back, the exact solution cannot cross
+  there and the crossing is the step's error: the step ends just on this
+  side and the branch stays.  After a cut the next step is no longer than
+  the part of the step taken.  A solution that slides along the surface
+  (both fields leading into it: more than 20 switches, one per 10 steps,
+  in an interval) would chatter: there the function is integrated as
   written (``ws[1]`` = 0) for the rest of the interval;
 * failures return a status code instead of NaN: too many steps, a step size
   below round-off, or a state outside the model's domain that no step
@@ -160,9 +165,11 @@ def _grow(a, n_used):
 
 
 @njit(inline="always")
-def _locate(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats, b_end):
+def _bracket(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats, b_end):
     """Illinois (modified regula falsi) for obs(y(theta)) = thr on
-    [0, b_end], ga and gb being obs - thr at the ends, of opposite signs."""
+    [0, b_end], ga and gb being obs - thr at the ends, of opposite signs.
+    Returns (a, c): the last point found on the side of ga and the first
+    past the threshold (on the side of gb, or on it)."""
     a = 0.0
     b = b_end
     fa = ga
@@ -194,7 +201,13 @@ def _locate(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats, b_end):
         if b - a <= tol:
             c = b   # the first point past the threshold
             break
-    return c
+    return a, c
+
+
+@njit(inline="always")
+def _locate(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats, b_end):
+    """The first point past the threshold of :func:`_bracket`."""
+    return _bracket(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats, b_end)[1]
 
 
 @njit(cache=True)
@@ -360,41 +373,99 @@ def gustafsson(quot, h, h_acc, err, err_acc, expo, safe, q_lo, q_hi):
 
 
 @njit(inline="always")
-def finish_step(obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new, ws, thr_on, thr_off,
-                thr_ext, carry, store, traj, ntraj, log, nlog, stats, work, n_switch, n_accepted_here,
-                hnew, reject, hmax):
+def _enters(fun, sw, tc, yc, P, F, ws, side, f, z, J, stats):
+    """Whether the field of branch ``side`` (+1: sw >= 0, -1: sw < 0) at
+    the point ``yc`` on the surface sw = 0 (time ``tc``) leads into that
+    side: the sign of d sw/dt along the field, from sw at yc -+ dt f with
+    dt f a relative displacement of 1e-6 (the central difference cancels
+    the small value of sw at yc itself and the curvature of sw).  A
+    solution crosses the surface only where its field does; where this
+    field leads back, a step's crossing is that step's error.  Tangent
+    (the difference within 1e-12), outside the domain or undecided: True.
+    ``f`` and ``z``: scratch vectors; ``ws[1]`` is left as it was."""
+    branch = ws[1]
+    ws[1] = side
+    ok = fun(tc, yc, P, F, ws, f, J, False)
+    ws[1] = branch
+    stats[S_FUN] += 1
+    if not ok:
+        return True
+    n = yc.shape[0]
+    ymax = 0.0
+    fmax = 0.0
+    for i in range(n):
+        ymax = max(ymax, abs(yc[i]))
+        fmax = max(fmax, abs(f[i]))
+    if not (fmax > 0.0 and math.isfinite(fmax)):
+        return True
+    dt = 1e-6 * ymax / fmax
+    for i in range(n):
+        z[i] = yc[i] + dt * f[i]
+    s_up = sw(tc, z, P, F)
+    for i in range(n):
+        z[i] = yc[i] - dt * f[i]
+    d = s_up - sw(tc, z, P, F)
+    if not (abs(d) > 1e-12):
+        return True
+    return (d > 0.0) == (side > 0.0)
+
+
+@njit(inline="always")
+def finish_step(fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new, ws, thr, carry,
+                store, traj, ntraj, log, nlog, stats, work, J, n_switch, n_accepted_here, hnew, reject,
+                hmax):
     """What follows an accepted step from t to t + h with the dense output
     (y, ynew, cd) of :func:`dense_eval`, common to the integrators: cut the
-    step at a root of ``sw`` and flip the branch, log the threshold
-    crossings inside it, move ``y`` (in place) to the step's end, update the
-    running extremes and the trajectory; the next step: ``hnew`` (the
-    controller's; after a branch switch no longer than the part of the
-    step taken; at most h after a rejection, at most ``hmax``), carried to
-    the next interval unless this step ended one.  ``g_prev``: obs at the
-    start; ``gs_new``: (obs, sw) at the end (of :func:`outside`; a pair,
-    which keeps this call within the 30 arguments that Python passes
-    without a tuple, as numba's inliner needs); ``work``: (3, n) scratch.
-    Returns (t, h_next, g_new, switched, n_switch, traj, ntraj, log, nlog)."""
+    step at a root of ``sw`` and flip the branch if the field of the other
+    branch leads there (:func:`_enters`; else stay on this one), log the
+    threshold crossings inside it, move ``y`` (in place) to the step's end,
+    update the running extremes and the trajectory; the next step:
+    ``hnew`` (the controller's; after a cut at the surface no longer than
+    the part of the step taken; at most h after a rejection, at most
+    ``hmax``), carried to the next interval unless this step ended one.
+    ``g_prev``: obs at the start; ``gs_new``: (obs, sw) at the end (of
+    :func:`outside`); ``thr``: the thresholds (on, off, ext) (the tuples
+    keep this call within the 30 arguments that Python passes without a
+    tuple, as numba's inliner needs); ``work``: (3, n) scratch; ``J``: the
+    Jacobian array ``fun`` takes (not written: want_jac=False).  Returns
+    (t, h_next, g_new, cut, n_switch, traj, ntraj, log, nlog), ``cut``
+    True where the step was cut at the surface (branch flipped or not)."""
     n = y.shape[0]
     g_new, s_new = gs_new
+    thr_on, thr_off, thr_ext = thr
     ytmp = work[0]
     ystar = work[1]
     yend = work[2]
     # a switching point inside the step: the step ends there
     th_end = 1.0
+    cut = False
     switched = False
     if ws[1] != 0.0:
         if (not math.isnan(s_new)) and ((s_new >= 0.0) != (ws[1] > 0.0)):
             s_old = sw(t, y, P, F)
+            th_stay = 0.0
             if math.isnan(s_old) or (s_old >= 0.0) == (s_new >= 0.0):
                 th_end = 0.0    # on the surface already at the start
             else:
-                th_end = _locate(sw, P, F, 0.0, s_old, s_new, y, ynew, cd, t, h,
-                                 ytmp, stats, 1.0)
-            switched = True
-            stats[S_SWITCH] += 1
+                th_stay, th_end = _bracket(sw, P, F, 0.0, s_old, s_new, y, ynew, cd, t, h,
+                                           ytmp, stats, 1.0)
+            cut = True
             if th_end < 1.0:
                 dense_eval(th_end, y, ynew, cd, yend)
+            else:
+                for i in range(n):
+                    yend[i] = ynew[i]
+            # where the other branch's field leads straight back, the
+            # crossing is this step's error, not the solution's: the step
+            # ends on this side of the surface and the branch stays
+            switched = _enters(fun, sw, t + th_end * h, yend, P, F, ws, -ws[1], ystar, ytmp, J,
+                               stats)
+            if switched:
+                stats[S_SWITCH] += 1
+            else:
+                th_end = th_stay
+                dense_eval(th_end, y, ynew, cd, yend)
+            if th_end < 1.0:
                 g_new = obs(t + th_end * h, yend, P, F)
                 last = False
 
@@ -448,11 +519,12 @@ def finish_step(obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new, ws, 
     if switched:
         ws[1] = -ws[1]
         n_switch += 1
-        # a solution sliding along the surface (slow creep on the
-        # yield kink) would switch at every step: there, integrate
-        # the function as written instead
+        # a solution sliding along the surface (both fields leading into
+        # it) would switch at every step: there, integrate the function
+        # as written instead
         if n_switch > 20 and 10 * n_switch > n_accepted_here:
             ws[1] = 0.0
+    if cut:
         # the right-hand side has a kink here, where the error
         # estimate of this step says nothing about the next one:
         # restart from a step no longer than the part just taken
@@ -466,7 +538,7 @@ def finish_step(obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new, ws, 
         hnew = min(hnew, h)
     if not last:
         carry[K_H] = min(hnew, hmax)
-    return t, min(hnew, hmax), g_new, switched, n_switch, traj, ntraj, log, nlog
+    return t, min(hnew, hmax), g_new, cut, n_switch, traj, ntraj, log, nlog
 
 
 @njit(inline="always")
@@ -599,10 +671,10 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
                         acc += TH[m, j] * K[j, i]
                     cd[m, i] = acc
 
-            t, h, g_prev, switched, n_switch, traj, ntraj, log, nlog = finish_step(
-                obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new, ws, thr_on, thr_off,
-                thr_ext, carry, store, traj, ntraj, log, nlog, stats, work, n_switch, n_accepted_here,
-                hnew, reject, hmax)
+            t, h, g_prev, cut, n_switch, traj, ntraj, log, nlog = finish_step(
+                fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new, ws,
+                (thr_on, thr_off, thr_ext), carry, store, traj, ntraj, log, nlog, stats, work, J,
+                n_switch, n_accepted_here, hnew, reject, hmax)
             have_jac = False
             reject = False
         else:
