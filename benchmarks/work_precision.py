@@ -52,7 +52,7 @@ Outputs: per scene, the table of runs; per scene and error level (1e-4,
 work saves (best of N, interleaved): (a) no trajectory, outputs [events,
 summary] vs [trajectory, events, summary]; (b) no vibration terms at rho =
 0, against a window of rho = 1e-300 over the whole run (falling back to
-1e-250 if the package fails on it; same events required to 1e-9); (c)
+1e-250 if the package fails on it; the same events required within rtol); (c)
 stopping once the regime is certain, outputs [regime, summary] (measured if
 the package has it, else "not implemented yet (issue 4)"); (d) branching
 the Fig. 6 pair (vibration on/off) at strain 6 with
@@ -435,12 +435,15 @@ def skip_savings(fig3: Scene, rtols: list[float], repeats: int) -> list[str]:
                      f"{tr.summary['solver']['steps_accepted']} / {ev.summary['solver']['steps_accepted']} | "
                      f"{n_rows} trajectory rows |")
         on, drop = event_errors(vb.events, ev.events)
-        same = on <= 1e-9 and drop <= 1e-9
+        # the two take different code paths (no branch switch at the yield
+        # kink where rho > 0: other steps), so they agree to the tolerance,
+        # not to round-off
+        same = on <= r and drop <= r
         lines.append(f"| (b) vibration terms (rho = 0 vs window rho = {rho:.0e}, strain 0-10) | {r:.0e} | "
                      f"{fmt_ms(t_ev)} | {fmt_ms(t_vb)} | {t_vb / t_ev:.2f} | "
                      f"{vb.summary['solver']['steps_accepted']} / {ev.summary['solver']['steps_accepted']} | "
                      f"events {len(vb.events)} vs {len(ev.events)}, max rel. diff onset {fmt_err(on)}, "
-                     f"drop {fmt_err(drop)}: {'same to 1e-9' if same else 'DIFFERENT'} |")
+                     f"drop {fmt_err(drop)}: {'the same within rtol' if same else 'DIFFERENT beyond rtol'} |")
     lines += early_stop_rows(fig3, rtols, repeats)
     lines += branching_rows(rtols, repeats)
     return lines + ([""] + notes if notes else [])
