@@ -20,7 +20,10 @@ Methods, every rtol from 1e-3 to 1e-10 (one a decade; ``--quick``: 1e-4,
   of order 5) -- ``triggering.run(spec)`` with
   ``outputs: [events, summary]``, the whole call timed, best of N
   round-robin passes over all (method, rtol) of the scene after one
-  warm-up run each (compilation and cache loading excluded);
+  warm-up run each (compilation and cache loading excluded).  The call
+  returns the event catalog as numpy columns; the pandas DataFrame
+  ``.events`` is built on first access, after the timing (its cost is
+  printed per scene: ~0.2 ms, as much as the whole steady-scene run);
 * ``Radau``, ``BDF``, ``LSODA`` -- ``solve_ivp`` on the plain-Python RHS of
   ``_baseline.py`` (brentq chi_hat, finite-difference Jacobian) plus event
   extraction, best of 1-2.  The forcing is integrated piece by piece: a
@@ -566,13 +569,29 @@ def level_table(lrs: list[LevelResult]) -> str:
     return "\n".join(lines)
 
 
-def scene_section(scene: Scene, ref: Reference, points: list[Point], lrs: list[LevelResult]) -> str:
+def frame_cost(scene: Scene) -> tuple[float, int]:
+    """Best time (s) of building the pandas DataFrame of a run's event
+    catalog (what ``RunResult.events`` does on first access), and the
+    number of events: not in the timed calls, which return the catalog as
+    numpy columns."""
+    from triggering.analysis.events import EVENT_COLUMNS
+    res = triggering.run(as_run(scene.exp, "rodas", 1e-6))
+    wall, _, _ = best_time(lambda: pd.DataFrame(res.event_columns, columns=EVENT_COLUMNS), lambda _: 20)
+    return wall, len(res.event_columns["event"])
+
+
+def scene_section(scene: Scene, ref: Reference, points: list[Point], lrs: list[LevelResult],
+                  frame: tuple[float, int]) -> str:
     i = ref.info
     return "\n".join([
         f"## {scene.key}: {scene.title}",
         "",
         f"Reference: scipy-radau rtol 1e-12 on the package's RHS: {i['n_events']} events, "
         f"{i['steps']} steps, {i['wall_s']:.1f} s when computed; {i['cache']}.",
+        "",
+        f"Not in our times below: the pandas DataFrame of the event catalog (`RunResult.events`, "
+        f"built on first access) takes {fmt_ms(frame[0])} ms for this scene's {frame[1]} events "
+        f"(16 columns); the catalog itself, as numpy columns (`RunResult.event_columns`), is in them.",
         "",
         runs_table(points),
         "",
@@ -664,7 +683,7 @@ def main(argv=None) -> int:
         for p in points:
             p.score(ref)
         lrs = level_results(scene, points)
-        sections.append(scene_section(scene, ref, points, lrs))
+        sections.append(scene_section(scene, ref, points, lrs, frame_cost(scene)))
         verdicts += [verdict_line(lr) for lr in lrs]
         results.append((scene, points))
 
@@ -684,7 +703,8 @@ def main(argv=None) -> int:
         "",
         "Machine: " + "; ".join(f"{k}: {v}" for k, v in info.items()),
         "",
-        "rodas (Rodas4), rodas5p, radau5 (compiled Radau IIA): `triggering.run(spec)` with outputs [events, summary], whole call, "
+        "rodas (Rodas4), rodas5p, radau5 (compiled Radau IIA): `triggering.run(spec)` with outputs [events, summary], whole call "
+        "(the event catalog as numpy columns; its pandas DataFrame, built on first access, not timed: see each scene), "
         f"best of {plan.project_repeats} round-robin passes after a warm-up. Radau/BDF/LSODA: "
         "`solve_ivp` on the plain-Python RHS of `_baseline.py` (brentq chi_hat, finite-difference "
         f"Jacobian), restarted at every breakpoint of the package's schedule, plus event extraction, "
