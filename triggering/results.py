@@ -31,8 +31,8 @@ class RunResult:
         """One row per slip event (built on first use: sweeps that only need
         the summary never pay for the DataFrame)."""
         if "_events" not in self.__dict__:
-            from .analysis.events import EVENT_COLUMNS
-            self.__dict__["_events"] = pd.DataFrame(self.event_columns, columns=EVENT_COLUMNS)
+            from .analysis.events import as_frame
+            self.__dict__["_events"] = as_frame(self.event_columns)
         return self.__dict__["_events"]
 
     @property
