@@ -68,8 +68,9 @@ def _make_kernel(digest: str, name: str, table_integrator):
     return njit(cache=True, error_model="numpy")(fn)
 
 
-integrate_stz = _make_kernel(_sources_digest(), "integrate_stz", rodas.integrate_table)
-integrate_stz_radau5 = _make_kernel(_sources_digest(), "integrate_stz_radau5", radau5.integrate_table)
+_DIGEST = _sources_digest()
+integrate_stz = _make_kernel(_DIGEST, "integrate_stz", rodas.integrate_table)
+integrate_stz_radau5 = _make_kernel(_DIGEST, "integrate_stz_radau5", radau5.integrate_table)
 
 
 _warm = False

@@ -65,21 +65,20 @@ import math
 import numpy as np
 from numba import njit
 
-from .rodas import (DOMAIN_ERROR, K_H, S_ACCEPTED, S_FUN, S_LU, S_REJECTED, SUCCESS, _borrow,
+from .rodas import (DOMAIN_ERROR, EPS, K_H, S_ACCEPTED, S_FUN, S_LU, S_REJECTED, SUCCESS, _borrow,
                     _initial_step, _lu, _lu_solve, dense_eval, err_norm, finish_step, gustafsson,
                     interval_start, jacobian_at, outside, step_guard, table_integrator)
 
 NIT = 7                    # Newton iterations at the most (radau5.f default)
 SAFE = 0.9
 FAC_LO, FAC_HI = 1.0 / 8.0, 5.0    # h_new / h in [1/5, 8]: quot = h/h_new in [1/8, 5]
-EPS = 2.220446049250313e-16
 THETA_REF = 0.5
 NEWT_BACKOFF, NEWT_REGROW = 0.8, 1.1
 
 
 def _coefficients():
     """Radau IIA (s = 3): nodes, the eigen-decomposition of A^-1 in real
-    form (T^-1 A^-1 T = [[gamma, 0, 0], [0, alpha, -beta], [0, beta,
+    form (T^-1 A^-1 T = [[gamma, 0, 0], [0, alpha, beta], [0, -beta,
     alpha]]), the error-estimate weights and the dense-output map."""
     s6 = math.sqrt(6.0)
     c = np.array([(4.0 - s6) / 10.0, (4.0 + s6) / 10.0, 1.0])
@@ -150,9 +149,6 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
     br, bc = _borrow((Br[0], Bc[0]))
     f0, u, ynew, scal, ev, y_old = _borrow((V[0], V[1], V[2], V[3], V[4], V[5]))
     y, P, F, ws = _borrow((y, P, F, ws))
-    Z[:] = 0.0
-    W[:] = 0.0
-    cd[:] = 0.0
 
     # f and J at the step start: here, then after each accepted step
     t = t0

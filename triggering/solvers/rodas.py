@@ -67,6 +67,7 @@ from numba.extending import intrinsic
 
 # Step-size controller (rodas.f defaults): 0.2 <= h_new/h <= 6, safety 0.9.
 FAC_MIN, FAC_MAX, SAFE = 0.2, 6.0, 0.9
+EPS = 2.220446049250313e-16       # the float64 machine epsilon
 
 # Status codes; messages live in solvers.base.
 SUCCESS, MAX_STEPS, STEP_UNDERFLOW, DOMAIN_ERROR = 0, 1, 2, 3
@@ -175,7 +176,7 @@ def _bracket(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats, b_end):
     fa = ga
     fb = gb
     side = 0
-    tol = 4.0 * 2.220446049250313e-16 * max(abs(t), abs(t + h)) / h
+    tol = 4.0 * EPS * max(abs(t), abs(t + h)) / h
     c = b_end
     for _ in range(100):
         c = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
@@ -246,7 +247,7 @@ def _dfdt(fun, t, y, P, F, ws, tscale, fp, fm, J, ft, stats):
     """df/dt by a central difference (J is only read, never written, with
     want_jac=False)."""
     # not below the resolution of t itself, or the difference is of round-off
-    dt = max(1e-5 * tscale, 64.0 * 2.220446049250313e-16 * abs(t), 1e-300)
+    dt = max(1e-5 * tscale, 64.0 * EPS * abs(t), 1e-300)
     fun(t + dt, y, P, F, ws, fp, J, False)
     fun(t - dt, y, P, F, ws, fm, J, False)
     stats[S_FUN] += 2
@@ -309,7 +310,7 @@ def step_guard(stats, max_steps, t, t1, h, n_domain):
     integration goes on where status is SUCCESS."""
     if stats[S_ACCEPTED] + stats[S_REJECTED] >= max_steps:
         return MAX_STEPS, h, False
-    hmin = 16.0 * 2.220446049250313e-16 * max(abs(t), 1e-300)
+    hmin = 16.0 * EPS * max(abs(t), 1e-300)
     if h < hmin:
         return (STEP_UNDERFLOW if n_domain == 0 else DOMAIN_ERROR), h, False
     if t + 1.0001 * h >= t1:
