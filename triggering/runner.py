@@ -9,7 +9,8 @@ import numpy as np
 import pandas as pd
 
 from .analysis.events import catalog
-from .analysis.regime import Regime, RegimeCriteria, classify, classify_final, may_decide
+from .analysis.regime import (Regime, RegimeCriteria, classify, classify_final, finite_mean,
+                              may_decide)
 from .experiment.load import load
 from .experiment.schedule import build_schedule, build_timeline
 from .model.parameters import I_G_OVER_P
@@ -190,10 +191,9 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
 
 
 def _mean(x: np.ndarray) -> float | None:
-    if len(x) < 2:       # one event: no recurrence
-        return float(x[0]) if len(x) and math.isfinite(x[0]) else None
-    x = x[np.isfinite(x)]
-    return float(np.add.reduce(x) / len(x)) if len(x) else None
+    """:func:`~triggering.analysis.regime.finite_mean`, None for no value (JSON null)."""
+    m = finite_mean(x)
+    return None if math.isnan(m) else m
 
 
 def _as_experiment(spec) -> Experiment:

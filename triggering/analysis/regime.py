@@ -62,9 +62,13 @@ class Regime:
                 "cycle_amplitude_MPa": self.amplitude_MPa, "cycle_period_s": self.period_s}
 
 
-def _mean(x: np.ndarray) -> float:
+def finite_mean(x: np.ndarray) -> float:
+    """Mean of the finite values of x (NaN if there is none); the
+    arithmetic of np.mean without its wrapper."""
+    if len(x) == 1:
+        return float(x[0]) if math.isfinite(x[0]) else math.nan
     x = x[np.isfinite(x)]
-    return float(np.mean(x)) if len(x) else float("nan")
+    return float(np.add.reduce(x) / len(x)) if len(x) else math.nan
 
 
 def _spread(x: np.ndarray) -> float:
@@ -115,7 +119,7 @@ def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event
     """The regime, or None if none of the tests holds yet.
 
     ``events``: the event catalog (a DataFrame or a dict of its columns);
-    ``extrema``: :func:`triggering.analysis.events.stress_extrema`;
+    ``extrema``: the stress extrema of :func:`triggering.analysis.events.catalog`;
     ``rate_ratio``: plastic over imposed strain rate now; ``stress_rate``:
     relative stress change per unit strain now; ``in_event``: a slip is
     under way; ``forcing_constant``: nothing changes in the loading or
@@ -132,12 +136,12 @@ def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event
             return Regime("stick-slip", forcing_constant,
                           f"the last {c.cycles} events repeat: spread of recurrence {s_rec:.1e}, "
                           f"of stress drop {s_drop:.1e}", n_all,
-                          _mean(drop[-c.cycles:]), _mean(rec[-c.cycles:]))
+                          finite_mean(drop[-c.cycles:]), finite_mean(rec[-c.cycles:]))
         if n >= 4 * c.cycles:
             return Regime("irregular", forcing_constant,
                           f"{n} events after the first without a limit cycle: spread of the last "
                           f"{c.cycles} recurrences {s_rec:.1e}, stress drops {s_drop:.1e}", n_all,
-                          _mean(drop[-c.cycles:]), _mean(rec[-c.cycles:]))
+                          finite_mean(drop[-c.cycles:]), finite_mean(rec[-c.cycles:]))
     sw = _swings(events, extrema)
     if len(sw["amplitude"]) >= 2 * c.cycles:
         m = 2 * c.cycles
@@ -150,7 +154,7 @@ def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event
                           f"the last {m} stress swings repeat ({rel:.1e} of the stress, "
                           f"spread {s_amp:.1e} in size, {s_dt:.1e} in duration); "
                           f"{n} events after the first", n_all,
-                          _mean(amp), _mean(dur[0::2]) + _mean(dur[1::2]))
+                          finite_mean(amp), finite_mean(dur[0::2]) + finite_mean(dur[1::2]))
     # At every stress extremum gdot_pl = gdot and the stress stands still for
     # an instant: an oscillation only counts as settled once its last swing
     # has died out too.
@@ -187,7 +191,7 @@ def classify_final(events, extrema, *, rate_ratio: float, stress_rate: float, in
         k = min(n, criteria.cycles)
         return Regime("stick-slip", False,
                       f"{n} events after the first; the limit-cycle test did not converge before "
-                      "the run ended", n_all, _mean(drops[-k:]),
-                      _mean(np.asarray(events["recurrence_s"], dtype=float)[1:][-k:]))
+                      "the run ended", n_all, finite_mean(drops[-k:]),
+                      finite_mean(np.asarray(events["recurrence_s"], dtype=float)[1:][-k:]))
     return Regime("steady sliding" if n <= 0 else "decaying oscillation", False,
                   "not yet settled when the run ended", n_all)
