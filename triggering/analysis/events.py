@@ -130,8 +130,9 @@ def _scan(log, p, strain, min_duration):
 
 
 def catalog(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> tuple[dict, dict]:
-    """The event catalog (:func:`event_columns`) and the stress extrema
-    (:func:`stress_extrema`) of ``log``, from one pass over it."""
+    """The event catalog (:func:`event_columns`) and the located stress
+    maxima and minima (d mu/dt = 0, columns time_s, stress_MPa, is_max, in
+    time order) of ``log``, from one pass over it."""
     log = np.ascontiguousarray(log, dtype=float)
     t = log[:, L_T]
     C, X = _scan(log, np.asarray(pressure_at(t), dtype=float), np.asarray(strain_at(t), dtype=float),
@@ -176,9 +177,3 @@ def as_frame(columns: dict) -> pd.DataFrame:
 def event_table(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> pd.DataFrame:
     """One row per slip event (see :func:`event_columns`)."""
     return as_frame(event_columns(log, strain_at, pressure_at, min_duration))
-
-
-def stress_extrema(log: np.ndarray, pressure_at) -> dict:
-    """The located stress maxima and minima (d mu/dt = 0) in time order:
-    numpy columns time_s, stress_MPa, is_max."""
-    return catalog(log, lambda t: np.zeros_like(t), pressure_at)[1]
