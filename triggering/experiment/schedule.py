@@ -84,7 +84,7 @@ class Timeline:
         return self.pressure[self.segment_of(t, ends)]
 
     def times_at(self, strains) -> np.ndarray:
-        """:meth:`time_at` of each of ``strains`` (ascending)."""
+        """First time the total strain reaches each of ``strains`` (inf if never)."""
         x = np.asarray(strains, dtype=float)
         k = np.clip(np.searchsorted(self.strain, x, side="left") - 1, 0, len(self.rate0) - 1)
         d = x - self.strain[k]
@@ -97,16 +97,7 @@ class Timeline:
 
     def time_at(self, strain: float) -> float:
         """First time the total strain reaches ``strain`` (inf if never)."""
-        if strain <= self.strain[0]:
-            return float(self.t[0])
-        k = int(np.searchsorted(self.strain, strain, side="left")) - 1
-        if k >= len(self.rate0):
-            return math.inf
-        d = strain - self.strain[k]
-        r0, s = self.rate0[k], self.slope[k]
-        # 0.5 s tau^2 + r0 tau = d, in the form without cancellation
-        tau = 2.0 * d / (r0 + math.sqrt(r0 * r0 + 2.0 * s * d))
-        return float(self.t[k] + tau)
+        return float(self.times_at([strain])[0])
 
 
 def build_timeline(exp: Experiment) -> Timeline:
