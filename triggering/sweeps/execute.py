@@ -25,11 +25,6 @@ import pandas as pd
 from .spec import Point, Sweep
 from .store import Store
 
-ROW_COLUMNS = ["point", "key", "status", "message", "regime", "regime_certain", "regime_reason",
-               "cycle_amplitude_MPa", "cycle_period_s", "n_events", "mean_stress_drop_MPa",
-               "mean_recurrence_s", "final_strain", "final_mu", "final_chi", "steps",
-               "wall_time_s"]
-
 
 @dataclass
 class SweepResult:
@@ -115,21 +110,20 @@ def run_sweep(sweep: Sweep, outdir: str | Path, *, workers: int | None = None,
                        time.perf_counter() - t0)
 
 
-def _drain(batches, submit, replace, store: Store, window: int, bar, task=None) -> None:
+def _drain(batches, submit, replace, store: Store, window: int, bar) -> None:
     """Keep ``window`` batches in flight; journal each as it returns.
 
     A batch whose worker died (a crash, not an exception in a point: those
     are rows already) is run again point by point, in a fresh pool for
     local runs, so that only the point that kills its worker is recorded as
     failed."""
-    task = task or run_batch
     pending: dict[cf.Future, tuple[list[Point], bool]] = {}
     queue = [(b, False) for b in reversed(batches)]          # (points, a retry of a lost batch)
     try:
         while queue or pending:
             while queue and len(pending) < window:
                 b, retry = queue.pop()
-                pending[submit(task, b)] = (b, retry)
+                pending[submit(run_batch, b)] = (b, retry)
             finished, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
             broken = False
             for fut in finished:
