@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from ..experiment.load import (SpecError, _Ctx, _check_keys, _mapping, _material, _number,
-                               from_dict, read_yaml)
+                               from_dict, read_spec_file, read_yaml)
 from ..experiment.overrides import OverrideError, with_overrides
 from ..experiment.spec import Experiment, default_chi_tilde
 from ..model.parameters import Material
@@ -83,11 +83,7 @@ class SteadySpec:
 
 def _read(path) -> tuple[dict, _Ctx, Path]:
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise SpecError(str(path), "", f"cannot read the figure spec: {exc.strerror}") from None
-    data, lines = read_yaml(text, str(path))
+    data, lines = read_yaml(read_spec_file(path, "figure spec"), str(path))
     ctx = _Ctx(str(path), lines, path.resolve().parent)
     return _mapping(ctx, data, ""), ctx, path
 
@@ -153,7 +149,7 @@ def _base(ctx: _Ctx, v: Any, key: str) -> tuple[dict, str, dict, Path]:
         p = p if p.is_absolute() else ctx.base / p
         if not p.is_file():
             raise ctx.error(key, f"no such experiment spec: {v} (looked for {p})")
-        data, lines = read_yaml(p.read_text(), str(p))
+        data, lines = read_yaml(read_spec_file(p), str(p))
         source, where = str(p), p.parent
     elif isinstance(v, dict):
         data, source, where = v, ctx.source, ctx.base
