@@ -14,7 +14,7 @@ residual is the model's own right-hand side (:func:`triggering.model.stz.stz_cor
 fixed point here is a fixed point of what the integrator integrates.
 
 With rho = 0 and xi0 = 0 the answer is chi_ss = chi_hat(tau gdot)
-(Sec. II: the frictionless, unvibrated steady state); friction lowers it
+(eq:vft; Sec. II: the frictionless, unvibrated steady state); friction lowers it
 (the xi term of eq:xdot), vibration pulls it towards chi_tilde at slow
 rates, where r = exp(-q^2/rho) is close to 1.
 
@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.parameters import I_TAU, Material, pack
+from ..model.parameters import I_EPS0, I_R0, I_TAU, Material, pack
 from ..model.stz import new_workspace, plastic_strain_rate, stz_core
 
 __all__ = ["SteadyState", "steady_states", "steady_state", "steady_curve"]
@@ -82,9 +82,10 @@ class _Model:
         self.f = np.empty(3)
         self.J = np.empty((3, 3))
         self.y = np.zeros(3)
-        # sup over mu of gdot_pl at fixed chi is (4 eps0 R0 / tau) e^{-1/chi}:
-        # below this chi the layer cannot flow at gdot however large mu is
-        K = 4.0 * material.eps0 * material.R0 / self.P[I_TAU]
+        # sup over mu of gdot_pl at fixed chi (eq:v_pl with T - m_eq -> 1) is
+        # (4 eps0 R0 / tau) e^{-1/chi}: below this chi the layer cannot flow
+        # at gdot however large mu is
+        K = 4.0 * self.P[I_EPS0] * self.P[I_R0] / self.P[I_TAU]
         self.chi_min = 1.0 / math.log(K / self.gdot) if K > self.gdot else math.inf
 
     def rate(self, mu: float, chi: float) -> float:
