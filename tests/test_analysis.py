@@ -6,15 +6,18 @@ import pytest
 
 import triggering
 from triggering.analysis.events import event_table
-from triggering.solvers.rodas import (N_LOG, ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF, ROW_ON,
-                                      ROW_SEGMENT_END, ROW_START)
+from triggering.model.laws import STZ
+from triggering.solvers.base import (L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0,
+                                     ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF, ROW_ON, ROW_SEGMENT_END,
+                                     ROW_START, log_width)
 
 
 def _log(rows):
     """rows: (kind, t, mu, chi, gpl, rate, max_mu, min_mu, max_rate) since the previous row."""
-    log = np.zeros((len(rows), N_LOG))
+    log = np.zeros((len(rows), log_width(3)))
+    cols = [L_KIND, L_T, L_Y0, L_Y0 + 1, L_Y0 + 2, L_OBS, L_MAX_Y0, L_MIN_Y0, L_MAX_OBS]
     for i, r in enumerate(rows):
-        log[i] = r
+        log[i, cols] = r
     return log
 
 
@@ -32,7 +35,7 @@ def test_detector_on_a_synthetic_series():
         (ROW_OFF, 3.05, 0.3, 0.33, 0.9, 2.0, 0.58, 0.3, 800.0),
         (ROW_SEGMENT_END, 4.0, 0.35, 0.25, 1.0, 0.5, 0.35, 0.25, 2.0),
     ]
-    ev = event_table(_log(rows), lambda t: 100 * np.asarray(t), lambda t: 10.0 + 0 * np.asarray(t))
+    ev = event_table(_log(rows), STZ, lambda t: 100 * np.asarray(t), lambda t: 10.0 + 0 * np.asarray(t))
     assert list(ev.event) == [1, 2]
     assert np.allclose(ev.onset_time_s, [1.0, 3.0]) and np.allclose(ev.end_time_s, [1.1, 3.05])
     assert np.allclose(ev.onset_strain, [100, 300])
@@ -44,7 +47,7 @@ def test_detector_on_a_synthetic_series():
     assert np.allclose(ev.chi_jump, [0.12, 0.13])
     assert np.isnan(ev.recurrence_s[0]) and ev.recurrence_s[1] == pytest.approx(2.0)
     # a minimum duration drops the shorter (second, 0.05 s) event
-    short = event_table(_log(rows), lambda t: 100 * np.asarray(t), lambda t: 10.0 + 0 * np.asarray(t),
+    short = event_table(_log(rows), STZ, lambda t: 100 * np.asarray(t), lambda t: 10.0 + 0 * np.asarray(t),
                         min_duration=0.08)
     assert list(short.onset_time_s) == [1.0]
 
@@ -52,7 +55,7 @@ def test_detector_on_a_synthetic_series():
 def test_an_event_open_at_the_end_has_no_end():
     rows = [(ROW_START, 0, 0, 0.2, 0, 0, 0, 0, 0), (ROW_ON, 1.0, 0.5, 0.2, 0.1, 10, 0.5, 0, 10),
             (ROW_SEGMENT_END, 1.01, 0.4, 0.3, 0.2, 300, 0.5, 0.4, 300)]
-    ev = event_table(_log(rows), lambda t: t, lambda t: 1.0 + 0 * np.asarray(t))
+    ev = event_table(_log(rows), STZ, lambda t: t, lambda t: 1.0 + 0 * np.asarray(t))
     assert len(ev) == 1 and np.isnan(ev.end_time_s[0]) and ev.min_stress_MPa[0] == 0.4
 
 

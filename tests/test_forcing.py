@@ -180,7 +180,7 @@ def test_pulse_placed_by_strain_or_time_gives_the_same_run(kind):
 
 def _seismic(until):
     exp = load(ROOT / "experiments" / "seismic" / "knet-akt013-50MPa.yaml")
-    return dataclasses.replace(exp, loading=(dataclasses.replace(exp.loading[0], until_strain=until),))
+    return dataclasses.replace(exp, loading=(dataclasses.replace(exp.loading[0], until_drive=until),))
 
 
 def test_sampled_record_is_resolved_sample_by_sample():

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import triggering
-from triggering.solvers.rodas import L_KIND, L_OBS, L_T, ROW_OFF, ROW_ON, ROW_SEGMENT_END
+from triggering.solvers.base import L_KIND, L_OBS, L_T, ROW_OFF, ROW_ON, ROW_SEGMENT_END
 
 from test_solver import _final, _spec, observed_order
 
@@ -80,17 +80,14 @@ def test_log_contract_same_as_rodas():
     """Same segment ends as Rodas; the crossing rows on their thresholds."""
     from triggering.experiment.load import from_dict
     from triggering.experiment.schedule import build_schedule
-    from triggering.model.stz import event_rate, new_workspace, stz_rates
-    from triggering.solvers import rodas
-    from triggering.solvers.bound import integrate_stz, integrate_stz_radau5, pressure_jump
-    from triggering.solvers.radau5 import RADAU5
+    from triggering.model.laws import STZ
+    from triggering.solvers.integration import solve
     d = _spec(vib=False, until=10.0)
     d["vibration"] = [dict(rho=5e-4, start_strain=6.0, end_strain=8.0)]
     sched = build_schedule(from_dict(d))
     y0 = np.array([1e-4, 0.18, 0.0])
-    logs = [rodas.solve(stz_rates, event_rate, pressure_jump, y0, sched.table, workspace=new_workspace(),
-                        rtol=1e-8, atol=1e-11, max_steps=10**6, store=False, kernel=k, tableau=tab).log
-            for k, tab in ((integrate_stz, None), (integrate_stz_radau5, RADAU5))]
+    logs = [solve(STZ, m, y0, sched.table, rtol=1e-8, atol=1e-11, max_steps=10**6, store=False).log
+            for m in ("rodas", "radau5")]
     ends = [lg[lg[:, L_KIND] == ROW_SEGMENT_END][:, L_T] for lg in logs]
     assert np.array_equal(ends[0], ends[1])
     lg = logs[1]
@@ -105,15 +102,12 @@ def test_generic_integrate_table_matches_the_kernel():
     """The uncached generic function (no kernel) gives the kernel's result."""
     from triggering.experiment.load import from_dict
     from triggering.experiment.schedule import build_schedule
-    from triggering.model.stz import event_rate, new_workspace, stz_rates, yield_switch
-    from triggering.solvers import radau5, rodas
-    from triggering.solvers.bound import integrate_stz_radau5, pressure_jump
+    from triggering.model.laws import STZ
+    from triggering.solvers.integration import solve
     sched = build_schedule(from_dict(_spec(vib=False, until=1.0)))
     y0 = np.array([1e-4, 0.18, 0.0])
-    outs = [rodas.solve(stz_rates, event_rate, pressure_jump, y0, sched.table, workspace=new_workspace(),
-                        rtol=1e-6, atol=1e-9, max_steps=10**5, store=False, tableau=radau5.RADAU5,
-                        sw=yield_switch, **kw)
-            for kw in (dict(kernel=integrate_stz_radau5), dict(table_fn=radau5.integrate_table))]
+    outs = [solve(STZ, "radau5", y0, sched.table, rtol=1e-6, atol=1e-9, max_steps=10**5, store=False,
+                  compiled=c) for c in (True, False)]
     assert np.array_equal(outs[0].log, outs[1].log)
     assert outs[0].stats == outs[1].stats
 
@@ -161,9 +155,10 @@ def test_kernels_load_from_the_cache_in_a_new_process():
     spec = {"pressure": 60, "loading": [{"shear_rate": 100, "until_strain": 0.1}], "outputs": ["summary"]}
     for m in ("rodas", "radau5"):     # compiled and cached here first
         assert triggering.run(dict(spec, solver={"method": m})).ok
-    code = ("import triggering\nfrom triggering.solvers import bound\n"
+    code = ("import triggering\nfrom triggering.solvers import bound, methods\n"
+            "from triggering.model.laws import STZ\n"
             f"for m in ('rodas', 'radau5'): triggering.run(dict({spec!r}, solver={{'method': m}}))\n"
-            "for k in (bound.integrate_stz, bound.integrate_stz_radau5):\n"
+            "for m in ('rodas', 'radau5'):\n    k = bound.kernel(STZ, methods.METHODS[m])\n"
             "    print(sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values()))")
     out = subprocess.run([sys.executable, "-c", code], cwd=Path(__file__).resolve().parents[1],
                          capture_output=True, text=True, timeout=300, check=True).stdout.split()

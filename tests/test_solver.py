@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import triggering
-from triggering.solvers.rodas import L_KIND, L_T, ROW_SEGMENT_END
+from triggering.solvers.base import L_KIND, L_T, ROW_SEGMENT_END
 
 from conftest import FIG3_SCENES
 
@@ -96,14 +96,12 @@ def test_radau_and_rodas_logs_have_same_segments():
     d["vibration"] = [dict(rho=5e-4, start_strain=6.0, end_strain=8.0)]
     from triggering.experiment.load import from_dict
     from triggering.experiment.schedule import build_schedule
-    from triggering.model.stz import event_rate, new_workspace, stz_rates
-    from triggering.solvers import radau, rodas
-    from triggering.solvers.bound import pressure_jump
+    from triggering.model.laws import STZ
+    from triggering.solvers.integration import solve
     sched = build_schedule(from_dict(d))
     y0 = np.array([1e-4, 0.18, 0.0])
-    logs = [b(stz_rates, event_rate, pressure_jump, y0, sched.table, workspace=new_workspace(),
-              rtol=1e-8, atol=1e-11,
-              max_steps=10**6, store=False).log for b in (rodas.solve, radau.solve)]
+    logs = [solve(STZ, m, y0, sched.table, rtol=1e-8, atol=1e-11, max_steps=10**6, store=False).log
+            for m in ("rodas", "scipy-radau")]
     ends = [lg[lg[:, L_KIND] == ROW_SEGMENT_END][:, L_T] for lg in logs]
     assert np.array_equal(ends[0], ends[1])
     assert np.allclose(ends[0], [0.06, 0.08, 0.10], rtol=0, atol=1e-15)
@@ -117,8 +115,8 @@ def test_failure_is_reported_not_nan():
     assert "max_steps" in s["message"] and "strain" in s["message"] and "chi" in s["message"]
     assert 0 < s["final_strain"] < 10
     assert all(math.isfinite(v) for v in s["final_state"].values())
-    from triggering.analysis.events import MAY_BE_EMPTY
-    assert not r.events.drop(columns=list(MAY_BE_EMPTY)).isna().any().any()
+    from triggering.analysis.events import may_be_empty
+    assert not r.events.drop(columns=list(may_be_empty(r.experiment.law))).isna().any().any()
 
 
 def test_trajectory_only_when_asked():
@@ -128,7 +126,7 @@ def test_trajectory_only_when_asked():
 
 def test_events_are_located_on_the_threshold(run_paper):
     r = run_paper("fig3-frictional-60MPa")
-    from triggering.solvers.rodas import L_OBS, ROW_OFF, ROW_ON
+    from triggering.solvers.base import L_OBS, ROW_OFF, ROW_ON
     # the onset rows of the trajectory sit on 10x the imposed rate
     tr = r.trajectory
     at_onsets = tr.set_index("time_s").loc[r.events.onset_time_s.values, "plastic_strain_rate"]

@@ -48,7 +48,7 @@ def test_shipped_experiments_are_valid(path):
 
 def test_the_issue_example_parses():
     exp = parse(GOOD, "good.yaml")
-    assert exp.pressure == 60 and exp.loading[0].shear_rate == 100
+    assert exp.pressure == 60 and exp.loading[0].rate == 100
     assert exp.vibration[0].rho == 5e-4 and exp.solver.method == "rodas"
 
 

@@ -195,7 +195,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exp.source}: integration failed: {s['message']}", file=sys.stderr)
     if not args.quiet or not result.ok:
         sv = s["solver"]
-        print(f"{exp.name}: {s['status']}, {s['n_events']} slip events to strain {s['final_strain']:.6g}"
+        drive = exp.law.drive
+        to = (f"strain {s['final_strain']:.6g}" if drive == "strain"
+              else f"load-point displacement {s['final_' + drive]:.6g} m")
+        print(f"{exp.name}: {s['status']}, {s['n_events']} slip events to {to}"
               f" ({sv['method']}, rtol {sv['rtol']:g}: {sv['steps_accepted']} steps, "
               f"{sv['wall_time_s'] * 1e3:.1f} ms)")
         if s["n_events"]:

@@ -94,7 +94,7 @@ def _with_pulse(exp: Experiment, pulse: Pulse) -> Experiment:
 
 
 def _events(integ, schedule, exp) -> pd.DataFrame:
-    return event_table(integ.log[:integ.nlog], schedule.strain_at, schedule.pressure_at,
+    return event_table(integ.log[:integ.nlog], exp.law, schedule.strain_at, schedule.pressure_at,
                        exp.events.min_duration)
 
 
@@ -105,7 +105,8 @@ def clock_advance(exp: Experiment, ca: ClockAdvance | None = None, *, branch: bo
 
     ca = ca or exp.clock_advance
     base = dataclasses.replace(exp, outputs=("events", "summary"), clock_advance=None)
-    warm_up()
+    from .solvers.methods import method
+    warm_up(exp.law, method(exp.solver.method))
     wall = time.perf_counter()
     steps = 0
 

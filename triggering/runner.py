@@ -13,21 +13,14 @@ from .analysis.regime import (Regime, RegimeCriteria, classify, classify_final, 
                               may_decide)
 from .experiment.load import load
 from .experiment.schedule import build_schedule, build_timeline
-from .model.parameters import I_G_OVER_P
 from .experiment.spec import Experiment
-from .model.stz import event_rate, new_workspace, stz_rates
 from .results import RunResult
-from .solvers import radau, rodas
-from .solvers.bound import integrate_stz, integrate_stz_radau5, pressure_jump, warm_up
-from .solvers.radau5 import RADAU5
-from .solvers.tableaus import RODAS4, RODAS5P
-from .solvers.base import STATUS_NAMES, STATUS_WHY, SUCCESS
-
-TABLEAUS = {"rodas": RODAS4, "rodas4": RODAS4, "rodas5p": RODAS5P, "radau5": RADAU5}
-KERNELS = {"radau5": integrate_stz_radau5}      # the others: integrate_stz
-
-TRAJECTORY_COLUMNS = ["time_s", "strain", "shear_stress_MPa", "mu", "chi",
-                      "plastic_strain_rate", "plastic_strain", "rho"]
+from .solvers import radau
+from .solvers.base import (K_IN_EVENT, L_KIND, ROW_EXT_DOWN, ROW_EXT_UP, ROW_ON, STATUS_NAMES,
+                           STATUS_WHY, SUCCESS, T_Y0)
+from .solvers.bound import warm_up
+from .solvers.integration import Integration
+from .solvers.methods import method
 
 
 def run(spec: Experiment | str | Path | dict) -> RunResult:
@@ -36,20 +29,21 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
     ``.events``, ``.trajectory`` (if asked for) and ``.summary``.
 
     A spec whose outputs are only the regime (and the summary) stops as
-    soon as the regime is certain (checked every ``regime.chunk_strain``)."""
+    soon as the regime is certain (checked every ``regime.chunk`` of the drive)."""
     exp = _as_experiment(spec)
-    early = exp.stops_when_classified and exp.solver.method != "scipy-radau"
+    m = method(exp.solver.method)
+    early = exp.stops_when_classified and m.resumable
     chunks = ()
     if early:
         tl = build_timeline(exp)
-        strains = np.arange(exp.regime.chunk_strain, tl.final_strain, exp.regime.chunk_strain)
+        strains = np.arange(exp.regime.chunk, tl.final_strain, exp.regime.chunk)
         chunks = tl.times_at(strains)
     schedule = build_schedule(exp, extra_times=chunks)
-    warm_up()
+    if m.compiled:
+        warm_up(exp.law, m)
     wall = time.perf_counter()
-    if exp.solver.method == "scipy-radau":
-        out = radau.solve(stz_rates, event_rate, pressure_jump, _y0(exp), schedule.table,
-                          **_solver_options(exp))
+    if not m.resumable:
+        out = radau.solve(exp.law, exp.law.initial_state(exp), schedule.table, **_solver_options(exp))
         regime = None
     else:
         integ = start(exp, schedule)
@@ -59,21 +53,17 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
     return _result(exp, schedule, out, wall, regime)
 
 
-def start(exp: Experiment, schedule) -> rodas.Integration:
-    """A Rodas (or Radau5) integration of ``exp`` on ``schedule``, not yet advanced."""
-    m = exp.solver.method
-    return rodas.Integration(stz_rates, event_rate, pressure_jump, _y0(exp), schedule.table,
-                             kernel=KERNELS.get(m, integrate_stz), tableau=TABLEAUS[m],
-                             **_solver_options(exp))
-
-
-def _y0(exp: Experiment) -> np.ndarray:
-    return np.array([exp.initial.mu, exp.initial.chi, 0.0])
+def start(exp: Experiment, schedule) -> Integration:
+    """An integration of ``exp`` on ``schedule`` with its compiled method
+    (Rodas, Radau5), not yet advanced."""
+    return Integration(exp.law, method(exp.solver.method), exp.law.initial_state(exp), schedule.table,
+                       **_solver_options(exp))
 
 
 def _solver_options(exp: Experiment) -> dict:
+    """Tolerances (the absolute one scaled per unknown by the law), budget, storage."""
     o = exp.solver
-    return dict(workspace=new_workspace(), rtol=o.rtol, atol=o.atol_value, max_steps=o.max_steps,
+    return dict(rtol=o.rtol, atol=o.atol_value * exp.law.atol_scale(exp), max_steps=o.max_steps,
                 max_step=o.max_step, first_step=o.first_step, store=exp.wants("trajectory"))
 
 
@@ -96,17 +86,18 @@ def _advance(integ, exp, schedule, stops) -> Regime | None:
 
 def _regime_inputs(exp, schedule, t, y, in_event) -> dict:
     """What the regime test needs of the state at time t besides the log:
-    how far the plastic strain rate is from the imposed one, how fast the
-    stress still moves, whether a slip is under way."""
+    how far the slip rate is from the drive rate, how fast the stress still
+    moves (d ln mu per unit drive), whether a slip is under way."""
     t = float(t)
     k = int(schedule.table.interval_of(t))
     P = schedule.table.P[k]
+    law = exp.law
     gdot = float(schedule.timeline.rate_at(t, ends=True))
-    ratio = event_rate(t, y, P, schedule.table.F[k]) / gdot if gdot > 0 else math.inf
+    ratio = law.obs(t, y, P, schedule.table.F[k]) / gdot if gdot > 0 else math.inf
     r = exp.regime
     # Python floats: comparisons of numpy scalars cost a microsecond each
     return dict(rate_ratio=ratio, in_event=bool(in_event),
-                stress_rate=float(P[I_G_OVER_P]) * abs(1.0 - ratio) / max(abs(float(y[0])), 1e-300),
+                stress_rate=float(P[law.elastic_index]) * abs(1.0 - ratio) / max(abs(float(y[0])), 1e-300),
                 criteria=RegimeCriteria(r.cycles, r.spread, r.settle))
 
 
@@ -124,7 +115,6 @@ def _regime_at(events, extrema, kw, *, forcing_constant, final=False):
 def _may_decide(log, kw) -> bool:
     """:func:`~triggering.analysis.regime.may_decide` on the counts of onset
     and extremum rows in ``log``."""
-    from .solvers.rodas import L_KIND, ROW_EXT_DOWN, ROW_EXT_UP, ROW_ON
     kind = log[:, L_KIND]
     return may_decide(int(np.count_nonzero(kind == ROW_ON)),
                       int(np.count_nonzero((kind == ROW_EXT_UP) | (kind == ROW_EXT_DOWN))), **kw)
@@ -132,28 +122,27 @@ def _may_decide(log, kw) -> bool:
 
 def classify_now(integ, exp, schedule, forcing_constant: bool) -> Regime | None:
     """The regime of an integration at its current point (None: undecided)."""
-    from .solvers.rodas import K_IN_EVENT
     log = integ.log[:integ.nlog]
     kw = _regime_inputs(exp, schedule, integ.t, integ.y, integ.carry[K_IN_EVENT] != 0.0)
     if not _may_decide(log, kw):
         return None
-    events, extrema = catalog(log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
+    events, extrema = catalog(log, exp.law, schedule.strain_at, schedule.pressure_at,
+                              exp.events.min_duration)
     return _regime_at(events, extrema, kw, forcing_constant=forcing_constant)
 
 
 def _result(exp, schedule, out, wall, regime) -> RunResult:
-    events, extrema = catalog(out.log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
+    law = exp.law
+    events, extrema = catalog(out.log, law, schedule.strain_at, schedule.pressure_at,
+                              exp.events.min_duration)
     trajectory = None
     if out.trajectory is not None:
         tr = out.trajectory
         t = tr[:, 0]
-        trajectory = pd.DataFrame({
-            "time_s": t, "strain": schedule.strain_at(t),
-            "shear_stress_MPa": tr[:, 1] * schedule.pressure_at(t), "mu": tr[:, 1], "chi": tr[:, 2],
-            "plastic_strain_rate": tr[:, 4], "plastic_strain": tr[:, 3],
-            "rho": schedule.rho_at(t),
-        }, columns=TRAJECTORY_COLUMNS)
+        trajectory = pd.DataFrame(law.trajectory(t, tr[:, T_Y0:T_Y0 + law.n], tr[:, T_Y0 + law.n],
+                                                 schedule, exp), columns=list(law.trajectory_columns))
     final_strain = float(schedule.strain_at(out.t_reached))
+    drive = law.drive.replace("_", " ").removesuffix(" m")
     if regime is None:
         in_event = len(events["end_time_s"]) > 0 and not np.isfinite(events["end_time_s"][-1])
         # a run that reached its end is judged like a chunk end with nothing left to change
@@ -162,25 +151,24 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
         stopped_early = False
     else:
         stopped_early = out.status == SUCCESS and final_strain < schedule.timeline.final_strain
-    message = "integrated to the final strain"
+    message = f"integrated to the final {drive}"
     if stopped_early:
-        message = f"stopped at strain {final_strain:.6g}: the regime is certain ({regime.reason})"
+        message = f"stopped at {drive} {final_strain:.6g}: the regime is certain ({regime.reason})"
     if out.status != SUCCESS:
         t, y = out.t_reached, out.y_reached
-        message = (f"{STATUS_WHY[out.status]}: stopped at t = {t:.9g} s (strain "
-                   f"{final_strain:.6g} of {schedule.timeline.final_strain:.6g}), state mu = "
-                   f"{y[0]:.6g}, chi = {y[1]:.6g}, plastic strain = {y[2]:.6g}, after "
-                   f"{out.stats['steps_accepted']} accepted steps")
+        message = (f"{STATUS_WHY[out.status]}: stopped at t = {t:.9g} s ({drive} "
+                   f"{final_strain:.6g} of {schedule.timeline.final_strain:.6g}), state "
+                   f"{law.describe_state(y, exp)}, after {out.stats['steps_accepted']} accepted steps")
     summary = {
         "name": exp.name,
         "status": STATUS_NAMES[out.status],
         "message": message,
         "n_events": int(len(events["event"])),
         **regime.as_dict(),
+        "model": law.name,
         "final_time_s": out.t_reached,
-        "final_strain": final_strain,
-        "final_state": {"mu": float(out.y_reached[0]), "chi": float(out.y_reached[1]),
-                        "plastic_strain": float(out.y_reached[2])},
+        f"final_{law.drive}": final_strain,
+        "final_state": law.final_state(out.y_reached, exp),
         "mean_recurrence_s": _mean(events["recurrence_s"]),
         "mean_stress_drop_MPa": _mean(events["stress_drop_MPa"]),
         "solver": {"method": exp.solver.method, "rtol": exp.solver.rtol,

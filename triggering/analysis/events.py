@@ -1,11 +1,12 @@
-"""Slip events from the solver's crossing log.
+"""Slip events from the solver's crossing log, for any law.
 
-An event opens where the plastic strain rate rises through ``on`` times the
-imposed rate and closes where it falls back through ``off`` times it (the
-hysteresis is applied by the solver while it locates the crossings on its
-dense output).  The log also carries the extremes of mu over the steps
-between crossings and the exact stress extrema (gdot_pl = gdot, i.e.
-d mu/dt = 0 in eq:sdot), from which:
+An event opens where the law's slip rate (the STZ plastic strain rate, the
+rate-and-state slip velocity) rises through ``on`` times the drive rate
+and closes where it falls back through ``off`` times it (the hysteresis is
+applied by the solver while it locates the crossings on its dense output).
+The log also carries the extremes of mu over the steps between crossings
+and the exact stress extrema (slip rate = drive rate, i.e. d mu/dt = 0),
+from which:
 
 * peak stress: the largest stress between the end of the previous event
   (or the start) and the onset;
@@ -14,7 +15,9 @@ d mu/dt = 0 in eq:sdot), from which:
 * stress drop = peak - minimum (also divided by the pressure at onset);
   recurrence = onset minus previous onset; cycle phase = recurrence over
   the median recurrence (1 on a limit cycle, < 1 for an early event);
-* plastic strain released and jump in chi: their change from onset to end.
+* the law's own columns from the state at onset and end (STZ: plastic
+  strain released, chi at onset and its jump; rate and state: slip, and
+  the change of ln theta), named by the law (:class:`triggering.model.base.Law`).
 
 Events shorter than ``min_duration`` (s) are dropped (a flicker of the
 rate through the thresholds is not a slip).
@@ -25,34 +28,45 @@ import numpy as np
 import pandas as pd
 from numba import njit
 
-from ..solvers.rodas import (L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, ROW_EXT_DOWN,
-                             ROW_EXT_UP, ROW_OFF, ROW_ON)
+from ..solvers.base import (L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, ROW_EXT_DOWN,
+                            ROW_EXT_UP, ROW_OFF, ROW_ON)
 
-EVENT_COLUMNS = ["event", "onset_time_s", "onset_strain", "end_time_s", "end_strain", "duration_s",
-                 "peak_stress_MPa", "min_stress_MPa", "stress_drop_MPa", "stress_drop_over_p",
-                 "plastic_strain_released", "chi_onset", "chi_jump", "peak_plastic_strain_rate",
-                 "recurrence_s", "cycle_phase"]
-# Empty (NaN) by definition: for the first event (no previous one), or for an
-# event still open when the run ends (no end).
-MAY_BE_EMPTY = ("end_time_s", "end_strain", "duration_s", "plastic_strain_released", "chi_jump",
-                "recurrence_s", "cycle_phase")
+def event_columns_of(law) -> list[str]:
+    """The catalog's columns for ``law`` (a :class:`triggering.model.base.Law`),
+    in order: the drive is named by the law (``onset_strain`` for STZ,
+    ``onset_load_point_displacement_m`` for rate and state), and so are the
+    columns of the state at onset and end and of the peak slip rate."""
+    d = law.drive
+    return ["event", "onset_time_s", f"onset_{d}", "end_time_s", f"end_{d}", "duration_s",
+            "peak_stress_MPa", "min_stress_MPa", "stress_drop_MPa", "stress_drop_over_p",
+            *law.event_state_columns, law.peak_rate_column, "recurrence_s", "cycle_phase"]
+
+
+def may_be_empty(law) -> tuple[str, ...]:
+    """Columns that may be NaN: those of the end of an event still open when
+    the run ends, and the recurrence of the first event."""
+    return ("end_time_s", f"end_{law.drive}", "duration_s", *law.event_state_columns, "recurrence_s",
+            "cycle_phase")
 
 
 # rows of the event array _scan returns (one column per event)
-(_ONSET, _END, _DURATION, _PEAK, _LOW, _DROP, _DROP_OVER_P, _RELEASED, _CHI_ONSET, _CHI_JUMP,
- _PEAK_RATE, _RECURRENCE, _PHASE, _ONSET_STRAIN, _END_STRAIN) = range(15)
+(_ONSET, _END, _DURATION, _PEAK, _LOW, _DROP, _DROP_OVER_P, _PEAK_RATE, _RECURRENCE, _PHASE,
+ _ONSET_DRIVE, _END_DRIVE, N_SCALAR_ROWS) = range(13)
 
 
 @njit(cache=True)
-def _scan(log, p, strain, min_duration):
+def _scan(log, p, drive, min_duration):
     """The crossing log, row by row, to the event catalog and the stress
     extrema.  Events: one column per event, rows ``_ONSET`` ...
-    ``_END_STRAIN`` (NaN where an event is still open or has no
-    predecessor); events shorter than ``min_duration`` dropped.  Extrema:
-    rows time, stress, is_max (1.0 or 0.0).  Stresses are mu times ``p``,
-    strains ``strain`` (both per log row)."""
+    ``_END_DRIVE``, then the state at onset and the state at the end (n
+    rows each; NaN where an event is still open or has no predecessor);
+    events shorter than ``min_duration`` dropped.  Extrema: rows time,
+    stress, is_max (1.0 or 0.0).  Stresses are mu times ``p``, the drive
+    (strain, load-point displacement) ``drive`` (both per log row)."""
     n = log.shape[0]
-    E = np.full((n, 12), np.nan)
+    ny = log.shape[1] - L_Y0
+    # per event: onset, end, peak, low, peak obs, p, onset drive, end drive, y onset, y end
+    E = np.full((n, 8 + 2 * ny), np.nan)
     m = 0
     peak_run = -np.inf
     min_run = np.inf
@@ -76,15 +90,15 @@ def _scan(log, p, strain, min_duration):
             E[cur, 2] = peak_run
             E[cur, 4] = log[r, L_OBS]
             E[cur, 5] = p[r]
-            E[cur, 6] = log[r, L_Y0 + 1]
-            E[cur, 7] = log[r, L_Y0 + 2]
-            E[cur, 10] = strain[r]
+            E[cur, 6] = drive[r]
+            for j in range(ny):
+                E[cur, 8 + j] = log[r, L_Y0 + j]
             min_run = log[r, L_Y0] * p[r]
         elif kind == ROW_OFF and cur >= 0:
             E[cur, 1] = log[r, L_T]
-            E[cur, 8] = log[r, L_Y0 + 1]
-            E[cur, 9] = log[r, L_Y0 + 2]
-            E[cur, 11] = strain[r]
+            E[cur, 7] = drive[r]
+            for j in range(ny):
+                E[cur, 8 + ny + j] = log[r, L_Y0 + j]
             cur = -1
             peak_run = log[r, L_Y0] * p[r]
     if m > 0:
@@ -94,7 +108,7 @@ def _scan(log, p, strain, min_duration):
         keep[i] = not (E[i, 1] - E[i, 0] < min_duration)
     E = E[:m][keep]
     k = E.shape[0]
-    C = np.empty((15, k))
+    C = np.empty((N_SCALAR_ROWS + 2 * ny, k))
     for i in range(k):
         C[_ONSET, i] = E[i, 0]
         C[_END, i] = E[i, 1]
@@ -103,13 +117,12 @@ def _scan(log, p, strain, min_duration):
         C[_LOW, i] = E[i, 3]
         C[_DROP, i] = E[i, 2] - E[i, 3]
         C[_DROP_OVER_P, i] = (E[i, 2] - E[i, 3]) / E[i, 5]
-        C[_RELEASED, i] = E[i, 9] - E[i, 7]
-        C[_CHI_ONSET, i] = E[i, 6]
-        C[_CHI_JUMP, i] = E[i, 8] - E[i, 6]
         C[_PEAK_RATE, i] = E[i, 4]
         C[_RECURRENCE, i] = E[i, 0] - E[i - 1, 0] if i > 0 else np.nan
-        C[_ONSET_STRAIN, i] = E[i, 10]
-        C[_END_STRAIN, i] = E[i, 11]
+        C[_ONSET_DRIVE, i] = E[i, 6]
+        C[_END_DRIVE, i] = E[i, 7]
+        for j in range(2 * ny):
+            C[N_SCALAR_ROWS + j, i] = E[i, 8 + j]
     # cycle phase: recurrence over the median recurrence
     median = np.median(C[_RECURRENCE, 1:]) if k > 1 else np.nan
     for i in range(k):
@@ -129,51 +142,50 @@ def _scan(log, p, strain, min_duration):
     return C, X
 
 
-def catalog(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> tuple[dict, dict]:
-    """The event catalog (:func:`event_columns`) and the located stress
-    maxima and minima (d mu/dt = 0, columns time_s, stress_MPa, is_max, in
-    time order) of ``log``, from one pass over it."""
+def catalog(log: np.ndarray, law, drive_at, pressure_at, min_duration: float = 0.0) -> tuple[dict, dict]:
+    """The event catalog (:func:`event_columns_of` ``law``, as numpy
+    columns) and the located stress maxima and minima (d mu/dt = 0,
+    columns time_s, stress_MPa, is_max, in time order) of ``log``, from one
+    pass over it.  ``drive_at(t)`` maps time to the drive (total strain,
+    load-point displacement), ``pressure_at(t)`` to the pressure (MPa) for
+    the stresses s = mu p."""
     log = np.ascontiguousarray(log, dtype=float)
     t = log[:, L_T]
-    C, X = _scan(log, np.asarray(pressure_at(t), dtype=float), np.asarray(strain_at(t), dtype=float),
+    C, X = _scan(log, np.asarray(pressure_at(t), dtype=float), np.asarray(drive_at(t), dtype=float),
                  float(min_duration))
+    ny = log.shape[1] - L_Y0
+    d = law.drive
     events = {
         "event": np.arange(1, C.shape[1] + 1),
         "onset_time_s": C[_ONSET],
-        "onset_strain": C[_ONSET_STRAIN],
+        f"onset_{d}": C[_ONSET_DRIVE],
         "end_time_s": C[_END],
-        "end_strain": C[_END_STRAIN],
+        f"end_{d}": C[_END_DRIVE],
         "duration_s": C[_DURATION],
         "peak_stress_MPa": C[_PEAK],
         "min_stress_MPa": C[_LOW],
         "stress_drop_MPa": C[_DROP],
         "stress_drop_over_p": C[_DROP_OVER_P],
-        "plastic_strain_released": C[_RELEASED],
-        "chi_onset": C[_CHI_ONSET],
-        "chi_jump": C[_CHI_JUMP],
-        "peak_plastic_strain_rate": C[_PEAK_RATE],
+        **law.event_state(C[N_SCALAR_ROWS:N_SCALAR_ROWS + ny], C[N_SCALAR_ROWS + ny:]),
+        law.peak_rate_column: C[_PEAK_RATE],
         "recurrence_s": C[_RECURRENCE],
         "cycle_phase": C[_PHASE],
     }
     return events, {"time_s": X[0], "stress_MPa": X[1], "is_max": X[2] != 0.0}
 
 
-def event_columns(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> dict:
-    """The event catalog as a dict of numpy columns (:data:`EVENT_COLUMNS`);
-    ``strain_at(t)`` maps time to total strain and ``pressure_at(t)`` to
-    pressure (MPa) for the stresses s = mu p."""
-    return catalog(log, strain_at, pressure_at, min_duration)[0]
+def event_columns(log: np.ndarray, law, drive_at, pressure_at, min_duration: float = 0.0) -> dict:
+    """The event catalog as a dict of numpy columns (see :func:`catalog`)."""
+    return catalog(log, law, drive_at, pressure_at, min_duration)[0]
 
 
 def as_frame(columns: dict) -> pd.DataFrame:
-    """The catalog's columns as a DataFrame in :data:`EVENT_COLUMNS` order.
-    Passing ``columns=`` to pandas reindexes (0.07 of the 0.18 ms it takes
-    for a short catalog), so only a dict in another order gets it."""
-    if list(columns) == EVENT_COLUMNS:
-        return pd.DataFrame(columns)
-    return pd.DataFrame(columns, columns=EVENT_COLUMNS)
+    """The catalog's columns as a DataFrame, in the order :func:`catalog`
+    builds them (passing ``columns=`` to pandas would reindex: 0.07 of the
+    0.18 ms it takes for a short catalog)."""
+    return pd.DataFrame(columns)
 
 
-def event_table(log: np.ndarray, strain_at, pressure_at, min_duration: float = 0.0) -> pd.DataFrame:
-    """One row per slip event (see :func:`event_columns`)."""
-    return as_frame(event_columns(log, strain_at, pressure_at, min_duration))
+def event_table(log: np.ndarray, law, drive_at, pressure_at, min_duration: float = 0.0) -> pd.DataFrame:
+    """One row per slip event (see :func:`catalog`)."""
+    return as_frame(event_columns(log, law, drive_at, pressure_at, min_duration))

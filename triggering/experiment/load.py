@@ -4,7 +4,7 @@
 Every problem is a :class:`SpecError` whose message names the file, the
 line, the key path and what was expected, e.g.::
 
-    fig3.yaml:7: loading[0].shear_rate: expected a number > 0 (1/s), got -100
+    fig3.yaml:7: loading[0].rate: expected a number > 0 (1/s), got -100
 """
 from __future__ import annotations
 
@@ -19,14 +19,18 @@ from typing import Any
 import yaml
 
 from ..model.parameters import PRESETS, Material
-from .spec import (DEFAULT_OUTPUTS, METHODS, OUTPUTS, PULSE_KINDS, ClockAdvance, EventOptions, Experiment,
-                   InitialState, LoadingSegment, Pulse, RegimeOptions, SolverOptions, WaveformPulse,
-                   default_chi_tilde)
+from .spec import (CHUNK_KEYS, DEFAULT_OUTPUTS, LOADING_KEYS, METHODS, MODELS, OUTPUTS, PULSE_KINDS,
+                   ClockAdvance, EventOptions, Experiment, InitialState, LoadingSegment, Pulse,
+                   RegimeOptions, SolverOptions, WaveformPulse, default_chi_tilde)
 
 __all__ = ["SpecError", "load", "parse", "from_dict", "read_yaml"]
 
-TOP_KEYS = ("name", "description", "material", "friction", "pressure", "initial", "loading",
+TOP_KEYS = ("name", "description", "model", "material", "friction", "pressure", "initial", "loading",
             "vibration", "solver", "events", "regime", "clock_advance", "outputs")
+# The keys only one law has, and where each law's own keys are listed.
+RATE_STATE_ONLY = ("spring",)
+# Units a quantity with units may be converted to (plain numbers are taken in them).
+CANONICAL_UNITS = ("MPa", "1/s", "s", "m", "m/s", "MPa/m", "MPa*s/m")
 
 
 class SpecError(ValueError):
@@ -90,7 +94,7 @@ def parse(text: str, source: str = "<string>", base: Path | None = None) -> Expe
 
 def read_yaml(text: str, source: str = "<string>") -> tuple[Any, dict[str, int]]:
     """The YAML document in ``text`` (YAML 1.2 scalars) and the line of
-    each key path in it (``loading[0].shear_rate`` -> line number)."""
+    each key path in it (``loading[0].rate`` -> line number)."""
     loader = _SpecLoader(text)
     try:
         node = loader.get_single_node()
@@ -164,7 +168,7 @@ def _number(ctx: _Ctx, d: dict, k: str, key: str, *, unit: str = "", default=Non
     if isinstance(v, str) and not integer:
         from .units import to_canonical
         try:
-            v = to_canonical(v, unit if unit in ("MPa", "1/s", "s") else "")
+            v = to_canonical(v, unit if unit in CANONICAL_UNITS else "")
         except ValueError as exc:
             raise ctx.error(path, f"expected a number{' in ' + unit if unit else ''} or a quantity "
                             f"with units, got {exc}") from None
@@ -208,6 +212,7 @@ def _material(ctx: _Ctx, v: Any) -> tuple[Material, str]:
         return PRESETS[v], v
     d = _mapping(ctx, v, "material")
     names = [f.name for f in fields(Material)]
+    _foreign_key(ctx, d, "material", "stz", ("preset", *names))
     _check_keys(ctx, d, ["preset", *names], "material")
     base_name = d.get("preset", "angular-quartz-sand")
     if not isinstance(base_name, str) or base_name not in PRESETS:
@@ -232,23 +237,52 @@ def _one_of(ctx: _Ctx, d: dict, key: str, names: tuple[str, ...], what: str) -> 
     return given[0]
 
 
-SEGMENT_KEYS = ("shear_rate", "shear_rate_end", "until_strain", "until_time", "duration", "pressure")
+# the units of each law's drive rate and drive
+_DRIVE_UNITS = {"stz": ("1/s", ""), "rate-and-state": ("m/s", "m")}
 
 
-def _loading(ctx: _Ctx, v: Any) -> tuple[LoadingSegment, ...]:
+def _foreign_key(ctx: _Ctx, d: dict, key: str, model: str, own) -> None:
+    """A key of the other law in a section of this one: named, with the law."""
+    other = next(m for m in MODELS if m != model)
+    for k in d:
+        if k not in own and k in _section_keys(other, key):
+            raise ctx.error(f"{key}.{k}" if key else str(k),
+                            f"a key of the {other} model, not of {model} (model: {model}); "
+                            f"{model} takes {', '.join(own)}")
+
+
+def _section_keys(model: str, section: str) -> tuple[str, ...]:
+    """The keys a law's spec takes in a section ("" for the top level)."""
+    from . import load_rate_state as lrs
+    if section.startswith("loading"):
+        rate, rate_end, until = LOADING_KEYS[model]
+        return (rate, rate_end, until, "until_time", "duration", "pressure")
+    if model == "rate-and-state":
+        return {"": lrs.TOP_KEYS, "material": lrs.MATERIAL_KEYS, "initial": lrs.INITIAL_KEYS,
+                "regime": REGIME_KEYS[:3] + (CHUNK_KEYS[model],)}.get(section, ())
+    return {"": TOP_KEYS, "material": ("preset", *(f.name for f in fields(Material))),
+            "initial": ("mu", "chi"), "regime": REGIME_KEYS[:3] + (CHUNK_KEYS[model],)}.get(section, ())
+
+
+def _loading(ctx: _Ctx, v: Any, model: str = "stz") -> tuple[LoadingSegment, ...]:
+    rate, rate_end, until = LOADING_KEYS[model]
+    rate_unit, drive_unit = _DRIVE_UNITS[model]
     if v is None:
-        raise ctx.error("loading", "required key is missing (a list of segments such as "
-                        "{shear_rate: 100, until_strain: 10})")
+        example = ("{shear_rate: 100, until_strain: 10}" if model == "stz"
+                   else "{velocity: 1 um/s, until_time: 10}")
+        raise ctx.error("loading", f"required key is missing (a list of segments such as {example})")
     segs = []
     for i, item in enumerate(_list(ctx, v, "loading")):
         key = f"loading[{i}]"
         d = _mapping(ctx, item, key)
-        _check_keys(ctx, d, SEGMENT_KEYS, key, required=("shear_rate",))
-        _one_of(ctx, d, key, ("until_strain", "until_time", "duration"), "where the segment ends")
+        own = _section_keys(model, "loading")
+        _foreign_key(ctx, d, key, model, own)
+        _check_keys(ctx, d, own, key, required=(rate,))
+        _one_of(ctx, d, key, (until, "until_time", "duration"), "where the segment ends")
         seg = LoadingSegment(
-            shear_rate=_number(ctx, d, "shear_rate", key, unit="1/s", lo=0.0, required=True),
-            shear_rate_end=_number(ctx, d, "shear_rate_end", key, unit="1/s", lo=0.0),
-            until_strain=_number(ctx, d, "until_strain", key, lo=0.0, lo_open=True),
+            rate=_number(ctx, d, rate, key, unit=rate_unit, lo=0.0, required=True),
+            rate_end=_number(ctx, d, rate_end, key, unit=rate_unit, lo=0.0),
+            until_drive=_number(ctx, d, until, key, unit=drive_unit, lo=0.0, lo_open=True),
             until_time=_number(ctx, d, "until_time", key, unit="s", lo=0.0, lo_open=True),
             duration=_number(ctx, d, "duration", key, unit="s", lo=0.0, lo_open=True),
             pressure=_number(ctx, d, "pressure", key, unit="MPa", lo=0.0, lo_open=True),
@@ -448,26 +482,36 @@ def _solver(ctx: _Ctx, v: Any) -> SolverOptions:
     )
 
 
-def _events(ctx: _Ctx, v: Any) -> EventOptions:
+def _events(ctx: _Ctx, v: Any, model: str = "stz") -> EventOptions:
     if v is None:
         return EventOptions()
     d = _mapping(ctx, v, "events")
     _check_keys(ctx, d, ("on", "off", "min_duration"), "events")
-    on = _number(ctx, d, "on", "events", unit="multiple of the shear rate", lo=1.0, lo_open=True, default=10.0)
-    off = _number(ctx, d, "off", "events", unit="multiple of the shear rate", lo=1.0, lo_open=True, default=2.0)
+    of = "multiple of the shear rate" if model == "stz" else "multiple of the load-point velocity"
+    on = _number(ctx, d, "on", "events", unit=of, lo=1.0, lo_open=True, default=10.0)
+    off = _number(ctx, d, "off", "events", unit=of, lo=1.0, lo_open=True, default=2.0)
     if off >= on:
         raise ctx.error("events.off", f"expected a threshold below events.on ({on:g}), got {off:g}")
     return EventOptions(on, off, _number(ctx, d, "min_duration", "events", unit="s", lo=0.0, default=0.0))
 
 
-def _regime(ctx: _Ctx, v: Any) -> RegimeOptions:
+REGIME_KEYS = ("cycles", "spread", "settle")
+
+
+def _regime(ctx: _Ctx, v: Any, model: str = "stz", chunk_default: float = 0.25) -> RegimeOptions:
+    """``chunk_default``: the drive between regime checks (STZ: 0.25 of
+    strain; rate and state: the caller's, in m)."""
     d = _mapping(ctx, v if v is not None else {}, "regime")
-    _check_keys(ctx, d, ("cycles", "spread", "settle", "chunk_strain"), "regime")
+    chunk = CHUNK_KEYS[model]
+    own = _section_keys(model, "regime")
+    _foreign_key(ctx, d, "regime", model, own)
+    _check_keys(ctx, d, own, "regime")
     return RegimeOptions(
         cycles=_number(ctx, d, "cycles", "regime", lo=2, integer=True, default=5),
         spread=_number(ctx, d, "spread", "regime", lo=0.0, lo_open=True, default=1e-2),
         settle=_number(ctx, d, "settle", "regime", lo=0.0, lo_open=True, default=1e-4),
-        chunk_strain=_number(ctx, d, "chunk_strain", "regime", lo=0.0, lo_open=True, default=0.25))
+        chunk=_number(ctx, d, chunk, "regime", unit=_DRIVE_UNITS[model][1], lo=0.0, lo_open=True,
+                      default=chunk_default))
 
 
 def _outputs(ctx: _Ctx, v: Any) -> tuple[str, ...]:
@@ -488,6 +532,15 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
               base: Path | None = None) -> Experiment:
     ctx = _Ctx(source, lines or {}, base)
     d = _mapping(ctx, data, "")
+    model = d.get("model", "stz")
+    if model not in MODELS:
+        near = difflib.get_close_matches(str(model), MODELS, n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        raise ctx.error("model", f"expected one of {', '.join(MODELS)}, got {_describe(model)}{hint}")
+    if model == "rate-and-state":
+        from .load_rate_state import rate_state_experiment
+        return rate_state_experiment(ctx, d)
+    _foreign_key(ctx, d, "", model, TOP_KEYS)
     _check_keys(ctx, d, TOP_KEYS, "", required=("pressure", "loading"))
     name = d.get("name", "")
     if not isinstance(name, str):
@@ -510,10 +563,11 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         initial = InitialState()
     else:
         di = _mapping(ctx, ini, "initial")
+        _foreign_key(ctx, di, "initial", model, ("mu", "chi"))
         _check_keys(ctx, di, ("mu", "chi"), "initial")
         initial = InitialState(_number(ctx, di, "mu", "initial", default=1e-4),
                                _number(ctx, di, "chi", "initial", lo=0.0, lo_open=True, default=0.18))
-    loading = _loading(ctx, d.get("loading"))
+    loading = _loading(ctx, d.get("loading"), model)
     exp = Experiment(
         name=name, material=material, material_name=label, pressure=pressure,
         loading=loading, initial=initial,

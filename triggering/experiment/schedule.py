@@ -22,7 +22,6 @@ from numba import njit
 from ..model.forcing import (FT_GDOT, FT_GDOT_SLOPE, FT_NPULSE, FT_PULSE0, FT_RHO, FT_RHO_SLOPE,
                              FT_T0, FT_W, FT_W_SLOPE, GAUSS_CUT, KIND_GAUSSIAN, KIND_TUKEY,
                              PK_END, PK_START, PULSE_STRIDE, forcing_at)
-from ..model.parameters import pack
 from ..solvers.base import IntervalTable
 from .spec import Experiment, Pulse, WaveformPulse
 
@@ -41,7 +40,10 @@ class ScheduleError(ValueError):
 @dataclass(frozen=True)
 class Timeline:
     """The loading history on the time axis: segment i runs from t[i] to
-    t[i+1] with shear rate rate0[i] + slope[i] (t - t[i]) at pressure[i]."""
+    t[i+1] with drive rate rate0[i] + slope[i] (t - t[i]) at pressure[i].
+    The drive is the law's (:attr:`triggering.model.base.Law.drive`): here
+    called ``strain`` throughout, it is the total shear strain for STZ and
+    the load-point displacement (m) for rate and state."""
     t: np.ndarray
     strain: np.ndarray
     rate0: np.ndarray
@@ -103,19 +105,22 @@ class Timeline:
 def build_timeline(exp: Experiment) -> Timeline:
     t, strain, rate0, slope, pressure = [0.0], [0.0], [], [], []
     p = exp.pressure
+    until = exp.loading_keys[2]
+    drive = "strain" if exp.model == "stz" else "load-point displacement"
+    rate_name = "shear rate" if exp.model == "stz" else "load-point velocity"
     for i, seg in enumerate(exp.loading):
         key = f"loading[{i}]"
-        r0 = seg.shear_rate
-        r1 = seg.shear_rate_end if seg.shear_rate_end is not None else r0
+        r0 = seg.rate
+        r1 = seg.rate_end if seg.rate_end is not None else r0
         if seg.pressure is not None:
             p = seg.pressure
-        if seg.until_strain is not None:
-            d = seg.until_strain - strain[-1]
+        if seg.until_drive is not None:
+            d = seg.until_drive - strain[-1]
             if not d > 0:
-                raise ScheduleError(f"{key}.until_strain", f"expected a strain beyond the {strain[-1]:.6g} "
-                                    f"reached before this segment, got {seg.until_strain:g}")
+                raise ScheduleError(f"{key}.{until}", f"expected a {drive} beyond the {strain[-1]:.6g} "
+                                    f"reached before this segment, got {seg.until_drive:g}")
             if r0 + r1 <= 0:
-                raise ScheduleError(f"{key}.until_strain", "a hold (shear rate 0) never reaches a strain: "
+                raise ScheduleError(f"{key}.{until}", f"a hold ({rate_name} 0) never reaches a {drive}: "
                                     "end it with until_time or duration")
             T = 2.0 * d / (r0 + r1)
         elif seg.until_time is not None:
@@ -129,12 +134,12 @@ def build_timeline(exp: Experiment) -> Timeline:
         slope.append((r1 - r0) / T)
         pressure.append(p)
         # the strain a segment ends at is exact, not accumulated
-        strain.append(seg.until_strain if seg.until_strain is not None else strain[-1] + 0.5 * (r0 + r1) * T)
+        strain.append(seg.until_drive if seg.until_drive is not None else strain[-1] + 0.5 * (r0 + r1) * T)
         t.append(t[-1] + T)
     ref = [max(a, a + b * (t1 - t0)) for a, b, t0, t1 in zip(rate0, slope, t[:-1], t[1:])]
     moving = [k for k, r in enumerate(ref) if r > 0]
     if not moving:
-        raise ScheduleError("loading", "expected at least one segment with a shear rate > 0")
+        raise ScheduleError("loading", f"expected at least one segment with a {rate_name} > 0")
     # holds take the event thresholds of the last moving segment (or the first, if they lead)
     for k in range(len(ref)):
         if ref[k] == 0:
@@ -288,9 +293,10 @@ def build_schedule(exp: Experiment, extra_times=()) -> Schedule:
                 cuts.append(np.array([a, a + half, b - half, b]))
     # one parameter row per loading segment (pack once per distinct pressure)
     Prow: dict = {}
+    law = exp.law
     for pr in tl.pressure.tolist():
         if pr not in Prow:
-            Prow[pr] = pack(exp.material, pr)
+            Prow[pr] = law.pack(exp, pr)
     P_seg = np.array([Prow[pr] for pr in tl.pressure.tolist()])
     rec_off = np.array([0, *itertools.accumulate(len(r) for r in rec_t)], dtype=np.int64)
     bp, F, P, thr, tscale = _assemble(

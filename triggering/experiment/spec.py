@@ -11,7 +11,12 @@ import math
 from dataclasses import dataclass, field
 
 from ..model.parameters import Material
+from ..model.rate_state import RateStateMaterial, Spring
 
+MODELS = ("stz", "rate-and-state")
+# The spec's names of a loading segment's rate, ramp end and drive target, by model.
+LOADING_KEYS = {"stz": ("shear_rate", "shear_rate_end", "until_strain"),
+                "rate-and-state": ("velocity", "velocity_end", "until_displacement")}
 OUTPUTS = ("trajectory", "events", "summary", "regime", "statistics")
 DEFAULT_OUTPUTS = ("trajectory", "events", "summary")
 PULSE_KINDS = ("window", "hann", "tukey", "gaussian", "waveform")
@@ -43,21 +48,32 @@ class InitialState:
 
 
 @dataclass(frozen=True)
+class RateStateInitial:
+    """The slider at t = 0: its velocity (m/s) and state theta (s; default
+    Dc/velocity, steady state); mu follows from the force balance."""
+    velocity: float
+    theta: float | None = None
+
+
+@dataclass(frozen=True)
 class LoadingSegment:
     """One segment of the loading history, applied after the previous one.
 
-    The imposed shear rate (1/s) is ``shear_rate`` throughout, or, with
-    ``shear_rate_end``, a linear ramp in time from ``shear_rate`` to
-    ``shear_rate_end``; 0 is a hold.  The segment ends at a total strain
-    (``until_strain``), an absolute time (``until_time``, s) or after a
-    ``duration`` (s): exactly one is set.  ``pressure`` (MPa), if set,
+    The drive rate ``rate`` -- the imposed shear rate (1/s, STZ; the spec's
+    ``shear_rate``) or the load-point velocity (m/s, rate and state;
+    ``velocity``) -- holds throughout, or, with ``rate_end``, ramps
+    linearly in time to it; 0 is a hold.  The segment ends where the drive
+    (total strain; load-point displacement, m) reaches ``until_drive``
+    (``until_strain``, ``until_displacement``), at an absolute time
+    (``until_time``, s) or after a ``duration`` (s): exactly one is set.
+    ``pressure`` (MPa; the normal stress for rate and state), if set,
     applies from this segment on (a step at its start).
     """
-    shear_rate: float
-    until_strain: float | None = None
+    rate: float
+    until_drive: float | None = None
     until_time: float | None = None
     duration: float | None = None
-    shear_rate_end: float | None = None
+    rate_end: float | None = None
     pressure: float | None = None
 
 
@@ -141,12 +157,13 @@ class EventOptions:
 @dataclass(frozen=True)
 class RegimeOptions:
     """How a run is classified (see :mod:`triggering.analysis.regime`), and
-    how often it is checked when it may stop early (every ``chunk_strain``
-    of total strain)."""
+    how often it is checked when it may stop early: every ``chunk`` of the
+    drive (the spec's ``chunk_strain``, total strain, for STZ; its
+    ``chunk_displacement``, m of load-point travel, for rate and state)."""
     cycles: int = 5
     spread: float = 1e-2
     settle: float = 1e-4
-    chunk_strain: float = 0.25
+    chunk: float = 0.25
 
 
 @dataclass(frozen=True)
@@ -164,12 +181,21 @@ class ClockAdvance:
 
 @dataclass(frozen=True)
 class Experiment:
+    """One experiment.  ``model`` names the law (:data:`MODELS`); with it go
+    its ``material`` (:class:`~triggering.model.parameters.Material` for
+    STZ, :class:`~triggering.model.rate_state.RateStateMaterial` for rate
+    and state), its ``initial`` state (:class:`InitialState`,
+    :class:`RateStateInitial`) and, for rate and state, the ``spring``.
+    ``pressure`` is the confining pressure (STZ) or the normal stress
+    sigma (rate and state), MPa."""
     name: str
-    material: Material
+    material: Material | RateStateMaterial
     material_name: str = field(compare=False)    # a label: preset and changes
     pressure: float
     loading: tuple[LoadingSegment, ...]
-    initial: InitialState = InitialState()
+    initial: InitialState | RateStateInitial = InitialState()
+    model: str = "stz"
+    spring: Spring | None = None
     vibration: tuple[Pulse | WaveformPulse, ...] = ()
     solver: SolverOptions = SolverOptions()
     events: EventOptions = EventOptions()
@@ -181,6 +207,17 @@ class Experiment:
 
     def wants(self, output: str) -> bool:
         return output in self.outputs
+
+    @property
+    def law(self):
+        """The bound law (:class:`triggering.model.base.Law`) of ``model``."""
+        from ..model.laws import law
+        return law(self.model)
+
+    @property
+    def loading_keys(self) -> tuple[str, str, str]:
+        """The spec's names of a segment's rate, ramp end and drive target."""
+        return LOADING_KEYS[self.model]
 
     @property
     def stops_when_classified(self) -> bool:
@@ -213,11 +250,39 @@ def _clock_dict(ca: ClockAdvance) -> dict:
     return d
 
 
+CHUNK_KEYS = {"stz": "chunk_strain", "rate-and-state": "chunk_displacement"}
+
+
+def _regime_dict(exp: Experiment) -> dict:
+    from dataclasses import asdict
+    d = asdict(exp.regime)
+    d[CHUNK_KEYS[exp.model]] = d.pop("chunk")
+    return d
+
+
 def to_dict(exp: Experiment) -> dict:
     """The experiment as a spec mapping that :func:`.load.from_dict` reads
     back to an equal experiment: every default made explicit ("as run")."""
     from dataclasses import asdict, fields as dc_fields
 
+    rate, rate_end, until = exp.loading_keys
+    loading = []
+    for s in exp.loading:
+        d = _drop_none(asdict(s))
+        for old, new in (("rate", rate), ("rate_end", rate_end), ("until_drive", until)):
+            if old in d:
+                d[new] = d.pop(old)
+        loading.append({rate: d.pop(rate), **d})
+    if exp.model != "stz":
+        return {
+            "name": exp.name, "model": exp.model,
+            "material": {f.name: getattr(exp.material, f.name) for f in dc_fields(exp.material)},
+            "pressure": exp.pressure, "spring": asdict(exp.spring),
+            "initial": _drop_none(asdict(exp.initial)), "loading": loading,
+            "solver": {**asdict(exp.solver), "atol": exp.solver.atol_value},
+            "events": asdict(exp.events), "regime": _regime_dict(exp),
+            "outputs": list(exp.outputs),
+        }
     base = exp.material_name.split(" ")[0]
     material = {"preset": base}
     material.update({f.name: getattr(exp.material, f.name) for f in dc_fields(exp.material)})
@@ -233,11 +298,11 @@ def to_dict(exp: Experiment) -> dict:
         "friction": exp.friction,
         "pressure": exp.pressure,
         "initial": asdict(exp.initial),
-        "loading": [_drop_none(asdict(s)) for s in exp.loading],
+        "loading": loading,
         "vibration": vibration,
         "solver": {**asdict(exp.solver), "atol": exp.solver.atol_value},
         "events": asdict(exp.events),
-        "regime": asdict(exp.regime),
+        "regime": _regime_dict(exp),
         **({"clock_advance": _clock_dict(exp.clock_advance)} if exp.clock_advance else {}),
         "outputs": list(exp.outputs),
     }

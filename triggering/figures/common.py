@@ -69,7 +69,7 @@ def fixed_point(curve: Curve, vibrated: bool):
     exp = curve.experiment
     rho, ct = vibration_of(curve) if vibrated else (0.0, None)
     try:
-        return steady_state(exp.material, exp.pressure, exp.loading[0].shear_rate, rho, ct)
+        return steady_state(exp.material, exp.pressure, exp.loading[0].rate, rho, ct)
     except ValueError:
         return None
 

@@ -26,7 +26,7 @@ def compute(spec: SeriesSpec) -> dict:
     for d in data["curves"]:
         fp = fixed_point(d["curve"], vibrated=False)
         d["fixed_point"] = fp if fp is not None and fp.stable else None
-    data["shear_rate"] = spec.curves[0].experiment.loading[0].shear_rate
+    data["shear_rate"] = spec.curves[0].experiment.loading[0].rate
     return data
 
 

@@ -15,7 +15,7 @@ def load_spec(path) -> SeriesSpec:
 
 def compute(spec: SeriesSpec) -> dict:
     data = series(spec)
-    data["shear_rate"] = spec.curves[0].experiment.loading[0].shear_rate
+    data["shear_rate"] = spec.curves[0].experiment.loading[0].rate
     return data
 
 

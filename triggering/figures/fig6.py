@@ -44,7 +44,7 @@ def compute(spec: SeriesSpec) -> dict:
         d["before"] = oscillation(t, on - 1.0, on)
         d["under"] = oscillation(t, off - 1.0, off)
         d["switch_on"] = oscillation(t, on, on + 0.5)
-    data["shear_rate"] = spec.curves[0].experiment.loading[0].shear_rate
+    data["shear_rate"] = spec.curves[0].experiment.loading[0].rate
     return data
 
 

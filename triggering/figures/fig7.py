@@ -25,7 +25,7 @@ def compute(spec: SeriesSpec) -> dict:
             "peak_stress_MPa": float(ev.peak_stress_MPa.iloc[0]),
             "stress_drop_MPa": float(ev.stress_drop_MPa.iloc[0])}
     data["pressure"] = spec.curves[0].experiment.pressure
-    data["shear_rate"] = spec.curves[0].experiment.loading[0].shear_rate
+    data["shear_rate"] = spec.curves[0].experiment.loading[0].rate
     return data
 
 

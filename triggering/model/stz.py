@@ -33,7 +33,7 @@ from numba import njit
 
 from .forcing import forcing_at, forcing_row
 from .parameters import (I_A, I_A0, I_CHI0, I_CHI1, I_CHIA, I_EPS0, I_EPS1, I_G_OVER_P,
-                         I_K_T, I_MU1, I_MU2, I_Q0, I_R0, I_TAU, I_TAU_F, I_XI0)
+                         I_K_T, I_MU1, I_MU2, I_PRESSURE, I_Q0, I_R0, I_TAU, I_TAU_F, I_XI0)
 
 _SMALLEST_S = 1e-300
 
@@ -405,3 +405,13 @@ def shear_stress_continuous(mu, p_old, p_new):
     """mu after a pressure step: the elastically stored shear stress
     s = mu p does not jump, so mu does (our reading; the paper keeps p fixed)."""
     return mu * p_old / p_new
+
+
+@njit(cache=True, error_model="numpy")
+def pressure_jump(y, P_old, P_new):
+    """State map where the pressure steps between intervals (see
+    :func:`shear_stress_continuous`)."""
+    if P_new[I_PRESSURE] == P_old[I_PRESSURE]:
+        return False
+    y[0] = shear_stress_continuous(y[0], P_old[I_PRESSURE], P_new[I_PRESSURE])
+    return True

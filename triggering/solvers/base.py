@@ -1,12 +1,88 @@
-"""What every backend takes and returns.
+"""The contract between a model, an integration method and the analysis.
 
-A backend integrates the state through an :class:`IntervalTable` (one
-row per stretch between breakpoints, so forcing jumps fall on interval
-ends)
-and returns a :class:`SolverOutput`: the crossing log, the optional
-trajectory, the counters and a status.  The log format is the one of
-:mod:`.rodas` (``L_*`` columns, ``ROW_*`` kinds); backends must produce it
-identically so that analysis never depends on the solver used.
+Every compiled integrator of this package (:mod:`.rodas`, :mod:`.radau5`)
+and the scipy check (:mod:`.radau`) integrate a state ``y`` of ``n``
+unknowns through an :class:`IntervalTable` (one row per stretch between
+breakpoints, so that forcing jumps fall on interval ends) and return a
+:class:`SolverOutput`.  What they are given, and what they give back, is
+written here once, as scipy's ``OdeSolver`` docstring does for its
+methods; a new law (:mod:`triggering.model`) or a new method follows it.
+
+What a model provides (compiled with numba, pure functions of their
+arguments except for the workspace ``ws``)
+-------------------------------------------------------------------------
+``fun(t, y, P, F, ws, f, J, want_jac) -> bool``
+    The right-hand side: fills ``f = dy/dt`` and, if ``want_jac``, the
+    analytic Jacobian ``J[i, j] = d f_i / d y_j``; returns False (with NaN
+    in ``f``) where ``y`` is outside the model's domain, so that the step
+    is rejected instead of NaN propagating.  ``P`` is the interval's
+    parameter row (the model's own packing), ``F`` its forcing row
+    (:mod:`triggering.model.forcing`).  ``J`` is only read where
+    ``want_jac`` is False.
+``obs(t, y, P, F) -> float``
+    The event observable (a slip rate: the STZ plastic strain rate, the
+    rate-and-state slip velocity), in the units of the drive rate, so that
+    thresholds are multiples of it.  NaN outside the domain: it is also
+    the domain check of every new step point.
+``sw(t, y, P, F) -> float``
+    A switching function for a right-hand side with a kink: the branch is
+    the sign of ``sw``, and no step integrates across ``sw = 0`` (see
+    :func:`.step.finish_step`).  NaN where the field is smooth;
+    :func:`.step.no_switch` for a smooth model.
+``obsw(t, y, P, F) -> (obs, sw)``
+    Both at one point (a model may share their work;
+    :func:`.step.obs_and_switch` builds it from the two).
+``jump(y, P_old, P_new) -> bool``
+    The state map where the parameters change between intervals (a
+    pressure step): maps ``y`` in place, returns whether it changed it.
+
+The state's first component ``y[0]`` is the stress ratio (shear stress
+over normal stress): its running extremes are logged between crossings,
+and the stress is ``y[0]`` times the pressure.
+
+The workspace ``ws``
+--------------------
+A float array the right-hand side may use to carry warm starts between
+calls.  Slot :data:`WS_BRANCH` belongs to the integrator: it holds the
+branch of ``sw`` (+1, -1, or 0 for "integrate the function as written").
+
+The crossing log
+----------------
+One row per event-threshold crossing, located on the dense output, and one
+at the start and at each interval end; :func:`log_width` ``(n)`` columns:
+``L_KIND`` (a ``ROW_*`` kind), ``L_T``, ``L_OBS``, the extremes of
+``y[0]`` and of ``obs`` over the accepted steps since the previous row
+(``L_MAX_Y0``, ``L_MIN_Y0``, ``L_MAX_OBS``), then the state ``y[0..n-1]``
+from ``L_Y0``.  Thresholds per interval ``(on, off, ext)``: ``on`` opens an
+event (upward), ``off`` closes an open one (downward), ``ext`` is crossed
+either way without hysteresis (obs = drive rate: the stress extrema);
+``ext = 0`` disables it.  All backends write this log identically, so the
+analysis never depends on the method used.
+
+The trajectory
+--------------
+If stored: every accepted step point and every located crossing,
+:func:`traj_width` ``(n)`` columns: time, ``y[0..n-1]``, obs.
+
+Status codes
+------------
+``SUCCESS``, ``MAX_STEPS`` (the step budget ran out), ``STEP_UNDERFLOW``
+(the step size fell below the round-off of t), ``DOMAIN_ERROR`` (the
+state left the domain and no smaller step cured it); messages in
+:data:`STATUS_WHY`.  A failure never leaves NaN in the result: the state
+reached and the log so far are returned.
+
+What a method provides
+----------------------
+An interval integrator ``integrate(fun, obs, sw, obsw, tab, t0, t1, y, P,
+F, tscale, ws, rtol, atol, hmax, max_steps, thr_on, thr_off, thr_ext,
+carry, store, traj, ntraj, log, nlog, stats, scratch) -> (status, t, traj,
+ntraj, log, nlog)`` that advances ``y`` in place and hands every accepted
+step, with its dense output, to :func:`.step.finish_step`; its scratch
+allocator ``new_scratch(n, tab)``; its coefficients ``tab`` (a tuple).
+:func:`.step.table_integrator` turns it into the table integrator that
+:mod:`.bound` compiles, once per model, and :mod:`.methods` registers the
+three together.
 """
 from __future__ import annotations
 
@@ -14,7 +90,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .rodas import DOMAIN_ERROR, MAX_STEPS, STEP_UNDERFLOW, SUCCESS
+# Status codes.
+SUCCESS, MAX_STEPS, STEP_UNDERFLOW, DOMAIN_ERROR = 0, 1, 2, 3
 
 STATUS_NAMES = {
     SUCCESS: "success",
@@ -27,22 +104,44 @@ STATUS_WHY = {
     MAX_STEPS: "the step budget (solver.max_steps) ran out",
     STEP_UNDERFLOW: "the step size fell below the round-off limit of the time variable "
                     "(the solution changes faster than the solver can resolve)",
-    DOMAIN_ERROR: "the state left the model's domain (chi <= 0 or a non-finite rate) "
+    DOMAIN_ERROR: "the state left the model's domain (e.g. chi <= 0, or a non-finite rate) "
                   "and no smaller step avoided it",
 }
+
+# Kinds of log rows.
+ROW_START, ROW_ON, ROW_OFF, ROW_EXT_UP, ROW_EXT_DOWN, ROW_SEGMENT_END = 0, 1, 2, 3, 4, 5
+# Log columns: the fixed ones, then the state from L_Y0.
+L_KIND, L_T, L_OBS, L_MAX_Y0, L_MIN_Y0, L_MAX_OBS, L_Y0 = range(7)
+# Trajectory columns: time, the state from T_Y0, then obs (at traj_width(n) - 1).
+T_T, T_Y0 = 0, 1
+# Carried between segments: open-event flag, running extremes, next step size.
+K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, K_MAX_OBS, K_H, N_CARRY = range(6)
+# Counters.
+S_ACCEPTED, S_REJECTED, S_FUN, S_JAC, S_LU, S_ROOT, S_SWITCH, N_STATS = range(8)
+# The workspace slot the integrator owns: the branch of the switching function.
+WS_BRANCH = 1
+
+
+def log_width(n: int) -> int:
+    """Columns of the crossing log for a state of n unknowns."""
+    return L_Y0 + n
+
+
+def traj_width(n: int) -> int:
+    """Columns of the trajectory for a state of n unknowns."""
+    return n + 2
 
 
 @dataclass(frozen=True)
 class IntervalTable:
     """Breakpoint intervals: row i runs from ``t_edges[i]`` to
     ``t_edges[i+1]`` with forcing row ``F[i]`` (layout of
-    :mod:`triggering.model.forcing`), parameter row ``P[i]`` (layout of
-    :func:`triggering.model.parameters.pack`) and event thresholds
-    ``thresholds[i] = (on, off, ext)`` on the observable (1/s; ext = 0
-    disables the extremum crossing).  ``tscale[i]`` is the shortest time
-    over which the forcing varies inside interval i (its length, a taper,
-    a Gaussian's sigma), 0 where it is constant there (the right-hand
-    side is then autonomous and df/dt = 0)."""
+    :mod:`triggering.model.forcing`), parameter row ``P[i]`` (the model's
+    packing) and event thresholds ``thresholds[i] = (on, off, ext)`` on the
+    observable (ext = 0 disables the extremum crossing).  ``tscale[i]`` is
+    the shortest time over which the forcing varies inside interval i (its
+    length, a taper, a Gaussian's sigma), 0 where it is constant there
+    (the right-hand side is then autonomous and df/dt = 0)."""
     t_edges: np.ndarray
     F: np.ndarray
     P: np.ndarray
@@ -75,8 +174,8 @@ class IntervalTable:
 
 @dataclass
 class SolverOutput:
-    log: np.ndarray                      # (n, N_LOG) crossing rows
-    trajectory: np.ndarray | None        # (n, 5): t, y0, y1, y2, obs
+    log: np.ndarray                      # (rows, log_width(n)) crossing rows
+    trajectory: np.ndarray | None        # (points, traj_width(n)): t, y[0..n-1], obs
     status: int
     t_reached: float
     y_reached: np.ndarray

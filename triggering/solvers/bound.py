@@ -1,38 +1,28 @@
-"""The integrators (Rodas, Radau5) bound to the STZ right-hand side.
+"""The integrators bound to a law: one cached kernel per (law, integrator).
 
 numba cannot cache a function that receives jitted functions as arguments
-(they become dynamic globals), so the generic integrator of :mod:`.rodas`
-is declared ``inline="always"``: called here with the STZ functions as
-module globals, its body is inlined into :func:`integrate_stz`, whose
-arguments are plain arrays and scalars, and the whole kernel caches.  A
-different constitutive law gets its own short binding like this one.
+(they become dynamic globals), so the generic table integrator of
+:mod:`.step` is declared ``inline="always"``: called here with the law's
+functions as module globals, its body is inlined into a kernel whose
+arguments are plain arrays and scalars, and the whole kernel caches.
+
+Kernels are compiled on first use, one per law and integrator that a
+process actually runs (a Rodas run never compiles Radau5), and loaded from
+numba's cache in later processes.
 """
 from __future__ import annotations
 
+import types
+
 from numba import njit
-
-from ..model.parameters import I_PRESSURE
-from ..model.stz import (event_rate, event_rate_and_switch, new_workspace,
-                         shear_stress_continuous, stz_rates, yield_switch)
-from . import radau5, rodas
-
-
-@njit(cache=True)
-def pressure_jump(y, P_old, P_new):
-    """State map where the pressure steps between intervals (see
-    :func:`triggering.model.stz.shear_stress_continuous`)."""
-    if P_new[I_PRESSURE] == P_old[I_PRESSURE]:
-        return False
-    y[0] = shear_stress_continuous(y[0], P_old[I_PRESSURE], P_new[I_PRESSURE])
-    return True
 
 
 def _sources_digest() -> str:
-    """Digest of the sources the kernel compiles in.  numba's cache checks
+    """Digest of the sources the kernels compile in.  numba's cache checks
     only the stamp of the file that defines a function (this one), not of
-    the functions it inlines; keying the kernel on this digest (through its
-    closure, which numba's cache index hashes) recompiles it whenever the
-    model, the forcing or the integrator change."""
+    the functions it inlines; keying each kernel on this digest (through its
+    closure, which numba's cache index hashes) recompiles it whenever a
+    law, the forcing or an integrator change."""
     import hashlib
     from pathlib import Path
 
@@ -43,58 +33,93 @@ def _sources_digest() -> str:
     return h.hexdigest()[:16]
 
 
-def _make_kernel(digest: str, name: str, table_integrator):
-    """The STZ binding of ``table_integrator`` (e.g.
-    :data:`.rodas.integrate_table`), compiled as ``name``, the sources
-    digest in its closure.  The integrator goes in through the function's
-    globals, not its closure: numba's cache key pickles the closure, and a
-    pickled dispatcher carries a per-process id, so the kernel would be
-    compiled anew in every process."""
-    import types
+def _make_kernel(digest: str, name: str, table_integrator, law):
+    """The binding of ``table_integrator`` (e.g. :data:`.rodas.integrate_table`)
+    to ``law``'s compiled functions, compiled as ``name``, the sources
+    digest in its closure.  The integrator and the law's functions go in
+    through the function's globals, not its closure: numba's cache key
+    pickles the closure, and a pickled dispatcher carries a per-process id,
+    so the kernel would be compiled anew in every process."""
 
     def kernel(tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax, max_steps, carry,
                store, traj, ntraj, log, nlog, stats):
         if len(digest) == 0 or len(name) == 0:     # never true: puts both in the cache key
             stats[0] = -1
-        return TABLE_INTEGRATOR(stz_rates, event_rate, pressure_jump, yield_switch, event_rate_and_switch,
-                                tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax, max_steps,
-                                carry, store, traj, ntraj, log, nlog, stats)
+        return TABLE_INTEGRATOR(RATES, OBS, JUMP, SWITCH, OBSW, tab, t_edges, Fs, Ps, thr, tscale, y,
+                                ws, rtol, atol, hmax, max_steps, carry, store, traj, ntraj, log, nlog,
+                                stats)
 
-    fn = types.FunctionType(kernel.__code__, dict(globals(), TABLE_INTEGRATOR=table_integrator), name,
-                            None, kernel.__closure__)
+    scope = dict(globals(), TABLE_INTEGRATOR=table_integrator, RATES=law.rates, OBS=law.obs,
+                 JUMP=law.jump, SWITCH=law.switch, OBSW=law.obsw)
+    fn = types.FunctionType(kernel.__code__, scope, name, None, kernel.__closure__)
     fn.__qualname__ = name
     # error_model="numpy": a division by zero anywhere in the kernel gives
     # inf/NaN, which the integrator rejects as a step, instead of raising
     return njit(cache=True, error_model="numpy")(fn)
 
 
-_DIGEST = _sources_digest()
-integrate_stz = _make_kernel(_DIGEST, "integrate_stz", rodas.integrate_table)
-integrate_stz_radau5 = _make_kernel(_DIGEST, "integrate_stz_radau5", radau5.integrate_table)
+class KernelCache:
+    """The compiled kernels of one process, made on first request."""
+
+    def __init__(self):
+        self._digest = None
+        self._kernels: dict = {}
+
+    def kernel(self, law, method):
+        """The cached kernel of ``law`` (a :class:`triggering.model.base.Law`)
+        and ``method`` (a :class:`.methods.Method` with a compiled
+        integrator)."""
+        key = (law.name, method.integrator)
+        if key not in self._kernels:
+            if self._digest is None:
+                self._digest = _sources_digest()
+            name = f"integrate_{law.name.replace('-', '_')}_{method.integrator}"
+            self._kernels[key] = _make_kernel(self._digest, name, method.table_integrator, law)
+        return self._kernels[key]
+
+    def is_cached(self, law, method) -> bool:
+        """Whether numba's on-disk cache already holds this kernel (so the
+        first call only loads it); False where that cannot be told."""
+        k = self.kernel(law, method)
+        if k.signatures:
+            return True
+        try:
+            import os
+            return os.path.exists(k._cache._cache_file._index_path)
+        except AttributeError:           # numba internals moved: say it may compile
+            return False
 
 
-_warm = False
+KERNELS = KernelCache()
 
 
-def warm_up() -> None:
-    """Load (or compile) everything a Rodas or Radau5 run calls, once per process and
-    outside any timing, so that a run's reported wall time is integration
-    only."""
-    global _warm
-    if _warm:
-        return
+def kernel(law, method):
+    """:meth:`KernelCache.kernel` of this process's cache."""
+    return KERNELS.kernel(law, method)
+
+
+def warm_up(law=None, method=None) -> None:
+    """Load (or compile) the kernel of ``law`` and ``method`` (default: STZ,
+    Rodas), once per process and outside any timing, so that a run's
+    reported wall time is integration only; with and without trajectory."""
     import numpy as np
 
-    from ..model.parameters import Material, pack
-    from ..model.stz import pack_forcing
-    from .base import IntervalTable
-    from .rodas import solve
+    from ..model.laws import STZ
+    from .integration import Integration
+    from .methods import METHODS
 
-    table = IntervalTable(np.array([0.0, 1e-9]), pack_forcing(100.0)[None, :],
-                          pack(Material(), 60.0)[None, :], np.array([[1e3, 2e2, 1e2]]))
+    law = law or STZ
+    method = method or METHODS["rodas"]
+    if kernel(law, method).signatures:
+        return
+    from .base import IntervalTable
+
+    from ..model.forcing import FT_GDOT
+
+    y0, P, F = law.example()
+    rate = F[FT_GDOT]
+    table = IntervalTable(np.array([0.0, 1e-9]), F[None, :], P[None, :],
+                          np.array([[10.0 * rate, 2.0 * rate, rate]]))
     for store in (True, False):
-        for kernel, tab in ((integrate_stz, None), (integrate_stz_radau5, radau5.RADAU5)):
-            solve(stz_rates, event_rate, pressure_jump, np.array([1e-4, 0.18, 0.0]), table,
-                  workspace=new_workspace(), rtol=1e-6, atol=1e-9, max_steps=10, store=store,
-                  kernel=kernel, tableau=tab)
-    _warm = True
+        Integration(law, method, y0, table, rtol=1e-6, atol=1e-9, max_steps=10, store=store).advance()
+

@@ -11,10 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import SolverOutput
-from .rodas import (DOMAIN_ERROR, L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0,
-                    N_LOG, ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF, ROW_ON, ROW_SEGMENT_END, ROW_START,
-                    STEP_UNDERFLOW, SUCCESS)
+from .base import (DOMAIN_ERROR, L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0,
+                   ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF, ROW_ON, ROW_SEGMENT_END, ROW_START,
+                   STEP_UNDERFLOW, SUCCESS, SolverOutput, log_width)
 
 
 class _Rows:
@@ -30,9 +29,9 @@ class _Rows:
         self.max_obs = max(self.max_obs, g)
 
     def add(self, kind: int, t: float, y: np.ndarray, g: float) -> None:
-        r = np.empty(N_LOG)
+        r = np.empty(log_width(y.shape[0]))
         r[L_KIND], r[L_T] = kind, t
-        r[L_Y0:L_Y0 + 3] = y[:3]
+        r[L_Y0:] = y
         r[L_OBS] = g
         r[L_MAX_Y0] = max(self.max_y0, y[0])
         r[L_MIN_Y0] = min(self.min_y0, y[0])
@@ -42,13 +41,21 @@ class _Rows:
         self.max_obs = g
 
 
-def solve(fun, obs, jump, y0, table, *, workspace, rtol, atol, max_steps, max_step=None,
-          first_step=None, store=True):
+def solve(law, y0, table, *, rtol, atol, max_steps, max_step=None, first_step=None, store=True,
+          workspace=None):
+    """Integrate ``law`` (:class:`triggering.model.base.Law`) from ``y0``
+    through ``table``; the arguments of :class:`.integration.Integration`
+    (``atol`` a scalar or one per unknown).  The law's switching function
+    is not used: scipy integrates the right-hand side as written
+    (``ws[WS_BRANCH]`` = 0)."""
     from scipy.integrate import solve_ivp
 
+    fun, obs, jump = law.rates, law.obs, law.jump
     y = np.array(y0, dtype=float)
     n = y.shape[0]
-    ws = workspace          # the right-hand side's scratch, carried between calls
+    atol = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
+    # the right-hand side's scratch, carried between calls
+    ws = law.new_workspace() if workspace is None else workspace
     f = np.empty(n)
     J = np.empty((n, n))
     rows = _Rows()

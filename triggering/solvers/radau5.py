@@ -21,7 +21,7 @@ system (numba complex128).  As in radau5.f:
   with fac = safety * (1 + 2 nit)/(nit_used + 2 nit), and Gustafsson's
   predictive correction;
 * the dense output is the collocation polynomial (cubic through y0 and
-  the three stages), written in the form of :func:`.rodas.dense_eval`.
+  the three stages), written in the form of :func:`.step.dense_eval`.
 
 Two additions to radau5.f, for the relaxation after a slip, where the
 error estimate allows steps several times larger than the ones on which
@@ -54,9 +54,9 @@ ignored.
 Everything around the step -- breakpoint intervals integrated exactly to
 their ends, the crossing log located on the dense output, branch switching
 at the yield kink, the trajectory, status codes and counters -- is that of
-:mod:`.rodas` (:func:`.rodas.finish_step`, :func:`.rodas.table_integrator`),
-with the same kernel contract; see its docstring.  The binding to the STZ
-model is in :mod:`.bound`.
+:mod:`.step` (:func:`.step.finish_step`, :func:`.step.table_integrator`),
+with the contract of :mod:`.base`.  The binding to a model is in
+:mod:`.bound`.
 """
 from __future__ import annotations
 
@@ -65,9 +65,9 @@ import math
 import numpy as np
 from numba import njit
 
-from .rodas import (DOMAIN_ERROR, EPS, K_H, S_ACCEPTED, S_FUN, S_LU, S_REJECTED, SUCCESS, _borrow,
-                    _initial_step, _lu, _lu_solve, dense_eval, err_norm, finish_step, gustafsson,
-                    interval_start, jacobian_at, outside, step_guard, table_integrator)
+from .base import DOMAIN_ERROR, K_H, S_ACCEPTED, S_FUN, S_LU, S_REJECTED, SUCCESS
+from .step import (EPS, _borrow, _initial_step, _lu, _lu_solve, dense_eval, err_norm, finish_step,
+                   gustafsson, interval_start, jacobian_at, outside, step_guard, table_integrator)
 
 NIT = 7                    # Newton iterations at the most (radau5.f default)
 SAFE = 0.9
@@ -110,7 +110,7 @@ C, T, TI, GAMMA, ALPHA, BETA, E, H = _coefficients()
 
 class Radau5Tableau:
     """The coefficients as the compiled integrator takes them (the
-    counterpart of :class:`.tableaus.Tableau` for :class:`.rodas.Integration`)."""
+    counterpart of :class:`.tableaus.Tableau` for :class:`.integration.Integration`)."""
     name = "Radau5"
     reference = "Hairer & Wanner, Solving ODEs II (1996), Sec. IV.8; radau5.f"
     order = 5
@@ -126,9 +126,9 @@ RADAU5 = Radau5Tableau()
 def _scratch(n, tab):
     """The work arrays for n unknowns, allocated once per kernel call (as
     :func:`.rodas._scratch`): V: six vectors; work: the three of
-    :func:`.rodas.finish_step`; J, the real and complex matrices and their
+    :func:`.step.finish_step`; J, the real and complex matrices and their
     pivots, the stages' f, Z and W, cd; the right-hand sides of the real
-    and complex solves (one row each: :func:`.rodas._lu_solve` solves a
+    and complex solves (one row each: :func:`.step._lu_solve` solves a
     row in place)."""
     return (np.empty((6, n)), np.empty((3, n)), np.empty((n, n)), np.empty((n, n)),
             np.empty((n, n), dtype=np.complex128), np.empty(n, dtype=np.int64),
@@ -144,7 +144,7 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
     :meth:`Radau5Tableau.as_tuple`, ``scratch`` :func:`_scratch`."""
     TC, TT, TTI, gam, alp, bet, TE, TH = tab
     n = y.shape[0]
-    # borrowed views (see .rodas._borrow): the arrays outlive this call
+    # borrowed views (see .step._borrow): the arrays outlive this call
     V, work, J, Mr, Mc, pr, pc, fs, Z, W, cd, Br, Bc = _borrow(scratch)
     br, bc = _borrow((Br[0], Bc[0]))
     f0, u, ynew, scal, ev, y_old = _borrow((V[0], V[1], V[2], V[3], V[4], V[5]))

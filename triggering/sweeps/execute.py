@@ -65,8 +65,11 @@ def run_point(point: Point) -> dict:
                regime_certain=s["regime_certain"], regime_reason=s["regime_reason"],
                cycle_amplitude_MPa=s["cycle_amplitude_MPa"], cycle_period_s=s["cycle_period_s"],
                n_events=s["n_events"], mean_stress_drop_MPa=s["mean_stress_drop_MPa"],
-               mean_recurrence_s=s["mean_recurrence_s"], final_strain=s["final_strain"],
-               final_mu=s["final_state"]["mu"], final_chi=s["final_state"]["chi"],
+               mean_recurrence_s=s["mean_recurrence_s"],
+               **{k: v for k, v in s.items() if k.startswith("final_") and k != "final_time_s"
+                  and k != "final_state"},
+               **{f"final_{k}": v for k, v in s["final_state"].items()
+                  if not k.startswith("load_point")},
                steps=s["solver"]["steps_accepted"], wall_time_s=time.perf_counter() - t0)
     return row
 

@@ -1,0 +1,295 @@
+"""Rate-and-state friction on a quasi-dynamic spring-slider.
+
+The laboratory law of Dieterich (1979) and Ruina (1983), in the form of
+Marone (1998, Annu. Rev. Earth Planet. Sci. 26, 643) and of the codes the
+field uses (rsfmodel, Leeman et al.; QDYN, Luo et al.), on a single degree
+of freedom: a block of slip velocity V on a frictional interface under
+normal stress sigma, pulled through a spring of stiffness K whose far end
+(the load point) moves at V_lp(t).  Equation labels are this module's.
+
+Friction and state (rsf:friction, rsf:aging, rsf:slip)::
+
+    f(V, theta) = mu0 + a ln(V/V0) + b ln(V0 theta/Dc)          rsf:friction
+    d theta/dt  = 1 - V theta/Dc                  (Dieterich)   rsf:aging
+    d theta/dt  = -(V theta/Dc) ln(V theta/Dc)    (Ruina)       rsf:slip
+
+and, with ``regularized: true``, the form that stays finite as V -> 0 and
+allows V < 0 (Rice & Ben-Zion 1996, PNAS 93, 3811; Lapusta et al. 2000)::
+
+    f(V, theta) = a asinh[V/(2 V0) exp((mu0 + b ln(V0 theta/Dc))/a)]   rsf:regularized
+
+Quasi-dynamic force balance and the spring (rsf:balance, rsf:spring)::
+
+    tau = sigma f(V, theta) + eta V                             rsf:balance
+    d tau/dt = K (V_lp(t) - V)                                  rsf:spring
+
+eta is the radiation damping, G/(2 c_s) for a fault in an elastic body
+(Rice 1993, JGR 98, 9885); eta = 0 is the quasi-static slider of rsfmodel.
+Steady state and linear stability (Ruina 1983, JMPS 31, 167; Rice & Ruina
+1983, J. Appl. Mech. 50, 343)::
+
+    f_ss(V) = mu0 + (a - b) ln(V/V0)                            rsf:steady
+    K_c = sigma (b - a) / Dc                                    rsf:kc
+
+Sliding is unstable (stick-slip) for K < K_c with b > a (velocity
+weakening), stable for K > K_c (quasi-static, eta = 0; radiation damping
+bounds the slip velocity but leaves K_c as it is).
+
+The integrated state ``y = (mu, psi, slip, load-point displacement)``:
+mu = tau/sigma (with eta = 0, the friction coefficient f), psi =
+ln(V0 theta/Dc) (the state in logarithmic form, so theta stays positive and
+its error is relative over the many decades it spans between a hold and a
+slip), slip delta and load-point displacement x_lp (m)::
+
+    d mu/dt      = (K/sigma) (V_lp - V)                         rsf:spring
+    d psi/dt     = (V0/Dc) e^{-psi} - |V|/Dc                    rsf:aging
+                 = -(|V|/Dc) ln(|V| theta/Dc)                   rsf:slip
+    d delta/dt   = V
+    d x_lp/dt    = V_lp(t)
+
+V is not a state variable: it is solved from rsf:balance at each
+evaluation (closed form at eta = 0; Newton otherwise), so the balance holds
+exactly at every point and d tau/dt = K (V_lp - V) is the only stiff
+equation.  Units: stresses MPa, lengths m, velocities m/s, time s,
+stiffness MPa/m, eta MPa s/m.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numba import njit
+
+from .forcing import forcing_at
+
+# Packed parameter row.
+(R_A, R_B, R_DC, R_V0, R_MU0, R_K_OVER_SIGMA, R_ETA_OVER_SIGMA, R_SIGMA, R_SLIP_LAW, R_REGULARIZED,
+ N_RS_PARAMS) = range(11)
+STATE_LAWS = ("aging", "slip")
+
+
+@dataclass(frozen=True)
+class RateStateMaterial:
+    """Frictional parameters of the interface (rsf:friction).  Defaults:
+    the velocity-step test of rsfmodel (a = 0.005, b = 0.01, Dc = 10 um,
+    V0 = 1 um/s, mu0 = 0.6)."""
+    a: float = 0.005             # direct effect
+    b: float = 0.01              # evolution effect
+    dc: float = 10e-6            # critical slip distance Dc (m)
+    v0: float = 1e-6             # reference velocity V0 (m/s)
+    mu0: float = 0.6             # steady-state friction at V0
+    state_law: str = "aging"     # aging (Dieterich) | slip (Ruina)
+    regularized: bool = False    # rsf:regularized
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name in ("state_law", "regularized"):
+                continue
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+                raise ValueError(f"material parameter {f.name!r} must be a finite number, got {v!r}")
+        for name in ("a", "dc", "v0"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"material parameter {name!r} must be > 0, got {getattr(self, name)!r}")
+        if self.b < 0:
+            raise ValueError(f"material parameter 'b' must be >= 0, got {self.b!r}")
+        if self.state_law not in STATE_LAWS:
+            raise ValueError(f"state_law must be one of {', '.join(STATE_LAWS)}, got {self.state_law!r}")
+
+    def replace(self, **changes) -> "RateStateMaterial":
+        import dataclasses
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class Spring:
+    """The loading system: stiffness K (MPa/m) and radiation damping eta
+    (MPa s/m; 0: quasi-static)."""
+    stiffness: float
+    radiation_damping: float = 0.0
+
+
+def critical_stiffness(material: RateStateMaterial, sigma: float) -> float:
+    """K_c = sigma (b - a) / Dc (rsf:kc), MPa/m; <= 0: stable at any K."""
+    return sigma * (material.b - material.a) / material.dc
+
+
+def steady_friction(material: RateStateMaterial, v) -> np.ndarray:
+    """f_ss(V) = mu0 + (a - b) ln(V/V0) (rsf:steady)."""
+    return material.mu0 + (material.a - material.b) * np.log(np.asarray(v, dtype=float) / material.v0)
+
+
+def pack(material: RateStateMaterial, spring: Spring, sigma: float) -> np.ndarray:
+    """The parameter row the compiled functions read, at normal stress sigma (MPa)."""
+    if not sigma > 0:
+        raise ValueError(f"normal stress must be > 0 MPa, got {sigma!r}")
+    P = np.empty(N_RS_PARAMS)
+    P[R_A], P[R_B], P[R_DC], P[R_V0], P[R_MU0] = (material.a, material.b, material.dc, material.v0,
+                                                  material.mu0)
+    P[R_K_OVER_SIGMA] = spring.stiffness / sigma
+    P[R_ETA_OVER_SIGMA] = spring.radiation_damping / sigma
+    P[R_SIGMA] = sigma
+    P[R_SLIP_LAW] = 1.0 if material.state_law == "slip" else 0.0
+    P[R_REGULARIZED] = 1.0 if material.regularized else 0.0
+    return P
+
+
+def friction(material: RateStateMaterial, v: float, theta: float) -> float:
+    """f(V, theta), rsf:friction or rsf:regularized."""
+    psi = math.log(material.v0 * theta / material.dc)
+    if material.regularized:
+        return material.a * math.asinh(v / (2 * material.v0)
+                                       * math.exp((material.mu0 + material.b * psi) / material.a))
+    return material.mu0 + material.a * math.log(v / material.v0) + material.b * psi
+
+
+@njit(cache=True, error_model="numpy")
+def slip_velocity(mu, psi, P, guess):
+    """V from the balance mu = f(V, theta) + (eta/sigma) V (rsf:balance),
+    with dV/dmu and dV/dpsi.  ``guess``: a previous V (NaN: none), the
+    start of Newton's method where eta > 0.  Returns (V, V_mu, V_psi)."""
+    a = P[R_A]
+    b = P[R_B]
+    v0 = P[R_V0]
+    e = P[R_ETA_OVER_SIGMA]
+    c0 = P[R_MU0] + b * psi
+    if P[R_REGULARIZED] == 0.0:
+        # unknown x = ln(V/V0): a x + e V0 e^x = mu - c0, increasing and convex
+        c = mu - c0
+        x = c / a
+        if e > 0.0:
+            beta = e * v0
+            if guess > 0.0 and math.isfinite(guess):
+                x = math.log(guess / v0)
+            elif x > 0.0:
+                # from the right of the root (convexity): the smaller of the two bounds
+                x = min(x, math.log(c / beta))
+            for _ in range(100):
+                ex = math.exp(x)
+                g = a * x + beta * ex - c
+                dx = -g / (a + beta * ex)
+                x += dx
+                if abs(dx) <= 1e-13 * max(1.0, abs(x)):
+                    break
+        V = v0 * math.exp(x)
+        D = V / (a + e * V)
+        return V, D, -b * D
+    # regularized: V = (2 V0/E) sinh z with E = exp(c0/a) and a z + e V = mu
+    iE2 = 2.0 * v0 * math.exp(-c0 / a)
+    z = mu / a
+    if e > 0.0:
+        if math.isfinite(guess) and guess == guess:
+            z = math.asinh(guess / iE2)
+        # a z + e iE2 sinh z - mu is increasing; Newton, kept inside the bracket
+        lo = min(0.0, mu / a) - 1.0
+        hi = max(0.0, mu / a) + 1.0
+        for _ in range(200):
+            sh = math.sinh(z)
+            g = a * z + e * iE2 * sh - mu
+            if g > 0.0:
+                hi = min(hi, z)
+            else:
+                lo = max(lo, z)
+            zn = z - g / (a + e * iE2 * math.cosh(z))
+            if not (lo < zn < hi):
+                zn = 0.5 * (lo + hi)
+            if abs(zn - z) <= 1e-13 * max(1.0, abs(z)):
+                z = zn
+                break
+            z = zn
+    V = iE2 * math.sinh(z)
+    Dz = iE2 * math.cosh(z)          # dV/dz at fixed psi
+    den = a + e * Dz
+    return V, Dz / den, -b * V / den
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def rate_state_rates(t, y, P, F, ws, f, J, want_jac):
+    """The right-hand side of rsf:spring, rsf:aging or rsf:slip, the slip
+    and the load-point displacement, and its Jacobian, in the signature of
+    :mod:`triggering.solvers.base`.  ``ws[0]`` carries the last V (the
+    start of the balance's Newton iteration where eta > 0)."""
+    mu = y[0]
+    psi = y[1]
+    if not (math.isfinite(mu) and math.isfinite(psi)):
+        f[:] = math.nan
+        return False
+    vlp = forcing_at(t, F)[0]
+    V, V_mu, V_psi = slip_velocity(mu, psi, P, ws[0])
+    if not math.isfinite(V):
+        f[:] = math.nan
+        return False
+    ws[0] = V
+    dc = P[R_DC]
+    k = P[R_K_OVER_SIGMA]
+    u = abs(V)
+    s = 1.0 if V >= 0.0 else -1.0
+    if P[R_SLIP_LAW] == 0.0:
+        heal = P[R_V0] / dc * math.exp(-psi)
+        psidot = heal - u / dc
+    else:
+        lvt = math.log(u / P[R_V0]) + psi if u > 0.0 else 0.0   # ln(V theta / Dc)
+        psidot = -u / dc * lvt
+    f[0] = k * (vlp - V)
+    f[1] = psidot
+    f[2] = V
+    f[3] = vlp
+    if not want_jac:
+        return True
+    if P[R_SLIP_LAW] == 0.0:
+        p_mu = -s * V_mu / dc
+        p_psi = -heal - s * V_psi / dc
+    else:
+        dlv = -(lvt + 1.0) / dc if u > 0.0 else 0.0       # d psidot / d|V|
+        p_mu = dlv * s * V_mu
+        p_psi = -u / dc + dlv * s * V_psi
+    J[0, 0] = -k * V_mu
+    J[0, 1] = -k * V_psi
+    J[1, 0] = p_mu
+    J[1, 1] = p_psi
+    J[2, 0] = V_mu
+    J[2, 1] = V_psi
+    for i in range(4):
+        J[i, 2] = 0.0
+        J[i, 3] = 0.0
+    J[3, 0] = 0.0
+    J[3, 1] = 0.0
+    return True
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def slip_rate(t, y, P, F):
+    """The observable: the slip velocity V (m/s), NaN outside the domain."""
+    if not (math.isfinite(y[0]) and math.isfinite(y[1])):
+        return math.nan
+    return slip_velocity(y[0], y[1], P, math.nan)[0]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def no_switch(t, y, P, F):
+    """The law is smooth: no switching function (NaN)."""
+    return math.nan
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def slip_rate_no_switch(t, y, P, F):
+    """(:func:`slip_rate`, :func:`no_switch`) at one point."""
+    return slip_rate(t, y, P, F), math.nan
+
+
+@njit(cache=True, error_model="numpy")
+def normal_stress_jump(y, P_old, P_new):
+    """State map where sigma steps between intervals: the shear stress
+    carries over (mu = tau/sigma jumps), theta is continuous (no Linker &
+    Dieterich response), and V follows from rsf:balance."""
+    if P_new[R_SIGMA] == P_old[R_SIGMA]:
+        return False
+    y[0] = y[0] * P_old[R_SIGMA] / P_new[R_SIGMA]
+    return True
+
+
+def new_workspace() -> np.ndarray:
+    """ws[0]: the last slip velocity (NaN: none yet); ws[1]: the
+    integrator's branch slot (unused: the law is smooth)."""
+    return np.array([np.nan, 0.0])

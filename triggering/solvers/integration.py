@@ -1,0 +1,121 @@
+"""An integration in progress: a law, a method and a breakpoint table, with
+its state between calls of the compiled kernel (:mod:`.bound`), so that a
+run can pause (to test its regime), branch (runs sharing a prefix compute
+it once) and go on."""
+from __future__ import annotations
+
+import numpy as np
+
+from .base import (K_MAX_Y0, K_MIN_Y0, L_OBS, N_STATS, ROW_START, S_ACCEPTED, S_FUN, S_JAC,
+                   S_LU, S_REJECTED, S_ROOT, S_SWITCH, SUCCESS, SolverOutput, log_width, traj_width)
+from .step import _log_row, _traj_row, new_carry
+
+
+class Integration:
+    """Integrate ``law`` (a :class:`triggering.model.base.Law`) with
+    ``method`` (a :class:`.methods.Method` with a compiled integrator) from
+    ``y0`` through ``table`` (:class:`.base.IntervalTable`).
+
+    :meth:`advance` integrates up to a given interval; :meth:`branch`
+    copies the whole state.  ``atol`` is a scalar or one value per
+    unknown.  ``compiled=False`` runs the generic (inline) table
+    integrator instead of the law's cached kernel: compiled anew in each
+    process, for checking the kernel against it.
+    """
+
+    def __init__(self, law, method, y0, table, *, rtol, atol, max_steps, max_step=None,
+                 first_step=None, store=True, workspace=None, compiled=True):
+        from .bound import kernel
+
+        if not method.resumable or not method.compiled:
+            raise ValueError(f"method {method.name!r} is not a compiled, resumable integrator")
+        self.law, self.method = law, method
+        self.kernel = kernel(law, method) if compiled else None
+        self.table = table
+        self.tab = method.tableau.as_tuple()
+        self.y = np.array(y0, dtype=float)
+        n = self.y.shape[0]
+        self.ws = law.new_workspace() if workspace is None else workspace
+        self.rtol, self.max_steps, self.store = float(rtol), int(max_steps), bool(store)
+        self.atol = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
+        self.hmax = np.inf if max_step is None else float(max_step)
+        self.carry = new_carry(0.0 if first_step is None else float(first_step))
+        self.traj = np.empty((4096 if store else 1, traj_width(n)))
+        self.log = np.empty((64, log_width(n)))
+        self.stats = np.zeros(N_STATS, dtype=np.int64)
+        self.status = SUCCESS
+        self.row = 0                 # next interval to integrate
+        self.t = float(table.t_edges[0])
+        self.ntraj = 0
+        self.log, self.nlog = _log_row(self.log, 0, ROW_START, self.t, self.y,
+                                       law.obs(self.t, self.y, table.P[0], table.F[0]), self.carry)
+        if store:
+            self.traj, self.ntraj = _traj_row(self.traj, 0, self.t, self.y, self.log[0, L_OBS])
+
+    @property
+    def done(self) -> bool:
+        return self.row >= len(self.table) or self.status != SUCCESS
+
+    def advance(self, until_row: int | None = None) -> int:
+        """Integrate intervals row .. until_row - 1 (default: to the end)."""
+        tb = self.table
+        stop = len(tb) if until_row is None else min(int(until_row), len(tb))
+        if self.done or stop <= self.row:
+            return self.status
+        a = self.row
+        law = self.law
+        if a > 0 and law.jump(self.y, tb.P[a - 1], tb.P[a]):
+            self.carry[K_MAX_Y0] = self.carry[K_MIN_Y0] = self.y[0]
+        args = (self.tab, tb.t_edges[a:stop + 1], tb.F[a:stop], tb.P[a:stop], tb.thresholds[a:stop],
+                tb.tscale[a:stop], self.y, self.ws, self.rtol, self.atol, self.hmax, self.max_steps,
+                self.carry, self.store, self.traj, self.ntraj, self.log, self.nlog, self.stats)
+        if self.kernel is not None:
+            out = self.kernel(*args)
+        else:
+            out = self.method.table_integrator(law.rates, law.obs, law.jump, law.switch, law.obsw, *args)
+        self.status, self.t, self.traj, self.ntraj, self.log, self.nlog = out
+        self.status = int(self.status)
+        self.row = stop if self.status == SUCCESS else int(tb.interval_of(self.t))
+        return self.status
+
+    def branch(self) -> "Integration":
+        """An independent copy of this integration, state and history."""
+        other = object.__new__(Integration)
+        other.__dict__.update(self.__dict__)
+        for name in ("y", "ws", "atol", "carry", "traj", "log", "stats"):
+            setattr(other, name, getattr(self, name).copy())
+        return other
+
+    def with_table(self, table) -> "Integration":
+        """Continue on another table that coincides with this one up to the
+        current row (e.g. the same run with a pulse from here on)."""
+        assert np.array_equal(table.t_edges[:self.row + 1], self.table.t_edges[:self.row + 1])
+        self.table = table
+        return self
+
+    def output(self) -> SolverOutput:
+        st = self.stats
+        return SolverOutput(
+            log=self.log[:self.nlog].copy(),
+            trajectory=self.traj[:self.ntraj].copy() if self.store else None,
+            status=self.status, t_reached=float(self.t), y_reached=self.y.copy(),
+            stats={"steps_accepted": int(st[S_ACCEPTED]), "steps_rejected": int(st[S_REJECTED]),
+                   "rhs_evaluations": int(st[S_FUN]), "jacobian_evaluations": int(st[S_JAC]),
+                   "lu_decompositions": int(st[S_LU]), "event_root_evaluations": int(st[S_ROOT]),
+                   "branch_switches": int(st[S_SWITCH])})
+
+
+def solve(law, method, y0, table, **options) -> SolverOutput:
+    """Integrate through a breakpoint table in one go (``options``: those
+    of :class:`Integration`; ``method`` a name or a :class:`.methods.Method`).
+    The scipy check (``scipy-radau``) goes to :func:`.radau.solve`."""
+    from .methods import METHODS
+
+    m = METHODS[method] if isinstance(method, str) else method
+    if not m.compiled:
+        from . import radau
+        options.pop("compiled", None)
+        return radau.solve(law, y0, table, **options)
+    run = Integration(law, m, y0, table, **options)
+    run.advance()
+    return run.output()

@@ -1,0 +1,46 @@
+"""The registry of integration methods: each name with its coefficients,
+its compiled interval integrator and whether a run can pause and resume
+(branch, stop early), so that a kernel is never paired with another
+method's coefficients.  ``solver.method`` in a spec is a key of
+:data:`METHODS`."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from . import radau5, rodas
+from .tableaus import RODAS4, RODAS5P
+
+
+@dataclass(frozen=True, eq=False)
+class Method:
+    name: str                 # as a spec writes it
+    integrator: str           # the compiled integrator ("rodas", "radau5"); "" for scipy
+    tableau: Any              # its coefficients (.as_tuple() is what the kernel takes)
+    table_integrator: Any     # the generic table integrator (inline), bound per law in .bound
+    resumable: bool           # an Integration that can pause, branch and go on
+    reference: str = ""
+
+    @property
+    def compiled(self) -> bool:
+        return self.table_integrator is not None
+
+
+_RODAS4 = Method("rodas", "rodas", RODAS4, rodas.integrate_table, True, RODAS4.reference)
+METHODS = {
+    "rodas": _RODAS4,
+    "rodas4": _RODAS4,
+    "rodas5p": Method("rodas5p", "rodas", RODAS5P, rodas.integrate_table, True, RODAS5P.reference),
+    "radau5": Method("radau5", "radau5", radau5.RADAU5, radau5.integrate_table, True,
+                     radau5.RADAU5.reference),
+    # the independent check: scipy's solve_ivp(method="Radau"), see .radau
+    "scipy-radau": Method("scipy-radau", "", None, None, False,
+                          "scipy.integrate.Radau (Hairer & Wanner 1996, Sec. IV.8)"),
+}
+
+
+def method(name: str) -> Method:
+    try:
+        return METHODS[name]
+    except KeyError:
+        raise KeyError(f"unknown method {name!r}; known: {', '.join(METHODS)}") from None
