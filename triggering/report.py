@@ -38,8 +38,25 @@ SINGLE_COLUMN, DOUBLE_COLUMN = 3.4, 7.0      # in (Phys. Rev.)
 COLORS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#F0E442", "#000000")
 VIBRATION_COLOR = "#E69F00"
 
-TRAJECTORY_COLUMNS = ("strain", "shear_stress_MPa", "chi")
-EVENT_COLUMNS = ("event", "onset_strain", "stress_drop_MPa", "recurrence_s")
+TRAJECTORY_COLUMNS = ("shear_stress_MPa",)
+EVENT_COLUMNS = ("event", "stress_drop_MPa", "recurrence_s")
+
+
+def _law_of(outdir: Path):
+    """The law a run folder was written by (its spec.yaml's model; STZ by default)."""
+    from .model.laws import law
+    spec = outdir / "spec.yaml"
+    model = "stz"
+    if spec.is_file():
+        import yaml
+        try:
+            model = (yaml.safe_load(spec.read_text()) or {}).get("model", "stz")
+        except (OSError, yaml.YAMLError, AttributeError):
+            pass
+    try:
+        return law(model)
+    except KeyError:
+        return law("stz")
 CLOCK_COLUMNS = ("phase", "rho", "event_after", "clock_advance_norm", "triggered")
 
 
@@ -81,7 +98,8 @@ def report(outdir, *, dpi: int = DPI) -> list[Path]:
     data = _inputs(outdir)
     plots = []
     if data["trajectory"] is not None:
-        plots.append(("stress_strain.png", _stress_strain, (data["trajectory"], data["events"])))
+        plots.append(("stress_strain.png", _stress_strain,
+                      (data["trajectory"], data["events"], data["law"])))
     if data["clock"] is not None and (data["clock"]["event_after"] == 1).any():
         plots.append(("clock_advance.png", _clock_advance, (data["clock"], data["summary"])))
     if data["events"] is not None and len(data["events"]) >= MIN_EVENTS:
@@ -136,9 +154,11 @@ def _inputs(outdir: Path) -> dict:
             summary = json.loads((outdir / "summary.json").read_text())
         except (OSError, ValueError) as exc:
             raise ReportError(f"{outdir / 'summary.json'}: cannot read it: {exc}") from None
-    return {"trajectory": opt("trajectory.parquet", TRAJECTORY_COLUMNS, pd.read_parquet),
-            "events": opt("events.csv", EVENT_COLUMNS, pd.read_csv),
-            "clock": clock, "summary": summary}
+    law = _law_of(outdir)
+    traj_columns = (law.drive, *TRAJECTORY_COLUMNS, law.report_lower[0])
+    return {"trajectory": opt("trajectory.parquet", traj_columns, pd.read_parquet),
+            "events": opt("events.csv", (*EVENT_COLUMNS, f"onset_{law.drive}"), pd.read_csv),
+            "clock": clock, "summary": summary, "law": law}
 
 
 def _missing(outdir: Path, data: dict) -> str:
@@ -216,12 +236,14 @@ def _decade(v: float) -> int:
     return int(math.floor(math.log10(v))) if v > 0 else 0
 
 
-def _stress_strain(fig, traj, events) -> None:
-    """Paper Fig. 3(a, b): stress and chi against strain; rho between them."""
+def _stress_strain(fig, traj, events, law) -> None:
+    """Paper Fig. 3(a, b): stress and the law's state (chi; theta) against
+    the drive (strain; load-point displacement); rho between them."""
     import numpy as np
     from matplotlib.ticker import MaxNLocator
 
-    x = traj["strain"].to_numpy()
+    drive_label, scale = law.report_drive
+    x = scale * traj[law.drive].to_numpy()
     s = traj["shear_stress_MPa"].to_numpy()
     rho = traj["rho"].to_numpy() if "rho" in traj else np.zeros_like(x)
     shaken = bool(np.nanmax(rho, initial=0.0) > 0)
@@ -232,7 +254,7 @@ def _stress_strain(fig, traj, events) -> None:
 
     ax_s.plot(x, s, color=COLORS[0], lw=0.7, label="shear stress")
     if events is not None and len(events):
-        xo = events["onset_strain"].to_numpy(dtype=float)
+        xo = scale * events[f"onset_{law.drive}"].to_numpy(dtype=float)
         ax_s.plot(xo, np.interp(xo, x, s), ls="none", marker="v", ms=2.4, mfc=COLORS[1],
                   mec="none", label=f"slip onset ({len(events)})")
     ax_s.set_ylabel("Shear stress $s$ (MPa)")
@@ -251,9 +273,12 @@ def _stress_strain(fig, traj, events) -> None:
             for ax in (ax_s, ax_c):
                 ax.axvspan(a, b, color=VIBRATION_COLOR, alpha=0.12, lw=0, zorder=0)
 
-    ax_c.plot(x, traj["chi"].to_numpy(), color=COLORS[2], lw=0.7)
-    ax_c.set_ylabel(r"Compactivity $\chi$")
-    ax_c.set_xlabel(r"Shear strain $\gamma$")
+    column, label, log = law.report_lower
+    ax_c.plot(x, traj[column].to_numpy(), color=COLORS[2], lw=0.7)
+    ax_c.set_ylabel(label)
+    if log:
+        ax_c.set_yscale("log")
+    ax_c.set_xlabel(drive_label)
     ax_c.set_xlim(x[0], x[-1])
     for ax, letter in zip(axes, "abc"):
         _panel_label(ax, letter)

@@ -16,8 +16,8 @@ from .experiment.schedule import build_schedule, build_timeline
 from .experiment.spec import Experiment
 from .results import RunResult
 from .solvers import radau
-from .solvers.base import (K_IN_EVENT, L_KIND, ROW_EXT_DOWN, ROW_EXT_UP, ROW_ON, STATUS_NAMES,
-                           STATUS_WHY, SUCCESS, T_Y0)
+from .solvers.base import (K_IN_EVENT, L_KIND, L_OBS, L_T, L_Y0, ROW_EXT_DOWN, ROW_EXT_UP, ROW_ON,
+                           ROW_SEGMENT_END, ROW_START, STATUS_NAMES, STATUS_WHY, SUCCESS, T_Y0)
 from .solvers.bound import warm_up
 from .solvers.integration import Integration
 from .solvers.methods import method
@@ -34,11 +34,12 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
     m = method(exp.solver.method)
     early = exp.stops_when_classified and m.resumable
     chunks = ()
+    samples = _sample_times(exp)
     if early:
         tl = build_timeline(exp)
         strains = np.arange(exp.regime.chunk, tl.final_strain, exp.regime.chunk)
         chunks = tl.times_at(strains)
-    schedule = build_schedule(exp, extra_times=chunks)
+    schedule = build_schedule(exp, extra_times=chunks if samples is None else np.r_[chunks, samples])
     if m.compiled:
         warm_up(exp.law, m)
     wall = time.perf_counter()
@@ -50,7 +51,34 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
         regime = _advance(integ, exp, schedule, schedule.rows_at(chunks))
         out = integ.output()
     wall = time.perf_counter() - wall
+    if samples is not None:
+        import dataclasses
+        out = dataclasses.replace(out, trajectory=_sampled(out.log, samples[samples <= out.t_reached]))
     return _result(exp, schedule, out, wall, regime)
+
+
+def _sample_times(exp: Experiment) -> np.ndarray | None:
+    """t = 0, dt, 2 dt, ... up to the end, for ``trajectory: {every: dt}``."""
+    if exp.trajectory_every is None or not exp.wants("trajectory"):
+        return None
+    t_end = build_timeline(exp).t_end
+    dt = exp.trajectory_every
+    k = np.arange(0, math.floor(t_end / dt * (1 + 1e-12)) + 1)
+    return np.minimum(k * dt, t_end)
+
+
+def _sampled(log: np.ndarray, samples: np.ndarray) -> np.ndarray:
+    """The trajectory (:func:`~triggering.solvers.base.traj_width` layout)
+    at the sample times, from the log: each sample is a breakpoint, so the
+    row that starts the run or ends an interval there is its state (the
+    nearest one, where a sample fell within round-off of another
+    breakpoint)."""
+    at = log[(log[:, L_KIND] == ROW_START) | (log[:, L_KIND] == ROW_SEGMENT_END)]
+    t = at[:, L_T]
+    i = np.searchsorted(t, samples)
+    lo, hi = np.clip(i - 1, 0, len(t) - 1), np.clip(i, 0, len(t) - 1)
+    rows = at[np.where(np.abs(t[hi] - samples) < np.abs(t[lo] - samples), hi, lo)]
+    return np.column_stack([rows[:, L_T], rows[:, L_Y0:], rows[:, L_OBS]])
 
 
 def start(exp: Experiment, schedule) -> Integration:
@@ -63,8 +91,9 @@ def start(exp: Experiment, schedule) -> Integration:
 def _solver_options(exp: Experiment) -> dict:
     """Tolerances (the absolute one scaled per unknown by the law), budget, storage."""
     o = exp.solver
+    every_step = exp.wants("trajectory") and exp.trajectory_every is None
     return dict(rtol=o.rtol, atol=o.atol_value * exp.law.atol_scale(exp), max_steps=o.max_steps,
-                max_step=o.max_step, first_step=o.first_step, store=exp.wants("trajectory"))
+                max_step=o.max_step, first_step=o.first_step, store=every_step)
 
 
 def _advance(integ, exp, schedule, stops) -> Regime | None:

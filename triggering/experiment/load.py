@@ -26,7 +26,9 @@ from .spec import (CHUNK_KEYS, DEFAULT_OUTPUTS, LOADING_KEYS, METHODS, MODELS, O
 __all__ = ["SpecError", "load", "parse", "from_dict", "read_yaml"]
 
 TOP_KEYS = ("name", "description", "model", "material", "friction", "pressure", "initial", "loading",
-            "vibration", "solver", "events", "regime", "clock_advance", "outputs")
+            "vibration", "solver", "events", "regime", "clock_advance", "trajectory", "outputs")
+# at most this many trajectory samples (trajectory.every)
+MAX_SAMPLES = 10_000_000
 # The keys only one law has, and where each law's own keys are listed.
 RATE_STATE_ONLY = ("spring",)
 # Units a quantity with units may be converted to (plain numbers are taken in them).
@@ -514,6 +516,23 @@ def _regime(ctx: _Ctx, v: Any, model: str = "stz", chunk_default: float = 0.25) 
                       default=chunk_default))
 
 
+def _trajectory_every(ctx: _Ctx, v: Any) -> float | None:
+    """``trajectory: {every: dt}``: the trajectory at t = 0, dt, 2 dt, ...
+    (each a breakpoint the integrator steps to), not at every step."""
+    if v is None:
+        return None
+    d = _mapping(ctx, v, "trajectory")
+    _check_keys(ctx, d, ("every",), "trajectory", required=("every",))
+    return _number(ctx, d, "every", "trajectory", unit="s", lo=0.0, lo_open=True)
+
+
+def _check_samples(ctx: _Ctx, exp: Experiment, t_end: float) -> None:
+    if exp.trajectory_every is not None and t_end / exp.trajectory_every > MAX_SAMPLES:
+        raise ctx.error("trajectory.every", f"expected at most {MAX_SAMPLES:,} samples over the run's "
+                        f"{t_end:.6g} s, got {t_end / exp.trajectory_every:.3g} (every "
+                        f"{exp.trajectory_every:g} s)")
+
+
 def _outputs(ctx: _Ctx, v: Any) -> tuple[str, ...]:
     if v is None:
         return DEFAULT_OUTPUTS
@@ -576,6 +595,7 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         regime=_regime(ctx, d.get("regime")),
         clock_advance=_clock_advance(ctx, d.get("clock_advance")),
         outputs=_outputs(ctx, d.get("outputs")), friction=friction, source=source,
+        trajectory_every=_trajectory_every(ctx, d.get("trajectory")),
     )
     _check_placement(ctx, exp)
     return exp
@@ -588,6 +608,7 @@ def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
 
     try:
         tl = build_timeline(exp)
+        _check_samples(ctx, exp, tl.t_end)
         for i, v in enumerate(exp.vibration):
             if isinstance(v, Pulse):
                 times = pulse_times(v, tl, f"vibration[{i}]")

@@ -21,7 +21,7 @@ from ..model.rate_state import STATE_LAWS, RateStateMaterial, Spring, critical_s
 from .spec import Experiment, RateStateInitial
 
 TOP_KEYS = ("name", "description", "model", "material", "pressure", "spring", "initial", "loading",
-            "solver", "events", "regime", "outputs")
+            "solver", "events", "regime", "trajectory", "outputs")
 MATERIAL_KEYS = ("a", "b", "dc", "v0", "mu0", "state_law", "regularized")
 INITIAL_KEYS = ("velocity", "theta")
 SPRING_KEYS = ("stiffness", "radiation_damping")
@@ -86,7 +86,7 @@ def _initial(ctx, v: Any, loading) -> RateStateInitial:
 def rate_state_experiment(ctx, d: dict) -> Experiment:
     """The :class:`~.spec.Experiment` of a rate-and-state spec mapping ``d``."""
     from .load import (_check_keys, _describe, _events, _foreign_key, _loading, _number, _outputs,
-                       _regime, _solver)
+                       _regime, _solver, _trajectory_every)
     _foreign_key(ctx, d, "", MODEL, TOP_KEYS)
     _check_keys(ctx, d, TOP_KEYS, "", required=("material", "pressure", "spring", "loading"))
     name = d.get("name", "")
@@ -106,7 +106,8 @@ def rate_state_experiment(ctx, d: dict) -> Experiment:
         spring=spring, loading=loading, initial=_initial(ctx, d.get("initial"), loading),
         solver=_solver(ctx, d.get("solver")), events=_events(ctx, d.get("events"), MODEL),
         regime=_regime(ctx, d.get("regime"), MODEL, chunk_default=CHUNK_DC * material.dc),
-        outputs=_outputs(ctx, d.get("outputs")), friction=False, source=ctx.source)
+        outputs=_outputs(ctx, d.get("outputs")), friction=False, source=ctx.source,
+        trajectory_every=_trajectory_every(ctx, d.get("trajectory")))
     from .load import _check_placement
     _check_placement(ctx, exp)
     return exp

@@ -196,6 +196,8 @@ class Experiment:
     initial: InitialState | RateStateInitial = InitialState()
     model: str = "stz"
     spring: Spring | None = None
+    # the trajectory at every multiple of this time (s), not at every step
+    trajectory_every: float | None = None
     vibration: tuple[Pulse | WaveformPulse, ...] = ()
     solver: SolverOptions = SolverOptions()
     events: EventOptions = EventOptions()
@@ -281,6 +283,7 @@ def to_dict(exp: Experiment) -> dict:
             "initial": _drop_none(asdict(exp.initial)), "loading": loading,
             "solver": {**asdict(exp.solver), "atol": exp.solver.atol_value},
             "events": asdict(exp.events), "regime": _regime_dict(exp),
+            **({"trajectory": {"every": exp.trajectory_every}} if exp.trajectory_every else {}),
             "outputs": list(exp.outputs),
         }
     base = exp.material_name.split(" ")[0]
@@ -304,5 +307,6 @@ def to_dict(exp: Experiment) -> dict:
         "events": asdict(exp.events),
         "regime": _regime_dict(exp),
         **({"clock_advance": _clock_dict(exp.clock_advance)} if exp.clock_advance else {}),
+        **({"trajectory": {"every": exp.trajectory_every}} if exp.trajectory_every else {}),
         "outputs": list(exp.outputs),
     }

@@ -78,6 +78,10 @@ class Law:
     drive: str                 # "strain", "load_point_displacement_m"
     drive_rate: str            # "shear rate (1/s)", "load-point velocity (m/s)"
     peak_rate_column: str      # "peak_plastic_strain_rate", "peak_slip_velocity_m_s"
+    # what `triggering report` draws under the stress: (column, axis label, log scale),
+    # and the drive's axis label and scale factor (e.g. m -> mm)
+    report_lower: tuple = ()
+    report_drive: tuple = ()
 
     @property
     def n(self) -> int:

@@ -53,6 +53,8 @@ STZ = Law(
     final_state=lambda y, exp: {"mu": float(y[0]), "chi": float(y[1]), "plastic_strain": float(y[2])},
     example=lambda: (np.array([1e-4, 0.18, 0.0]), stz_pack(Material(), 60.0), forcing_row(0.0, 100.0)),
     drive="strain", drive_rate="shear rate (1/s)", peak_rate_column="peak_plastic_strain_rate",
+    report_lower=("chi", r"Compactivity $\chi$", False),
+    report_drive=(r"Shear strain $\gamma$", 1.0),
 )
 
 
@@ -106,6 +108,8 @@ RATE_STATE = Law(
                      rs.pack(rs.RateStateMaterial(), rs.Spring(1e3), 1.0), forcing_row(0.0, 1e-6)),
     drive="load_point_displacement_m", drive_rate="load-point velocity (m/s)",
     peak_rate_column="peak_slip_velocity_m_s",
+    report_lower=("theta_s", r"State $\theta$ (s)", True),
+    report_drive=(r"Load-point displacement (mm)", 1e3),
 )
 
 LAWS = {law.name: law for law in (STZ, RATE_STATE)}
