@@ -24,7 +24,17 @@ class RunResult:
     experiment: Experiment
     event_columns: dict                  # the catalog as numpy columns; .events is its DataFrame
     summary: dict
-    trajectory: pd.DataFrame | None = None
+    trajectory_columns: dict | None = None   # numpy columns; .trajectory is their DataFrame
+
+    @property
+    def trajectory(self) -> pd.DataFrame | None:
+        """The trajectory (columns of the law), or None if the spec's outputs
+        leave it out; built on first use, like :attr:`events`."""
+        if self.trajectory_columns is None:
+            return None
+        if "_trajectory" not in self.__dict__:
+            self.__dict__["_trajectory"] = pd.DataFrame(self.trajectory_columns)
+        return self.__dict__["_trajectory"]
 
     @property
     def events(self) -> pd.DataFrame:

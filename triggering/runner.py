@@ -34,12 +34,13 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
     m = method(exp.solver.method)
     early = exp.stops_when_classified and m.resumable
     chunks = ()
-    samples = _sample_times(exp)
+    tl = build_timeline(exp)
+    samples = _sample_times(exp, tl.t_end)
     if early:
-        tl = build_timeline(exp)
         strains = np.arange(exp.regime.chunk, tl.final_strain, exp.regime.chunk)
         chunks = tl.times_at(strains)
-    schedule = build_schedule(exp, extra_times=chunks if samples is None else np.r_[chunks, samples])
+    schedule = build_schedule(exp, extra_times=chunks if samples is None else np.r_[chunks, samples],
+                              timeline=tl)
     if m.compiled:
         warm_up(exp.law, m)
     wall = time.perf_counter()
@@ -57,11 +58,10 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
     return _result(exp, schedule, out, wall, regime)
 
 
-def _sample_times(exp: Experiment) -> np.ndarray | None:
+def _sample_times(exp: Experiment, t_end: float) -> np.ndarray | None:
     """t = 0, dt, 2 dt, ... up to the end, for ``trajectory: {every: dt}``."""
     if exp.trajectory_every is None or not exp.wants("trajectory"):
         return None
-    t_end = build_timeline(exp).t_end
     dt = exp.trajectory_every
     k = np.arange(0, math.floor(t_end / dt * (1 + 1e-12)) + 1)
     return np.minimum(k * dt, t_end)
@@ -137,7 +137,7 @@ def _regime_at(events, extrema, kw, *, forcing_constant, final=False):
     (the end of a run)."""
     regime = classify(events, extrema, forcing_constant=forcing_constant, **kw)
     if regime is None and final:
-        regime = classify_final(events, extrema, **kw)
+        regime = classify_final(events, extrema, undecided=True, **kw)
     return regime
 
 
@@ -167,9 +167,8 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
     trajectory = None
     if out.trajectory is not None:
         tr = out.trajectory
-        t = tr[:, 0]
-        trajectory = pd.DataFrame(law.trajectory(t, tr[:, T_Y0:T_Y0 + law.n], tr[:, T_Y0 + law.n],
-                                                 schedule, exp), columns=list(law.trajectory_columns))
+        trajectory = law.trajectory(tr[:, 0], tr[:, T_Y0:T_Y0 + law.n], tr[:, T_Y0 + law.n], schedule,
+                                    exp)
     final_strain = float(schedule.strain_at(out.t_reached))
     drive = law.drive.replace("_", " ").removesuffix(" m")
     if regime is None:
@@ -204,7 +203,8 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
                    "atol": exp.solver.atol_value, **out.stats, "wall_time_s": wall,
                    "status": STATUS_NAMES[out.status], "message": message},
     }
-    return RunResult(experiment=exp, event_columns=events, trajectory=trajectory, summary=summary)
+    return RunResult(experiment=exp, event_columns=events, trajectory_columns=trajectory,
+                     summary=summary)
 
 
 def _mean(x: np.ndarray) -> float | None:

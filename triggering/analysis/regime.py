@@ -73,16 +73,16 @@ def finite_mean(x: np.ndarray) -> float:
 
 def _spread(x: np.ndarray) -> float:
     """std/|mean| of the finite values (inf for fewer than two or a zero
-    mean); the arithmetic of np.std and np.mean without their wrappers."""
-    x = x[np.isfinite(x)]
-    n = len(x)
+    mean).  In Python floats: the arrays are a few cycles long, where each
+    numpy call costs more than the arithmetic."""
+    v = [a for a in x.tolist() if math.isfinite(a)]
+    n = len(v)
     if n < 2:
-        return np.inf
-    m = np.add.reduce(x) / n
+        return math.inf
+    m = sum(v) / n
     if m == 0:
-        return np.inf
-    d = x - m
-    return float(math.sqrt(np.add.reduce(d * d) / n) / abs(m))
+        return math.inf
+    return math.sqrt(sum((a - m) * (a - m) for a in v) / n) / abs(m)
 
 
 def _swings(events: dict, extrema: dict) -> dict:
@@ -174,10 +174,12 @@ def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event
 
 
 def classify_final(events, extrema, *, rate_ratio: float, stress_rate: float, in_event: bool,
-                   criteria: RegimeCriteria = RegimeCriteria()) -> Regime:
-    """Best guess at the end of a run that no test decided (not certain)."""
-    r = classify(events, extrema, rate_ratio=rate_ratio, stress_rate=stress_rate,
-                 in_event=in_event, forcing_constant=False, criteria=criteria)
+                   criteria: RegimeCriteria = RegimeCriteria(), undecided: bool = False) -> Regime:
+    """Best guess at the end of a run that no test decided (not certain);
+    ``undecided``: :func:`classify` already found no regime here."""
+    r = None if undecided else classify(events, extrema, rate_ratio=rate_ratio,
+                                        stress_rate=stress_rate, in_event=in_event,
+                                        forcing_constant=False, criteria=criteria)
     if r is not None:
         return r
     n_all = len(events["onset_time_s"])

@@ -259,13 +259,14 @@ def _rho_series(t, idx, Fs):
     return out
 
 
-def build_schedule(exp: Experiment, extra_times=()) -> Schedule:
+def build_schedule(exp: Experiment, extra_times=(), timeline: Timeline | None = None) -> Schedule:
     """The breakpoint table of ``exp``; ``extra_times`` (s) are added as
-    breakpoints (places where a run may pause: chunk ends, branch points).
+    breakpoints (places where a run may pause: chunk ends, branch points,
+    trajectory samples).  ``timeline``: ``exp``'s, if already built.
 
     Pulses are placed here (in Python, where a misplaced one is reported by
     its key); the table itself is assembled by :func:`_assemble`."""
-    tl = build_timeline(exp)
+    tl = build_timeline(exp) if timeline is None else timeline
     t_end = tl.t_end
     cuts = [tl.t, np.asarray(extra_times, dtype=float)]
     windows, pulses, rec_t, rec_rho, rec_inv_ct = [], [], [], [], []

@@ -7,6 +7,7 @@ vibration intensity rho dimensionless.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -20,7 +21,7 @@ LOADING_KEYS = {"stz": ("shear_rate", "shear_rate_end", "until_strain"),
 OUTPUTS = ("trajectory", "events", "summary", "regime", "statistics")
 DEFAULT_OUTPUTS = ("trajectory", "events", "summary")
 PULSE_KINDS = ("window", "hann", "tukey", "gaussian", "waveform")
-METHODS = ("rodas", "rodas4", "rodas5p", "radau5", "scipy-radau")   # rodas = rodas4
+METHODS = ("rodas", "rodas4", "rodas5p", "radau5", "dop853", "scipy-radau")   # rodas = rodas4
 
 # Paper, Sec. V.C and the Fig. 8 discussion: chi_tilde = 0.18 at rho = 5e-4,
 # 0.16 at rho = 2e-3 (and 0.2 "in the absence of vibration").
@@ -210,7 +211,7 @@ class Experiment:
     def wants(self, output: str) -> bool:
         return output in self.outputs
 
-    @property
+    @functools.cached_property
     def law(self):
         """The bound law (:class:`triggering.model.base.Law`) of ``model``."""
         from ..model.laws import law

@@ -96,7 +96,7 @@ RATE_STATE = Law(
     pack=lambda exp, pressure: rs.pack(exp.material, exp.spring, pressure),
     initial_state=_rs_initial,
     # mu and psi = ln(V0 theta/Dc) are of order 1; slips are measured in Dc
-    atol_scale=lambda exp: np.array([1.0, 1.0, exp.material.dc, exp.material.dc]),
+    atol_scale=lambda exp: np.array([1.0, 1e3, 1e3 * exp.material.dc, 1e3 * exp.material.dc]),
     trajectory=_rs_trajectory,
     trajectory_columns=("time_s", "mu", "shear_stress_MPa", "slip_velocity_m_s", "slip_m", "theta_s",
                         "load_point_displacement_m"),

@@ -64,6 +64,7 @@ class KernelCache:
     def __init__(self):
         self._digest = None
         self._kernels: dict = {}
+        self.warm: set = set()          # (law, integrator) already called in this process
 
     def kernel(self, law, method):
         """The cached kernel of ``law`` (a :class:`triggering.model.base.Law`)
@@ -102,6 +103,8 @@ def warm_up(law=None, method=None) -> None:
     """Load (or compile) the kernel of ``law`` and ``method`` (default: STZ,
     Rodas), once per process and outside any timing, so that a run's
     reported wall time is integration only; with and without trajectory."""
+    if law is not None and method is not None and (law.name, method.integrator) in KERNELS.warm:
+        return
     import numpy as np
 
     from ..model.laws import STZ
@@ -110,6 +113,7 @@ def warm_up(law=None, method=None) -> None:
 
     law = law or STZ
     method = method or METHODS["rodas"]
+    KERNELS.warm.add((law.name, method.integrator))
     if kernel(law, method).signatures:
         return
     from .base import IntervalTable

@@ -37,7 +37,7 @@ class Integration:
         n = self.y.shape[0]
         self.ws = law.new_workspace() if workspace is None else workspace
         self.rtol, self.max_steps, self.store = float(rtol), int(max_steps), bool(store)
-        self.atol = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
+        self.atol = np.full(n, atol) if np.ndim(atol) == 0 else np.array(atol, dtype=float)
         self.hmax = np.inf if max_step is None else float(max_step)
         self.carry = new_carry(0.0 if first_step is None else float(first_step))
         self.traj = np.empty((4096 if store else 1, traj_width(n)))

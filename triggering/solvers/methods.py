@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from . import radau5, rodas
+from . import dop853, radau5, rodas
 from .tableaus import RODAS4, RODAS5P
 
 
@@ -33,6 +33,9 @@ METHODS = {
     "rodas5p": Method("rodas5p", "rodas", RODAS5P, rodas.integrate_table, True, RODAS5P.reference),
     "radau5": Method("radau5", "radau5", radau5.RADAU5, radau5.integrate_table, True,
                      radau5.RADAU5.reference),
+    # explicit, order 8: for smooth, barely stiff scenes at tight tolerances
+    "dop853": Method("dop853", "dop853", dop853.DOP853, dop853.integrate_table, True,
+                     dop853.DOP853.reference),
     # the independent check: scipy's solve_ivp(method="Radau"), see .radau
     "scipy-radau": Method("scipy-radau", "", None, None, False,
                           "scipy.integrate.Radau (Hairer & Wanner 1996, Sec. IV.8)"),
