@@ -53,28 +53,29 @@ class ClockAdvanceResult:
     def ok(self) -> bool:
         return bool((self.table.status == "success").all())
 
+    OUTPUT_NAMES = ("clock_advance.parquet", "clock_advance.csv", "events.csv", "summary.json",
+                    "spec.yaml")
+
     def write(self, outdir) -> list:
         """clock_advance.parquet/.csv, the baseline's events.csv,
-        summary.json and the spec as run."""
+        summary.json and the spec as run: the folder's "run" result, as
+        :meth:`triggering.results.RunResult.write` writes it."""
         import json
-        from pathlib import Path
 
         import yaml
 
         from .analysis.statistics import write_table
         from .experiment.spec import to_dict
-        from .results import OUTPUT_FILES, _clear_figures
+        from .outdir import publish
+        from .results import RUN_CLEARS, RUN_SLOT
 
-        outdir = Path(outdir)
-        outdir.mkdir(parents=True, exist_ok=True)
-        for stale in (*OUTPUT_FILES, "clock_advance.parquet", "clock_advance.csv"):
-            (outdir / stale).unlink(missing_ok=True)
-        _clear_figures(outdir)
-        written = write_table(self.table, outdir / "clock_advance")
-        self.baseline_events.to_csv(outdir / "events.csv", index=False)
-        (outdir / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
-        (outdir / "spec.yaml").write_text(yaml.safe_dump(to_dict(self.experiment), sort_keys=False))
-        return [*written, outdir / "events.csv", outdir / "summary.json", outdir / "spec.yaml"]
+        with publish(outdir, RUN_SLOT, clears=RUN_CLEARS) as st:
+            write_table(self.table, st.file("clock_advance.parquet").with_suffix(""))
+            st.file("clock_advance.csv")
+            self.baseline_events.to_csv(st.file("events.csv"), index=False)
+            st.file("summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
+            st.file("spec.yaml").write_text(yaml.safe_dump(to_dict(self.experiment), sort_keys=False))
+        return [st.final_path(n) for n in st.names]
 
 
 def _pulse_at(p: Pulse, t0: float, rho: float) -> Pulse:

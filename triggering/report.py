@@ -71,13 +71,17 @@ def style(dpi: int = DPI) -> dict:
 def report(outdir, *, dpi: int = DPI) -> list[Path]:
     """Write the figures that the files in ``outdir`` allow (see the module
     doc) into ``outdir/figures/``; returns their paths.  Figures of an
-    earlier report that this one does not write are removed.  Raises
-    :class:`ReportError` if there is nothing to plot."""
+    earlier report that this one does not write are removed, other files
+    there are left alone (:func:`triggering.outdir.publish`).  Raises
+    :class:`ReportError` if there is nothing to plot, and
+    :class:`~triggering.outdir.OutputError` if figures/ cannot be written."""
     import matplotlib
 
     outdir = Path(outdir)
     if not outdir.is_dir():
         raise ReportError(f"{outdir}: no such folder (expected the output folder of `triggering run`)")
+    from .outdir import recover
+    recover(outdir)                   # a run's commit cut short by a kill: finish it first
     data = _inputs(outdir)
     plots = []
     if data["trajectory"] is not None:
@@ -89,22 +93,18 @@ def report(outdir, *, dpi: int = DPI) -> list[Path]:
     if not plots:
         raise ReportError(f"{outdir}: nothing to plot: {_missing(outdir, data)}")
 
-    figdir = outdir / FIGURE_DIR
-    figdir.mkdir(exist_ok=True)
+    from .outdir import publish
     title = (data["summary"] or {}).get("name") or outdir.name
-    written = []
-    with matplotlib.rc_context(style(dpi)):
+    # the report's figures are the "report" slot of figures/: its earlier
+    # figures that this one does not draw go, anything else there stays
+    with publish(outdir / FIGURE_DIR, "report") as st, matplotlib.rc_context(style(dpi)):
         for name, draw, args in plots:
             fig = _figure()
             draw(fig, *args)
-            path = figdir / name
-            fig.savefig(path, metadata={"Title": f"{title}: {name[:-4].replace('_', ' ')}",
-                                        "Software": f"triggering {_version()} (matplotlib "
-                                                    f"{matplotlib.__version__})"})
-            written.append(path)
-    for stale in set(FIGURES) - {name for name, _, _ in plots}:
-        (figdir / stale).unlink(missing_ok=True)
-    return written
+            fig.savefig(st.file(name), metadata={"Title": f"{title}: {name[:-4].replace('_', ' ')}",
+                                                 "Software": f"triggering {_version()} (matplotlib "
+                                                             f"{matplotlib.__version__})"})
+    return [st.final_path(n) for n in st.names]
 
 
 # --- inputs -------------------------------------------------------------

@@ -9,14 +9,15 @@ import pandas as pd
 
 from .experiment.spec import Experiment, to_dict
 
-OUTPUT_FILES = ("trajectory.parquet", "events.csv", "summary.json", "spec.yaml",
-                "statistics.parquet", "statistics.csv")
+# a folder holds one run: a new one replaces the files of the "run" slot of
+# the folder's manifest, and the figures `triggering report` drew of the old one
+RUN_SLOT = "run"
+RUN_CLEARS = (("figures", "report"),)
 
 
-def _clear_figures(outdir: Path) -> None:
-    """Figures of `triggering report` describe the previous run: remove them."""
-    import shutil
-    shutil.rmtree(outdir / "figures", ignore_errors=True)
+def output_names(trajectory: bool, events: bool, summary: bool, statistics: bool) -> list[str]:
+    names = ["trajectory.parquet"] * trajectory + ["events.csv"] * events + ["summary.json"] * summary
+    return names + ["statistics.parquet", "statistics.csv"] * statistics + ["spec.yaml"]
 
 
 @dataclass
@@ -46,37 +47,33 @@ class RunResult:
         from .analysis.statistics import run_statistics
         return pd.DataFrame([{"run": self.experiment.name, **run_statistics(self.events)}])
 
+    def output_names(self) -> list[str]:
+        """The files :meth:`write` writes (for checking the folder first)."""
+        exp = self.experiment
+        return output_names(exp.wants("trajectory"), exp.wants("events"),
+                            exp.wants("summary") or exp.wants("regime"), exp.wants("statistics"))
+
     def write(self, outdir: str | Path) -> list[Path]:
-        """Write the outputs the spec asks for, and the spec as run."""
+        """Write the outputs the spec asks for, and the spec as run, into
+        ``outdir`` (see :func:`triggering.outdir.publish`: staged, then
+        committed whole; files the folder held that an earlier run did not
+        write are left alone)."""
         import yaml
 
-        outdir = Path(outdir)
-        outdir.mkdir(parents=True, exist_ok=True)
-        # a folder holds one run: outputs of an earlier run that this one
-        # does not write would sit beside a spec.yaml they don't belong to
-        for stale in OUTPUT_FILES:
-            (outdir / stale).unlink(missing_ok=True)
-        _clear_figures(outdir)
-        written = []
-        if self.trajectory is not None:
-            p = outdir / "trajectory.parquet"
-            self.trajectory.to_parquet(p, index=False)
-            written.append(p)
-        if self.experiment.wants("events"):
-            p = outdir / "events.csv"
-            self.events.to_csv(p, index=False)      # shortest repr that round-trips
-            written.append(p)
-        if self.experiment.wants("summary") or self.experiment.wants("regime"):
-            p = outdir / "summary.json"
-            p.write_text(json.dumps(self.summary, indent=2) + "\n")
-            written.append(p)
-        if self.experiment.wants("statistics"):
-            from .analysis.statistics import write_table
-            written += write_table(self.statistics, outdir / "statistics")
-        p = outdir / "spec.yaml"
-        p.write_text(yaml.safe_dump(to_dict(self.experiment), sort_keys=False))
-        written.append(p)
-        return written
+        from .outdir import publish
+        with publish(outdir, RUN_SLOT, clears=RUN_CLEARS) as st:
+            if self.trajectory is not None:
+                self.trajectory.to_parquet(st.file("trajectory.parquet"), index=False)
+            if self.experiment.wants("events"):
+                self.events.to_csv(st.file("events.csv"), index=False)   # shortest repr that round-trips
+            if self.experiment.wants("summary") or self.experiment.wants("regime"):
+                st.file("summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
+            if self.experiment.wants("statistics"):
+                from .analysis.statistics import write_table
+                write_table(self.statistics, st.file("statistics.parquet").with_suffix(""))
+                st.file("statistics.csv")
+            st.file("spec.yaml").write_text(yaml.safe_dump(to_dict(self.experiment), sort_keys=False))
+        return [st.final_path(n) for n in st.names]
 
     def __repr__(self) -> str:
         s = self.summary

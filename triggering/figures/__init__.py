@@ -67,15 +67,20 @@ def compute(n: int, spec_dir=None, workdir=None):
 
 
 def render(n: int, outdir, *, spec_dir=None, dpi: int = 300, data=None) -> Path:
-    """Write ``figN.png`` into ``outdir``; ``data`` skips the computation."""
+    """Write ``figN.png`` into ``outdir``; ``data`` skips the computation.
+    The figures are the "figures" slot of the folder's manifest
+    (:func:`triggering.outdir.publish`): a file figN.png that triggering
+    did not write there is refused, not overwritten."""
+    from ..outdir import check_writable, publish
     from .common import save
     mod = module(n)
     if mod is None:
         raise ValueError(f"figure {n} is not available (no module {__name__}.fig{n})")
     outdir = Path(outdir)
+    name = f"fig{n}.png"
+    check_writable(outdir, [name])          # before the computation, which may take a while
     if data is None:
         data = compute(n, spec_dir, workdir=outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    path = outdir / f"fig{n}.png"
-    save(mod.draw, data, path, dpi=dpi, title=f"Fig. {n}: {mod.TITLE}")
-    return path
+    with publish(outdir, "figures", merge=True) as st:
+        save(mod.draw, data, st.file(name), dpi=dpi, title=f"Fig. {n}: {mod.TITLE}")
+    return st.final_path(name)
