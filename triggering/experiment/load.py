@@ -19,6 +19,8 @@ from typing import Any
 import yaml
 
 from ..model.parameters import PRESETS, Material
+from .limits import DEFAULT as DEFAULT_LIMITS
+from .limits import Limits
 from .spec import (DEFAULT_OUTPUTS, METHODS, OUTPUTS, PULSE_KINDS, ClockAdvance, EventOptions, Experiment,
                    InitialState, LoadingSegment, Pulse, RegimeOptions, SolverOptions, WaveformPulse,
                    default_chi_tilde)
@@ -39,11 +41,14 @@ class SpecError(ValueError):
 
 
 class _Ctx:
-    """Source name and the line of every key path, for error messages."""
+    """Source name and the line of every key path, for error messages; the
+    caps the spec is held to."""
 
-    def __init__(self, source: str, lines: dict[str, int], base: Path | None = None):
+    def __init__(self, source: str, lines: dict[str, int], base: Path | None = None,
+                 limits: Limits | None = None):
         self.source, self.lines = source, lines
         self.base = base if base is not None else Path.cwd()   # relative paths resolve here
+        self.limits = limits or DEFAULT_LIMITS
 
     def error(self, key: str, message: str) -> SpecError:
         line = self.lines.get(key)
@@ -54,23 +59,89 @@ class _Ctx:
         return SpecError(self.source, key, message, line)
 
 
-def _line_map(node, path: str, out: dict[str, int]) -> None:
+def _line_map(node, path: str, out: dict[str, int], source: str) -> None:
+    """The line of every key path under ``node``; a key given twice in one
+    mapping is an error (YAML 1.2: keys are unique; PyYAML keeps the last).
+    Aliases are walked as copies: call it after :func:`_check_size`."""
     out.setdefault(path, node.start_mark.line + 1)
     if isinstance(node, yaml.MappingNode):
+        first: dict = {}
         for k, v in node.value:
+            if isinstance(k, yaml.ScalarNode) and k.tag != "tag:yaml.org,2002:merge":
+                line = k.start_mark.line + 1
+                if k.value in first:
+                    raise SpecError(source, f"{path}.{k.value}" if path else str(k.value),
+                                    f"duplicate key {k.value!r}: given at line {first[k.value]} and "
+                                    f"again at line {line} (keys of a mapping are unique)", line)
+                first[k.value] = line
             sub = f"{path}.{k.value}" if path else str(k.value)
             out[sub] = k.start_mark.line + 1
-            _line_map(v, sub, out)
+            _line_map(v, sub, out, source)
     elif isinstance(node, yaml.SequenceNode):
         for i, v in enumerate(node.value):
-            _line_map(v, f"{path}[{i}]", out)
+            _line_map(v, f"{path}[{i}]", out, source)
+
+
+def _check_size(node, source: str, limits: Limits) -> None:
+    """The number of values ``node`` stands for with every alias expanded,
+    counted without expanding (each node once, memoised), against
+    ``limits.yaml_nodes``; an alias inside its own anchor is an error."""
+    size: dict[int, int] = {}
+    open_: set[int] = set()
+
+    def count(n) -> int:
+        if id(n) in size:
+            return size[id(n)]
+        if id(n) in open_:
+            raise SpecError(source, "", "not valid YAML for a spec: an alias refers to a value that "
+                            "contains it (a recursive structure)", n.start_mark.line + 1)
+        open_.add(id(n))
+        total = 1
+        if isinstance(n, yaml.MappingNode):
+            total += sum(count(k) + count(v) for k, v in n.value)
+        elif isinstance(n, yaml.SequenceNode):
+            total += sum(count(v) for v in n.value)
+        open_.discard(id(n))
+        size[id(n)] = total
+        if total > limits.yaml_nodes:
+            raise SpecError(source, "", limits.exceeded("yaml_nodes", "values, aliases expanded", total),
+                            n.start_mark.line + 1)
+        return total
+
+    count(node)
 
 
 class _SpecLoader(yaml.SafeLoader):
     """YAML with the YAML 1.2 core schema's scalars where 1.1 surprises:
     ``5e-4`` is a float (1.1 wants ``5.0e-4``), and only true/false are
     booleans (1.1 also reads on/off/yes/no, and ``events: {on: 10}``
-    would lose its key)."""
+    would lose its key).  Nesting deeper than ``limits.yaml_depth`` and
+    more than ``limits.yaml_nodes`` values stop the composer (recursive:
+    a deep enough list would end in a RecursionError)."""
+
+    limits: Limits = DEFAULT_LIMITS
+    _depth = 0
+    _nodes = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        self._nodes += 1
+        try:
+            if self._depth > self.limits.yaml_depth or self._nodes > self.limits.yaml_nodes:
+                mark = self.peek_event().start_mark
+                deep = self._depth > self.limits.yaml_depth
+                raise _TooLarge(self.limits.exceeded("yaml_depth", "levels of nesting", self._depth)
+                                if deep else self.limits.exceeded("yaml_nodes", "values", self._nodes),
+                                mark.line + 1)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+class _TooLarge(Exception):
+    def __init__(self, message: str, line: int):
+        super().__init__(message)
+        self.line = line
 
 
 _SpecLoader.yaml_implicit_resolvers = {
@@ -83,49 +154,105 @@ _SpecLoader.add_implicit_resolver(
     re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"), list("-+0123456789"))
 
 
-def parse(text: str, source: str = "<string>", base: Path | None = None) -> Experiment:
-    data, lines = read_yaml(text, source)
-    return from_dict(data, source, lines, base)
+def parse(text: str, source: str = "<string>", base: Path | None = None,
+          limits: Limits | None = None) -> Experiment:
+    data, lines = read_yaml(text, source, limits)
+    return from_dict(data, source, lines, base, limits)
 
 
-def read_yaml(text: str, source: str = "<string>") -> tuple[Any, dict[str, int]]:
+def read_yaml(text: str, source: str = "<string>",
+              limits: Limits | None = None) -> tuple[Any, dict[str, int]]:
     """The YAML document in ``text`` (YAML 1.2 scalars) and the line of
-    each key path in it (``loading[0].shear_rate`` -> line number)."""
-    loader = _SpecLoader(text)
+    each key path in it (``loading[0].shear_rate`` -> line number).  Its
+    size with aliases expanded, its depth and its keys (unique) are
+    checked before the document is built."""
+    limits = limits or DEFAULT_LIMITS
+    loader = None
     try:
+        loader = _SpecLoader(text)        # its reader refuses control characters already
+        loader.limits = limits
         node = loader.get_single_node()
+        if node is not None:
+            _check_size(node, source, limits)
+        lines: dict[str, int] = {}
+        if node is not None:
+            _line_map(node, "", lines, source)
         data = loader.construct_document(node) if node is not None else None
+    except SpecError:
+        raise
+    except _TooLarge as exc:
+        raise SpecError(source, "", str(exc), exc.line) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = mark.line + 1 if mark is not None else None
-        raise SpecError(source, "", f"not valid YAML: {getattr(exc, 'problem', exc)}", line) from None
+        if line is None and isinstance(getattr(exc, "position", None), int):
+            line = text.count("\n", 0, exc.position) + 1       # a ReaderError (e.g. a NUL byte)
+        problem = getattr(exc, "problem", None) or getattr(exc, "reason", None) or str(exc)
+        raise SpecError(source, "", f"not valid YAML: {_one_line(problem)}", line) from None
+    except (ValueError, OverflowError) as exc:      # a scalar Python will not hold (an int of 5000 digits)
+        raise SpecError(source, "", f"not valid YAML for a spec: {_one_line(str(exc))}") from None
     finally:
-        loader.dispose()
-    lines: dict[str, int] = {}
-    if node is not None:
-        _line_map(node, "", lines)
+        if loader is not None:
+            loader.dispose()
     return data, lines
 
 
-def read_spec_file(path: str | Path, what: str = "spec") -> str:
-    """The text of a spec file, or a SpecError naming it."""
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def read_spec_file(path: str | Path, what: str = "spec", limits: Limits | None = None) -> str:
+    """The text of a spec file (UTF-8, at most ``limits.spec_bytes``), or a
+    SpecError naming it."""
+    limits = limits or DEFAULT_LIMITS
     try:
-        return Path(path).read_text()
+        with open(path, "rb") as f:       # a bounded read: /dev/zero is a "file" too
+            raw = f.read(limits.spec_bytes + 1)
     except OSError as exc:
         raise SpecError(str(path), "", f"cannot read the {what} file: {exc.strerror}") from None
+    if len(raw) > limits.spec_bytes:
+        raise SpecError(str(path), "", f"the {what} file is too large: "
+                        + limits.exceeded("spec_bytes", "bytes", len(raw)).replace(
+                            f"got {len(raw):,}", "got more"))
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise SpecError(str(path), "", f"not a text file (YAML in UTF-8): byte 0x{raw[exc.start]:02x} "
+                        f"at offset {exc.start} is not UTF-8", line) from None
 
 
-def load(path: str | Path) -> Experiment:
+def load(path: str | Path, limits: Limits | None = None) -> Experiment:
     path = Path(path)
-    exp = parse(read_spec_file(path), str(path), path.resolve().parent)
+    exp = parse(read_spec_file(path, limits=limits), str(path), path.resolve().parent, limits)
     if exp.name == "":
+        why = name_problem(path.stem)
+        if why:
+            raise SpecError(str(path), "name", f"the file name {path.stem!r} is not a usable name "
+                            f"({why}); give the spec a name:")
         exp = _with_name(exp, path.stem)
     return exp
 
 
 def _with_name(exp: Experiment, name: str) -> Experiment:
-    import dataclasses
     return dataclasses.replace(exp, name=name)
+
+
+MAX_NAME = 200        # a file name is at most 255 bytes; the staging folder adds a suffix
+
+
+def name_problem(name: str) -> str | None:
+    """Why ``name`` cannot name a run (it becomes the folder results/<name>),
+    or None.  A name is a label, not a path."""
+    if name in (".", ".."):
+        return f"{name!r} is a path, not a label"
+    if "/" in name or "\\" in name:
+        return "a name is a label, not a path: no / or \\"
+    if any(ord(c) < 32 or ord(c) == 127 for c in name):
+        return "no control characters"
+    if len(name.encode()) > MAX_NAME:
+        return f"at most {MAX_NAME} bytes"
+    return None
 
 
 # --- checks -------------------------------------------------------------
@@ -176,15 +303,22 @@ def _number(ctx: _Ctx, d: dict, k: str, key: str, *, unit: str = "", default=Non
     what = f"{'an integer' if integer else 'a number'}{bound}{' (' + unit + ')' if unit else ''}"
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ctx.error(path, f"expected {what}, got {_describe(v)}")
+    if isinstance(v, int) and not -2 ** 63 < v < 2 ** 63:
+        raise ctx.error(path, f"expected {what}, got an integer of {len(str(abs(v)))} digits")
     if integer and not float(v).is_integer():
         raise ctx.error(path, f"expected {what}, got {v!r}")
     if not math.isfinite(v):
         raise ctx.error(path, f"expected {what}, got {v!r}")
+    if integer and hi is None and abs(v) > MAX_INTEGER:
+        raise ctx.error(path, f"expected {what} and <= {MAX_INTEGER:g}, got {v!r}")
     if lo is not None and (v <= lo if lo_open else v < lo):
         raise ctx.error(path, f"expected {what}, got {v!r}")
     if hi is not None and v > hi:
         raise ctx.error(path, f"expected {what}, got {v!r}")
     return int(v) if integer else float(v)
+
+
+MAX_INTEGER = 1e9        # counts, cycles, steps: beyond this a run would not end anyway
 
 
 def _list(ctx: _Ctx, v: Any, key: str, allow_empty: bool = False) -> list:
@@ -297,6 +431,8 @@ def _pulse(ctx: _Ctx, d: dict, key: str, kind: str) -> Pulse:
         if isinstance(d.get(a), (int, float)) and isinstance(d.get(b), (int, float)) and d[b] <= d[a]:
             raise ctx.error(f"{key}.{b}", f"expected a value > {a} ({d[a]:g}), got {d[b]:g}")
     count = _number(ctx, d, "count", key, lo=1, integer=True, default=1)
+    if count > ctx.limits.pulses:        # before the train is laid out
+        raise ctx.error(f"{key}.count", ctx.limits.exceeded("pulses", "pulses in a train", count))
     period = _number(ctx, d, "period", key, unit="s", lo=0.0, lo_open=True)
     if count > 1 and period is None:
         raise ctx.error(f"{key}.period", "required key is missing: a train (count > 1) needs a period (s)")
@@ -347,7 +483,6 @@ def _waveform(ctx: _Ctx, d: dict, key: str) -> WaveformPulse:
         start_time=_number(ctx, d, "start_time", key, unit="s", default=None),
         start_strain=_number(ctx, d, "start_strain", key, lo=0.0))
     if w.start_time is None and w.start_strain is None:
-        import dataclasses
         w = dataclasses.replace(w, start_time=0.0)
     # read it now: a bad trace id or response is a spec error, found before running
     from .schedule import read_record
@@ -356,14 +491,19 @@ def _waveform(ctx: _Ctx, d: dict, key: str) -> WaveformPulse:
         rec = read_record(w.file, w.seed_id, w.response, w.bandpass, w.units)
     except WaveformError as exc:
         raise ctx.error(f"{key}.{exc.key}", str(exc.args[0])) from None
+    import numpy as np
+    top = float(np.max(rec.intensity)) if len(rec.intensity) else 0.0
+    if not np.all(np.isfinite(rec.intensity)):
+        raise ctx.error(f"{key}.file", f"the record {Path(file).name} has samples that are not finite numbers")
+    if not top > 0:
+        raise ctx.error(f"{key}.file", f"the record {Path(file).name} has no signal (its intensity is zero "
+                        "throughout): nothing to scale to rho")
     if w.rho_peak is not None:
         peak = w.rho_peak
     else:
-        import math
-        peak = w.rho_per_m_s2 * 4 * math.pi ** 2 * float(rec.intensity.max())
+        peak = w.rho_per_m_s2 * 4 * math.pi ** 2 * top
     ct = _number(ctx, d, "chi_tilde", key, lo=0.0, lo_open=True,
                  default=default_chi_tilde(peak) if peak > 0 else 0.2)
-    import dataclasses
     return dataclasses.replace(w, chi_tilde=ct)
 
 
@@ -395,6 +535,10 @@ def _clock_advance(ctx: _Ctx, v: Any) -> ClockAdvance | None:
         raise ctx.error(f"{key}.pulse.duration", "required key is missing (the pulse length, s); "
                         "the start is set by the phase")
     rhos = _numbers(ctx, d, "rho", key, lo=0.0, lo_open=True)
+    n_phase = len(d["phase"]) if isinstance(d["phase"], list) else 1
+    if n_phase * len(rhos or (1,)) > ctx.limits.clock_points:
+        raise ctx.error(f"{key}.phase", ctx.limits.exceeded(
+            "clock_points", "perturbed runs (phases x rhos)", n_phase * len(rhos or (1,))))
     if pd_.get("rho") is None and rhos is None:
         raise ctx.error(f"{key}.pulse.rho", "required key is missing: the pulse's peak rho, "
                         "or a list of them as clock_advance.rho")
@@ -442,7 +586,8 @@ def _solver(ctx: _Ctx, v: Any) -> SolverOptions:
         method=method,
         rtol=rtol,
         atol=_number(ctx, d, "atol", "solver", lo=0.0, lo_open=True, default=1e-3 * rtol),
-        max_steps=_number(ctx, d, "max_steps", "solver", lo=1, integer=True, default=2_000_000),
+        max_steps=_number(ctx, d, "max_steps", "solver", lo=1, hi=MAX_INTEGER, integer=True,
+                          default=2_000_000),
         max_step=_number(ctx, d, "max_step", "solver", unit="s", lo=0.0, lo_open=True),
         first_step=_number(ctx, d, "first_step", "solver", unit="s", lo=0.0, lo_open=True),
     )
@@ -485,13 +630,17 @@ def _outputs(ctx: _Ctx, v: Any) -> tuple[str, ...]:
 
 
 def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = None,
-              base: Path | None = None) -> Experiment:
-    ctx = _Ctx(source, lines or {}, base)
+              base: Path | None = None, limits: Limits | None = None) -> Experiment:
+    ctx = _Ctx(source, lines or {}, base, limits)
     d = _mapping(ctx, data, "")
     _check_keys(ctx, d, TOP_KEYS, "", required=("pressure", "loading"))
     name = d.get("name", "")
     if not isinstance(name, str):
         raise ctx.error("name", f"expected a string, got {_describe(name)}")
+    why = name_problem(name) if name else None
+    if why:
+        raise ctx.error("name", f"expected a label for the run (it names the folder results/<name>): "
+                        f"{why}, got {name!r}")
     material, label = _material(ctx, d.get("material"))
     friction = d.get("friction", True)
     if not isinstance(friction, bool):
@@ -527,20 +676,77 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
     return exp
 
 
-def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
-    """Loading that cannot be laid on the time axis, pulses that cannot be
-    placed on it: found here, with their key, rather than during a run."""
-    from .schedule import ScheduleError, build_timeline, pulse_times
+def _train_total(ctx: _Ctx, exp: Experiment) -> None:
+    """All trains together within ``limits.pulses`` (before any is laid out)."""
+    total = 0
+    for i, v in enumerate(exp.vibration):
+        if isinstance(v, Pulse):
+            total += v.count
+            if total > ctx.limits.pulses:
+                raise ctx.error(f"vibration[{i}].count", ctx.limits.exceeded(
+                    "pulses", "pulses in all trains of a run", total))
 
+
+def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
+    """Loading that cannot be laid on the time axis, pulses and records that
+    cannot be placed on it, and a forcing whose breakpoint table would
+    exceed the caps: found here, with their key, rather than during a run
+    (or as a run that never starts)."""
+    import numpy as np
+
+    from .schedule import ScheduleError, build_timeline, pulse_times, record_rho
+
+    _train_total(ctx, exp)
+    lim = ctx.limits
     try:
         tl = build_timeline(exp)
+        n_bp = len(tl.t)
+        spans = []                           # (start, end) of every analytic pulse: they take table slots
         for i, v in enumerate(exp.vibration):
-            if isinstance(v, Pulse):
-                times = pulse_times(v, tl, f"vibration[{i}]")
-                if times[0][0] >= tl.t_end:
+            key = f"vibration[{i}]"
+            if isinstance(v, WaveformPulse):
+                t, _ = record_rho(v, tl, key)
+                if not len(t) or t[0] >= tl.t_end:
                     where = "start_strain" if v.start_strain is not None else "start_time"
-                    where = where if v.kind != "gaussian" else ("center_strain" if v.center_strain is not None else "center_time")
-                    raise ScheduleError(f"vibration[{i}].{where}", f"the pulse starts after the loading "
-                                        f"ends (t = {tl.t_end:.9g} s, strain {tl.final_strain:.6g})")
+                    raise ScheduleError(f"{key}.{where}", f"the record starts after the loading ends "
+                                        f"(t = {tl.t_end:.9g} s, strain {tl.final_strain:.6g}): "
+                                        "it would never shake the run")
+                n_bp += int(np.count_nonzero((t > 0) & (t < tl.t_end)))
+                continue
+            times = pulse_times(v, tl, key)
+            if times[0][0] >= tl.t_end:
+                where = "start_strain" if v.start_strain is not None else "start_time"
+                where = where if v.kind != "gaussian" else ("center_strain" if v.center_strain is not None else "center_time")
+                raise ScheduleError(f"{key}.{where}", f"the pulse starts after the loading "
+                                    f"ends (t = {tl.t_end:.9g} s, strain {tl.final_strain:.6g})")
+            n_bp += {"window": 2, "gaussian": 3}.get(v.kind, 4) * len(times)
+            if v.kind != "window":
+                spans += [(a, b, key) for a, b in times if a < tl.t_end]
     except ScheduleError as exc:
         raise ctx.error(exc.key, str(exc)) from None
+    if exp.stops_when_classified:            # the runner pauses at every chunk to classify
+        n_chunks = tl.final_strain / exp.regime.chunk_strain
+        if n_chunks > lim.breakpoints:
+            raise ctx.error("regime.chunk_strain", lim.exceeded(
+                "breakpoints", "regime checks (final strain / chunk_strain)", math.ceil(n_chunks)))
+        n_bp += int(n_chunks)
+    if n_bp > lim.breakpoints:
+        raise ctx.error("vibration" if exp.vibration else "loading", lim.exceeded(
+            "breakpoints", "breakpoints of the integrator (segment ends, pulse joints, record "
+            "samples, regime checks)", n_bp))
+    overlap, key = _max_overlap(spans)
+    if overlap > lim.overlapping_pulses:
+        raise ctx.error(key, lim.exceeded("overlapping_pulses", "hann, tukey or gaussian pulses at "
+                                          "one moment", overlap))
+
+
+def _max_overlap(spans) -> tuple[int, str]:
+    """Most intervals open at one moment, and the key of the one that reached it."""
+    events = sorted([(a, 1, k) for a, b, k in spans] + [(b, -1, k) for a, b, k in spans],
+                    key=lambda e: (e[0], e[1]))            # an end before a start at the same time
+    best, now, where = 0, 0, "vibration"
+    for _, step, k in events:
+        now += step
+        if now > best:
+            best, where = now, k
+    return best, where

@@ -7,6 +7,15 @@ imported only when a spec uses one.
 from __future__ import annotations
 
 import functools
+import re
+
+# A quantity is a number and a unit, and nothing pint would compute: given
+# the whole text, pint evaluates arithmetic ("10**10**10 MPa" never returns)
+_NUMBER = re.compile(r"\s*([-+]?(?:\d[\d_]*\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+_NAME = r"[^\W\d]\w*"
+_FACTOR = rf"{_NAME}(?:\s*(?:\*\*|\^)\s*-?\d{{1,2}})?"
+_UNIT = re.compile(rf"(?:1\s*)?/?\s*{_FACTOR}(?:\s*[*/ ]\s*{_FACTOR})*")
+MAX_LENGTH = 64
 
 
 @functools.lru_cache(maxsize=1)
@@ -18,9 +27,16 @@ def _registry():
 def to_canonical(text: str, unit: str) -> float:
     """``text`` (e.g. "2 ms") in ``unit`` (e.g. "s"); ValueError if it is not
     a quantity of that dimension."""
+    m = _NUMBER.fullmatch(text) if len(text) <= MAX_LENGTH else None
+    if m is None or (m.group(2) and not _UNIT.fullmatch(m.group(2))):
+        raise ValueError(f"{text[:MAX_LENGTH]!r}{'...' if len(text) > MAX_LENGTH else ''} is not a "
+                         f"number followed by a unit such as {unit or 'm/s'}")
+    number, units = m.group(1), m.group(2)
+    if units.startswith("/"):
+        units = "1" + units
     ureg = _registry()
     try:
-        q = ureg.Quantity(text)
+        q = ureg.Quantity(float(number), units or "dimensionless")
         if unit in ("", "1"):
             return float(q.to("dimensionless").magnitude)
         return float(q.to(unit).magnitude)

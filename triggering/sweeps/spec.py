@@ -25,6 +25,7 @@ stops as soon as its regime is certain.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import itertools
 import json
@@ -34,7 +35,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..experiment.load import SpecError, from_dict, read_spec_file, read_yaml
+from ..experiment.limits import DEFAULT as DEFAULT_LIMITS
+from ..experiment.limits import Limits
+from ..experiment.load import SpecError, from_dict, name_problem, read_spec_file, read_yaml
 from ..experiment.overrides import OverrideError, set_key
 from ..experiment.spec import Experiment
 
@@ -68,21 +71,25 @@ class Sweep:
         return tuple(dict.fromkeys(a.key for grid in self.axes for a in grid))
 
 
-def load_sweep(path: str | Path) -> Sweep:
+def load_sweep(path: str | Path, limits: Limits | None = None) -> Sweep:
     path = Path(path)
-    return parse_sweep(read_spec_file(path, "sweep"), str(path), path.resolve().parent,
-                       default_name=path.stem)
+    return parse_sweep(read_spec_file(path, "sweep", limits), str(path), path.resolve().parent,
+                       default_name=path.stem, limits=limits)
 
 
 def parse_sweep(text: str, source: str = "<string>", base: Path | None = None,
-                default_name: str = "sweep") -> Sweep:
-    data, lines = read_yaml(text, source)
-    return sweep_from_dict(data, source, lines, base, default_name)
+                default_name: str = "sweep", limits: Limits | None = None) -> Sweep:
+    data, lines = read_yaml(text, source, limits)
+    return sweep_from_dict(data, source, lines, base, default_name, limits)
 
 
 def sweep_from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = None,
-                    base: Path | None = None, default_name: str = "sweep") -> Sweep:
+                    base: Path | None = None, default_name: str = "sweep",
+                    limits: Limits | None = None) -> Sweep:
+    """The sweep in ``data``; its size (each axis, and each product) is
+    checked against ``limits.sweep_points`` before any point is built."""
     lines = lines or {}
+    limits = limits or DEFAULT_LIMITS
     if not isinstance(data, dict):
         raise SpecError(source, "", "expected a mapping: an experiment spec with a sweep: block", 1)
     if "sweep" not in data:
@@ -98,9 +105,19 @@ def sweep_from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | N
                             f"summary): expected outputs drawn from {', '.join(SWEEP_OUTPUTS)}, got "
                             f"{extra[0]!r}; run single points with `triggering run` for events or "
                             "trajectories", lines.get("outputs"))
-    base_exp = from_dict(spec, source, lines, base)          # the spec without the sweep, checked
+    base_exp = from_dict(spec, source, lines, base, limits)   # the spec without the sweep, checked
     name = base_exp.name or default_name
-    grids = _grids(data["sweep"], source, lines)
+    if name_problem(name):
+        raise SpecError(source, "name", f"the file name {name!r} is not a usable name "
+                        f"({name_problem(name)}); give the spec a name:", 1)
+    grids = _grids(data["sweep"], source, lines, limits)
+    total = 0
+    for i, grid in enumerate(grids):
+        total += math.prod(len(a.values) for a in grid)
+        if total > limits.sweep_points:
+            where = "sweep" if not isinstance(data["sweep"], list) else f"sweep[{i}]"
+            raise SpecError(source, where, limits.exceeded("sweep_points", "points in a sweep", total),
+                            lines.get(where))
     points, seen = [], set()
     for grid in grids:
         for combo in itertools.product(*(a.values for a in grid)):
@@ -109,12 +126,12 @@ def sweep_from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | N
             if h in seen:
                 continue                                # the same point from two products
             seen.add(h)
-            exp = _point_experiment(spec, values, source, lines, base, name)
+            exp = _point_experiment(spec, values, source, lines, base, name, limits)
             points.append(Point(len(points), values, h, exp))
     return Sweep(name, source, tuple(tuple(g) for g in grids), tuple(points))
 
 
-def _grids(block: Any, source: str, lines: dict) -> list[list[Axis]]:
+def _grids(block: Any, source: str, lines: dict, limits: Limits) -> list[list[Axis]]:
     items = block if isinstance(block, list) else [block]
     if not items:
         raise SpecError(source, "sweep", "expected a mapping of keys to values, or a list of them, "
@@ -125,12 +142,12 @@ def _grids(block: Any, source: str, lines: dict) -> list[list[Axis]]:
         if not isinstance(item, dict) or not item:
             raise SpecError(source, where, "expected a mapping of dotted keys to values (a list, "
                             "{lin: [a, b], n: N} or {log: [a, b], n: N})", lines.get(where))
-        grids.append([Axis(str(k), _axis_values(v, f"{where}.{k}", source, lines))
+        grids.append([Axis(str(k), _axis_values(v, f"{where}.{k}", source, lines, limits))
                       for k, v in item.items()])
     return grids
 
 
-def _axis_values(v: Any, where: str, source: str, lines: dict) -> tuple:
+def _axis_values(v: Any, where: str, source: str, lines: dict, limits: Limits) -> tuple:
     def err(msg):
         return SpecError(source, where, msg, lines.get(where))
     if isinstance(v, list):
@@ -155,6 +172,8 @@ def _axis_values(v: Any, where: str, source: str, lines: dict) -> tuple:
             raise err(f"{kind}: expected two numbers [first, last] in the key's canonical unit, got {ends!r}")
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise err(f"n: expected an integer >= 1, got {n!r}")
+        if n > limits.sweep_points:          # before the values are made
+            raise err("n: " + limits.exceeded("sweep_points", "points in a sweep", n))
         a, b = float(ends[0]), float(ends[1])
         if kind == "log" and (a <= 0 or b <= 0):
             raise err(f"log: expected two numbers > 0, got {ends!r}")
@@ -188,7 +207,7 @@ def _bracketed(dotted: str) -> str:
     return re.sub(r"\.(\d+)(?=\.|$)", r"[\1]", dotted)
 
 
-def _point_experiment(spec, values, source, lines, base, name) -> Experiment:
+def _point_experiment(spec, values, source, lines, base, name, limits) -> Experiment:
     label = ", ".join(f"{k}={_fmt(v)}" for k, v in values.items())
     data = copy.deepcopy(spec)
     for axis, value in values.items():
@@ -197,9 +216,11 @@ def _point_experiment(spec, values, source, lines, base, name) -> Experiment:
         except OverrideError as exc:
             raise SpecError(source, f"sweep.{axis}", f"no such key in the spec: {exc}",
                             lines.get(f"sweep.{axis}")) from None
-    data["name"] = f"{name} [{label}]"
+    data["name"] = name
     try:
-        return from_dict(data, f"{source} (point {label})", {}, base)
+        exp = from_dict(data, f"{source} (point {label})", {}, base, limits)
+        # the label may hold a / (a value "240 /s"): it names no folder
+        return dataclasses.replace(exp, name=f"{name} [{label}]")
     except SpecError as exc:
         # name the axis whose value the loader rejected, at the axis' line
         hit = next((k for k in values if exc.key == _bracketed(k) or exc.key.startswith(_bracketed(k) + ".")),
