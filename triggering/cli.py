@@ -5,8 +5,11 @@
 Exit codes: 0 success; 1 the integration failed (what was computed is
 still written, and summary.json says where and why; figures: a run of a
 figure failed; sweep: a point failed, the others are finished and
-written); 2 invalid spec, or (report) nothing to plot in OUTDIR, or
-(figures) a figure asked for with --only is not available.
+written); 2 bad input: an invalid spec or option, an output folder that
+cannot take the result, (report) nothing to plot in OUTDIR, (figures) a
+figure asked for with --only is not available; 130 interrupted (Ctrl-C):
+the output folder holds the previous result or the new one, whole.
+Every error is one line, ``error: ...``, on stderr.
 """
 from __future__ import annotations
 
@@ -14,56 +17,122 @@ import argparse
 import sys
 from pathlib import Path
 
+MAX_DPI = 2400                 # a 7 in wide figure at 2400 dpi is 17k pixels: enough for print
+MAX_WORKERS = 256
+MAX_N_BOOT = 100_000
+
+
+class _Parser(argparse.ArgumentParser):
+    """Usage errors on one line, as every other error (exit 2)."""
+
+    def error(self, message):
+        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
+def _int_in(lo: int, hi: int):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"expected an integer from {lo} to {hi}, got {v}")
+        return v
+    return parse
+
+
+def _limit_option(p) -> None:
+    p.add_argument("--limit", action="append", metavar="NAME=N",
+                   help="raise a cap on what a spec may expand to (triggering.experiment.limits), "
+                        "e.g. --limit pulses=20000")
+
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="triggering", description=__doc__.splitlines()[0])
+    p = _Parser(prog="triggering", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run one experiment and write its outputs")
     r.add_argument("spec", help="experiment spec (YAML)")
     r.add_argument("-o", "--outdir", help="output folder (default: results/<name>)")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    _limit_option(r)
     v = sub.add_parser("validate", help="check a spec and print it as it would run")
     v.add_argument("spec", nargs="+", help="experiment spec(s) (YAML)")
+    _limit_option(v)
     rp = sub.add_parser("report", help="PNG figures of a run's output folder (into OUTDIR/figures/)")
     rp.add_argument("outdir", help="output folder of `triggering run`")
-    rp.add_argument("--dpi", type=int, default=300, help="resolution of the PNG files (default 300)")
+    rp.add_argument("--dpi", type=_int_in(1, MAX_DPI), default=300,
+                    help="resolution of the PNG files (default 300)")
     rp.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     st = sub.add_parser("stats", help="stick-slip statistics of a catalog of run folders")
     st.add_argument("outdirs", nargs="+", help="output folders of `triggering run` (events.csv)")
     st.add_argument("-o", "--output", default="catalog_statistics",
                     help="table to write, as .parquet and .csv (default: catalog_statistics)")
-    st.add_argument("--n-boot", type=int, default=2000, help="bootstrap resamples (default 2000)")
+    st.add_argument("--n-boot", type=_int_in(1, MAX_N_BOOT), default=2000,
+                    help="bootstrap resamples (default 2000)")
     sw = sub.add_parser("sweep", help="run every point of a spec's sweep: block (resumable)")
     sw.add_argument("spec", help="experiment spec with a sweep: block (YAML)")
     sw.add_argument("-o", "--outdir", help="output folder (default: results/<name>); a rerun into "
                     "it skips finished points")
-    sw.add_argument("-j", "--workers", type=int, help="local worker processes (default: all cores)")
+    sw.add_argument("-j", "--workers", type=_int_in(1, MAX_WORKERS),
+                    help="local worker processes (default: all cores)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler instead")
-    sw.add_argument("--dask-local", type=int, metavar="N",
+    sw.add_argument("--dask-local", type=_int_in(1, MAX_WORKERS), metavar="N",
                     help="start a Dask LocalCluster of N worker processes and run on it")
     sw.add_argument("--retry-failed", action="store_true", help="rerun points that failed before")
-    sw.add_argument("--batch", type=int, help="points per task (default: automatic)")
+    sw.add_argument("--batch", type=_int_in(1, 1_000_000), help="points per task (default: automatic)")
     sw.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    _limit_option(sw)
     _figures_parser(sub)
     return p
 
 
+def _error(message) -> int:
+    print(f"error: {message}", file=sys.stderr)
+    return 2
+
+
+def _limits(args):
+    from .experiment.limits import parse_limits
+    return parse_limits(getattr(args, "limit", None))
+
+
+SCHEDULER_TIMEOUT_S = 10
+
+
 def _sweep(args) -> int:
-    from .experiment.load import SpecError
+    from .outdir import check_writable
     from .sweeps import load_sweep, run_sweep
 
-    try:
-        sweep = load_sweep(args.spec)
-    except SpecError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    sweep = load_sweep(args.spec, _limits(args))
     if args.scheduler and args.dask_local:
-        print("error: give --scheduler or --dask-local, not both", file=sys.stderr)
-        return 2
+        return _error("give --scheduler or --dask-local, not both")
     outdir = Path(args.outdir) if args.outdir else Path("results") / sweep.name
-    res = run_sweep(sweep, outdir, workers=args.workers, scheduler=args.scheduler,
-                    dask_local=args.dask_local, retry_failed=args.retry_failed, batch=args.batch,
-                    progress=not args.quiet)
+    check_writable(outdir)
+    if (outdir / "sweep.parquet").exists() and not (outdir / "points").is_dir():
+        return _error(f"{outdir}: holds a sweep.parquet but no points/ journal: not the folder of a "
+                      "sweep by triggering; choose another output folder")
+    client = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            return _error("--scheduler needs Dask: pip install -e \".[dask]\"")
+        try:
+            client = Client(args.scheduler, timeout=SCHEDULER_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
+            return _error(f"--scheduler {args.scheduler}: cannot reach it within "
+                          f"{SCHEDULER_TIMEOUT_S} s ({type(exc).__name__}: {_first_line(exc)})")
+    try:
+        res = run_sweep(sweep, outdir, workers=args.workers, client=client,
+                        dask_local=args.dask_local, retry_failed=args.retry_failed, batch=args.batch,
+                        progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"error: interrupted; the finished points are journaled in {outdir / 'points'} and "
+              "the same command resumes from them", file=sys.stderr)
+        return 130
+    finally:
+        if client is not None:
+            client.close()
     failed = res.failed
     if not args.quiet:
         counts = res.table["regime"].value_counts(dropna=True) if len(res.table) else {}
@@ -81,25 +150,32 @@ def _sweep(args) -> int:
 
 
 def _is_sweep(path: str) -> bool:
+    """A first look (the loaders check the file properly): a top-level sweep: key."""
+    from .experiment.limits import DEFAULT
     try:
-        return any(line.startswith("sweep:") for line in Path(path).read_text().splitlines())
+        with open(path, "rb") as f:
+            head = f.read(DEFAULT.spec_bytes)
     except OSError:
         return False
+    return head.startswith(b"sweep:") or b"\nsweep:" in head
 
 
 def _figures_parser(sub) -> None:
     f = sub.add_parser("figures", help="the paper's Figs. 1-8 as PNG files, from experiments/paper/figN.yaml")
     f.add_argument("-o", "--outdir", required=True, help="folder for figN.png")
     f.add_argument("--only", type=int, nargs="+", metavar="N", help="just these figures (default: all available)")
-    f.add_argument("--dpi", type=int, default=300, help="resolution of the PNG files (default 300)")
+    f.add_argument("--dpi", type=_int_in(1, MAX_DPI), default=300,
+                   help="resolution of the PNG files (default 300)")
     f.add_argument("--specs", help="folder of the figure specs (default: experiments/paper)")
 
 
 def _figures(args) -> int:
     from . import figures
     from .experiment.load import SpecError
+    from .outdir import check_writable
 
     wanted = args.only or list(figures.NUMBERS)
+    check_writable(args.outdir)
     status = 0
     for n in wanted:
         try:
@@ -128,24 +204,59 @@ def _stats(outdirs: list[str], output: str, n_boot: int) -> int:
     import pandas as pd
 
     from .analysis.statistics import catalog_statistics, write_table
+    from .outdir import check_writable, publish, recover
+    out = Path(output)
+    out = out.with_suffix("") if out.suffix in (".parquet", ".csv") else out
+    names = [out.with_suffix(".parquet").name, out.with_suffix(".csv").name]
+    check_writable(out.parent, names)
     catalog = {}
     for d in outdirs:
         f = Path(d) / "events.csv"
         if not f.is_file():
-            print(f"error: {d}: no events.csv (expected the output folder of `triggering run`)",
-                  file=sys.stderr)
-            return 2
-        catalog[Path(d).name] = pd.read_csv(f)
+            return _error(f"{d}: no events.csv (expected the output folder of `triggering run`)")
+        recover(d)                # a run's commit cut short: finish it before reading
+        try:
+            ev = pd.read_csv(f)
+        except Exception as exc:  # pandas' parser errors have no common base
+            return _error(f"{f}: cannot read it: {_first_line(exc)}")
+        missing = [c for c in ("stress_drop_MPa", "recurrence_s") if c not in ev.columns]
+        if missing:
+            return _error(f"{f}: missing column(s) {', '.join(missing)} (expected the events.csv "
+                          "of `triggering run`)")
+        label = Path(d).name or str(d)
+        catalog[label if label not in catalog else str(d)] = ev   # two folders of one name: both kept
     table = catalog_statistics(catalog, n_boot=n_boot)
-    written = write_table(table, output)
+    with publish(out.parent, f"stats:{out.name}") as st:
+        write_table(table, st.file(names[0]).with_suffix(""))
+        st.file(names[1])
     cols = ["run", "n_events", "stress_drop_mean", "stress_drop_cv", "recurrence_mean", "recurrence_cv"]
     print(table[cols].to_string(index=False))
-    print("wrote " + ", ".join(str(p) for p in written))
+    print("wrote " + ", ".join(str(st.final_path(n)) for n in names))
     return 0
 
 
+def _first_line(exc) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 def main(argv: list[str] | None = None) -> int:
+    """The command line; bad input (a spec, an option, an output folder) is
+    one line on stderr and exit code 2."""
+    from .experiment.load import SpecError
+    from .outdir import OutputError
+
     args = _parser().parse_args(argv)
+    try:
+        return _command(args)
+    except (SpecError, OutputError) as exc:
+        return _error(exc)
+    except ValueError as exc:
+        if str(exc).startswith("--limit"):
+            return _error(exc)
+        raise
+
+
+def _command(args) -> int:
     if args.command == "report":
         return _report(Path(args.outdir), args.dpi, args.quiet)
     if args.command == "stats":
@@ -156,6 +267,7 @@ def main(argv: list[str] | None = None) -> int:
         return _figures(args)
     from .experiment.load import SpecError, load
 
+    limits = _limits(args)
     if args.command == "validate":
         import yaml
         from .experiment.spec import to_dict
@@ -164,12 +276,12 @@ def main(argv: list[str] | None = None) -> int:
             try:
                 if _is_sweep(spec):
                     from .sweeps import load_sweep
-                    sw = load_sweep(spec)
+                    sw = load_sweep(spec, limits)
                     header = (f"# {spec}: valid sweep of {len(sw.points)} points over "
                               f"{', '.join(sw.keys)}; its first point:")
                     exp = sw.points[0].experiment
                 else:
-                    exp, header = load(spec), f"# {spec}: valid"
+                    exp, header = load(spec, limits), f"# {spec}: valid"
             except SpecError as exc:
                 print(f"error: {exc}", file=sys.stderr)
                 status = 2
@@ -178,16 +290,19 @@ def main(argv: list[str] | None = None) -> int:
             print(yaml.safe_dump(to_dict(exp), sort_keys=False), end="")
         return status
 
-    try:
-        exp = load(args.spec)
-    except SpecError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    exp = load(args.spec, limits)
     outdir = Path(args.outdir) if args.outdir else Path("results") / exp.name
+    from .outdir import check_writable
     if exp.clock_advance is not None:
+        from .paired import ClockAdvanceResult
+        check_writable(outdir, ClockAdvanceResult.OUTPUT_NAMES)     # before the runs
         return _clock_advance(exp, outdir, args.quiet)
+    from .results import output_names
     from .runner import run
 
+    check_writable(outdir, output_names(exp.wants("trajectory"), exp.wants("events"),
+                                        exp.wants("summary") or exp.wants("regime"),
+                                        exp.wants("statistics")))
     result = run(exp)
     written = result.write(outdir)
     s = result.summary
@@ -242,12 +357,29 @@ def _report(outdir: Path, dpi: int, quiet: bool) -> int:
     return 0
 
 
+def _interrupted(exc: BaseException) -> bool:
+    """Ctrl-C, also as numba's dispatcher reports it when it arrives inside
+    a compiled kernel (a SystemError whose context is the KeyboardInterrupt)."""
+    while exc is not None:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        exc = exc.__context__
+    return False
+
+
 def _entry() -> None:
     try:
-        sys.exit(main())
+        code = main()
     except BrokenPipeError:          # e.g. `triggering run ... | head`
         sys.stderr.close()
-        sys.exit(0)
+        code = 0
+    except (KeyboardInterrupt, SystemError) as exc:
+        if not _interrupted(exc):
+            raise
+        # the output folder holds the previous result or the new one (triggering.outdir)
+        print("error: interrupted", file=sys.stderr)
+        code = 130
+    sys.exit(code)
 
 
 if __name__ == "__main__":

@@ -178,8 +178,11 @@ class _Backend:
             return self.pool.submit
         return self.pool.submit, n, replace
 
-    def __exit__(self, *exc):
+    def __exit__(self, exc_type, *exc):
         if hasattr(self, "pool"):
+            if exc_type is KeyboardInterrupt:      # Ctrl-C: do not wait for the batches in flight
+                for p in list(self.pool._processes.values()):
+                    p.terminate()
             self.pool.shutdown(wait=True, cancel_futures=True)
         for close in self._close:
             close()
@@ -190,7 +193,14 @@ def _pool(n: int) -> cf.ProcessPoolExecutor:
     # forkserver: workers start from a clean server, not a copy of a parent
     # that may hold threads (the progress bar, pyarrow, a notebook kernel)
     method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
-    return cf.ProcessPoolExecutor(n, mp_context=mp.get_context(method))
+    return cf.ProcessPoolExecutor(n, mp_context=mp.get_context(method), initializer=_ignore_sigint)
+
+
+def _ignore_sigint() -> None:
+    """Ctrl-C reaches the whole process group: the parent stops the sweep
+    and ends the workers, which would otherwise each print a traceback."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 class _progress:
