@@ -85,7 +85,8 @@ def test_report_of_a_clock_advance_from_the_command_line(clock_dir, capsys):
     assert main(["report", str(clock_dir)]) == 0
     out = capsys.readouterr().out
     figs = clock_dir / "figures"
-    assert sorted(p.name for p in figs.iterdir()) == ["clock_advance.png", "events.png"]
+    assert sorted(p.name for p in figs.iterdir()) == [".triggering-manifest.json", "clock_advance.png",
+                                                     "events.png"]
     assert str(figs / "clock_advance.png") in out
     check_png(figs / "clock_advance.png", min_width=1800)      # two panels side by side
     check_png(figs / "events.png")
@@ -94,13 +95,17 @@ def test_report_of_a_clock_advance_from_the_command_line(clock_dir, capsys):
 def test_report_removes_its_stale_figures(run_dir):
     from triggering.report import report
 
+    from triggering.outdir import publish
+
+    with publish(run_dir / "figures", "report") as st:      # an earlier report drew one more
+        st.file("clock_advance.png").write_bytes(b"left from another run")
     stale = run_dir / "figures" / "clock_advance.png"
-    stale.parent.mkdir(exist_ok=True)
-    stale.write_bytes(b"left from another run")
     keep = run_dir / "figures" / "mine.png"
     keep.write_bytes(b"not the report's")
+    planted = run_dir / "figures" / "fig3.png"               # not in the manifest: the user's
+    planted.write_bytes(b"the user's own figure")
     report(run_dir, dpi=100)
-    assert not stale.exists() and keep.exists()
+    assert not stale.exists() and keep.exists() and planted.read_bytes() == b"the user's own figure"
 
 
 def test_nothing_to_plot_exits_2(tmp_path, capsys):

@@ -206,7 +206,8 @@ def test_outputs_select_what_is_written(tmp_path):
     spec = tmp_path / "t.yaml"
     spec.write_text(_bad("outputs: [trajectory, events, summary]", "outputs: [events]"))
     assert main(["run", str(spec), "-o", str(tmp_path / "o"), "-q"]) == 0
-    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["events.csv", "spec.yaml"]
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == [
+        ".triggering-manifest.json", "events.csv", "spec.yaml"]
 
 
 def test_python_api_takes_path_dict_or_experiment():
