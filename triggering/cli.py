@@ -96,7 +96,7 @@ def _limits(args):
     return parse_limits(getattr(args, "limit", None))
 
 
-SCHEDULER_TIMEOUT_S = 10
+SCHEDULER_TIMEOUT_S = 5
 
 
 def _sweep(args) -> int:

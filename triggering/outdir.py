@@ -165,20 +165,23 @@ def publish(folder: str | Path, slot: str, *, merge: bool = False, clears=()):
     if exists:
         recover(folder)
         _remove_leftovers(folder, _STAGE)
-        stage = Stage(_mkdtemp(folder, _STAGE), folder)
+        parent, prefix = folder, _STAGE
     else:
         folder.parent.mkdir(parents=True, exist_ok=True)
-        _remove_leftovers(folder.parent, f".{folder.name}.tmp-")
-        stage = Stage(_mkdtemp(folder.parent, f".{folder.name}.tmp-"), folder)
+        parent, prefix = folder.parent, f".{folder.name}.tmp-"
+        _remove_leftovers(parent, prefix)
+    stage = Stage(parent / f"{prefix}{os.getpid()}-{secrets.token_hex(4)}", folder)
     committed = False
     try:
+        stage.dir.mkdir()
         yield stage
         if exists or not _create(folder, stage, slot, clears):
             _commit(folder, stage, slot, merge, clears)
         committed = True
     finally:
         if not committed:
-            shutil.rmtree(stage.dir, ignore_errors=True)
+            with _interrupts_held():
+                shutil.rmtree(stage.dir, ignore_errors=True)
 
 
 def _create(folder: Path, stage: Stage, slot: str, clears) -> bool:
