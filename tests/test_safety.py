@@ -516,8 +516,13 @@ def test_a_system_error_of_another_kind_is_not_hidden(tmp_path, monkeypatch, cap
         _entry(["run", str(spec), "-o", str(tmp_path / "o")], monkeypatch, capsys)
 
 
+# the console script's way in (``python -m triggering.cli`` sometimes ends
+# by the signal itself after the message, CPython's -m handling)
+ENTRY = "import sys; from triggering.cli import _entry; sys.argv[0] = 'triggering'; _entry()"
+
+
 def _sigint_after(delay: float, argv, cwd) -> subprocess.CompletedProcess:
-    p = subprocess.Popen([sys.executable, "-m", "triggering.cli", *argv], cwd=cwd, stdout=subprocess.PIPE,
+    p = subprocess.Popen([sys.executable, "-c", ENTRY, *argv], cwd=cwd, stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True, start_new_session=True,
                          env={**os.environ, "PYTHONPATH": str(ROOT)},
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
@@ -539,6 +544,8 @@ def test_real_sigint_during_a_run_leaves_one_whole_result(two_results, tmp_path)
         got = _result_files(folder)
         if p.returncode == 130:
             assert p.stderr == "error: interrupted\n"
+        elif p.returncode == -signal.SIGINT:   # the signal came during the interpreter's exit
+            assert p.stderr == ""
         else:
             assert p.returncode == 0, p.stderr
         if got != a_files:                   # the new result, whole
