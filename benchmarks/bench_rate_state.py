@@ -12,7 +12,7 @@ Two scenes:
   does, evaluates numpy functions on scalars and looks the load-point
   velocity up in the time table at every call -- and the same with a lean
   ``math`` right-hand side (so the ratio does not rest on a slow baseline).
-* **stick-slip** (experiments/rate-and-state/stick-slip.yaml to t = 1000 s:
+* **stick-slip** (experiments/rate-and-state/rsf-stick-slip.yaml to t = 1000 s:
   three slip events below K_c with radiation damping): the error is the
   largest relative error of the onset times, recurrences and stress drops.
   Baseline: scipy's ``solve_ivp(method="Radau")`` (and BDF, LSODA) with a
@@ -109,7 +109,7 @@ def velocity_step(rtols, methods, repeats) -> dict:
         wall, sol = _best(fn, 3)
         rows.append(dict(who=name, rtol=1e-12, ms=wall * 1e3, error=float(np.abs(sol.y[0] - ref).max()),
                          steps=None, baseline=True))
-    base = load(SPECS / "velocity-step.yaml")
+    base = load(SPECS / "rsf-velocity-step.yaml")
     runs = {(m, r): base.with_solver(method=m, rtol=r) for m in methods for r in rtols}
     for e in runs.values():
         triggering.run(e)                     # compiled kernels loaded outside the timing
@@ -189,7 +189,7 @@ def _rel_error(onsets, drops, ref_onsets, ref_drops) -> float:
 
 
 def stick_slip(rtols, methods, baselines, base_rtols, repeats, skip_over_s) -> dict:
-    exp = load(SPECS / "stick-slip.yaml")
+    exp = load(SPECS / "rsf-stick-slip.yaml")
     exp = dataclasses.replace(exp, loading=(dataclasses.replace(exp.loading[0], until_time=1000.0),),
                               outputs=("events", "summary"))
     slider = Slider(exp)

@@ -271,7 +271,7 @@ def baseline_scene(exp: Experiment) -> BaselineScene:
     """The scene's parameters and its pieces between the package's
     breakpoints, rho linear on each (from ``rho_at`` at 1/4 and 3/4 of the
     piece, so a breakpoint's own one-sided value is never used)."""
-    if len(exp.loading) != 1 or exp.loading[0].shear_rate_end is not None:
+    if len(exp.loading) != 1 or exp.loading[0].rate_end is not None:
         raise ValueError(f"{exp.name}: the baseline handles one constant-rate loading segment")
     if exp.material.replace(xi0=Material().xi0) != Material():
         raise ValueError(f"{exp.name}: the baseline has the Sec. V.C parameters only (xi0 may differ)")
@@ -287,7 +287,7 @@ def baseline_scene(exp: Experiment) -> BaselineScene:
     rho_a = r1 - 0.25 * d * slope
     pieces = [Piece(float(a[i]), float(b[i]), float(max(rho_a[i], 0.0)), float(slope[i]), chi_tilde)
               for i in range(len(a))]
-    return BaselineScene(exp.pressure, exp.loading[0].shear_rate, exp.material.xi0, pieces,
+    return BaselineScene(exp.pressure, exp.loading[0].rate, exp.material.xi0, pieces,
                          [exp.initial.mu, exp.initial.chi, 0.0], exp.events.on, exp.events.off)
 
 
@@ -574,9 +574,9 @@ def frame_cost(scene: Scene) -> tuple[float, int]:
     catalog (what ``RunResult.events`` does on first access), and the
     number of events: not in the timed calls, which return the catalog as
     numpy columns."""
-    from triggering.analysis.events import EVENT_COLUMNS
+    from triggering.analysis.events import as_frame
     res = triggering.run(as_run(scene.exp, "rodas", 1e-6))
-    wall, _, _ = best_time(lambda: pd.DataFrame(res.event_columns, columns=EVENT_COLUMNS), lambda _: 20)
+    wall, _, _ = best_time(lambda: as_frame(res.event_columns), lambda _: 20)
     return wall, len(res.event_columns["event"])
 
 

@@ -78,7 +78,7 @@ class Reference:
 def test_velocity_step_matches_rsfmodel_and_radau():
     """rsfmodel's velocity step (aging law, 1 -> 10 um/s at 10 s): mu at
     t = 0..40 s within 1e-8 of its truth table and 1e-9 of Radau."""
-    r = triggering.run(load(SPECS / "velocity-step.yaml"))
+    r = triggering.run(load(SPECS / "rsf-velocity-step.yaml"))
     mu = r.trajectory.mu.to_numpy()
     assert np.array_equal(r.trajectory.time_s.to_numpy(), np.arange(41.0))
     assert np.abs(mu - RSFMODEL_MU).max() < 1e-8
@@ -95,7 +95,7 @@ def test_velocity_step_matches_rsfmodel_and_radau():
 
 @pytest.mark.parametrize("method", ["rodas", "radau5"])
 def test_slip_law_velocity_step_matches_radau(method):
-    d = _spec("velocity-step")
+    d = _spec("rsf-velocity-step")
     d["material"] = dict(d["material"], state_law="slip")
     d["solver"] = {"method": method, "rtol": 1e-9}
     r = triggering.run(d)
@@ -114,7 +114,7 @@ def test_slide_hold_slide_heals_like_radau():
     (the aging law's healing, Beeler et al. 1994)."""
     peaks = {}
     for hold in (10.0, 100.0, 1000.0):
-        d = _spec("slide-hold-slide")
+        d = _spec("rsf-slide-hold-slide")
         d["loading"][1]["duration"] = hold
         r = triggering.run(d)
         tr = r.trajectory
@@ -148,7 +148,7 @@ def _onset_events(ref, vlp):
 @pytest.mark.parametrize("method", ["rodas", "radau5"])
 def test_stick_slip_with_radiation_damping_matches_radau(method):
     """Below K_c, with radiation damping: recurrence and stress drop to 1e-4."""
-    d = _spec("stick-slip")
+    d = _spec("rsf-stick-slip")
     d["loading"] = [{"velocity": "1 um/s", "until_time": 1000}]
     d["solver"] = {"method": method, "rtol": 1e-8}
     d["outputs"] = ["events", "summary"]
@@ -178,7 +178,7 @@ def test_stick_slip_with_radiation_damping_matches_radau(method):
 def test_stiffness_sweep_finds_the_critical_stiffness(tmp_path):
     """A sweep of spring.stiffness: stick-slip below K_c, steady sliding
     (a decaying oscillation) above, within 2 % of K_c = sigma (b - a)/Dc."""
-    d = _spec("stick-slip")
+    d = _spec("rsf-stick-slip")
     kc = critical_stiffness(from_dict(d).material, 10.0)
     d["loading"] = [{"velocity": "1 um/s", "until_time": 20000}]
     d["outputs"] = ["regime", "summary"]
@@ -194,7 +194,7 @@ def test_stiffness_sweep_finds_the_critical_stiffness(tmp_path):
 
 
 def test_summary_and_columns_name_the_law():
-    r = triggering.run(SPECS / "stick-slip.yaml")
+    r = triggering.run(SPECS / "rsf-stick-slip.yaml")
     assert list(r.trajectory.columns) == ["time_s", "mu", "shear_stress_MPa", "slip_velocity_m_s",
                                           "slip_m", "theta_s", "load_point_displacement_m"]
     assert "onset_load_point_displacement_m" in r.events and "peak_slip_velocity_m_s" in r.events
@@ -209,7 +209,7 @@ def test_summary_and_columns_name_the_law():
 
 
 def test_spec_round_trips(tmp_path):
-    r = triggering.run(SPECS / "velocity-step.yaml")
+    r = triggering.run(SPECS / "rsf-velocity-step.yaml")
     r.write(tmp_path)
     again = load(tmp_path / "spec.yaml")
     assert again == r.experiment
@@ -229,7 +229,7 @@ def test_spec_round_trips(tmp_path):
     ({"model": "rate-state"}, "model", "did you mean 'rate-and-state'"),
 ])
 def test_bad_rate_state_specs_name_the_key_and_the_law(change, key, words):
-    d = {**_spec("velocity-step"), **change}
+    d = {**_spec("rsf-velocity-step"), **change}
     with pytest.raises(SpecError) as err:
         from_dict(d, "rsf.yaml")
     assert err.value.key == key and words in str(err.value), str(err.value)

@@ -44,7 +44,7 @@ def test_axes_are_lists_and_grids_and_products():
     assert np.allclose(rates, [30, 300, 3000])
     assert sorted({p.values["pressure"] for p in sw.points}) == [20, 50, 80]
     p = sw.points[-1]
-    assert p.experiment.pressure == 80 and p.experiment.loading[0].shear_rate == pytest.approx(3000)
+    assert p.experiment.pressure == 80 and p.experiment.loading[0].rate == pytest.approx(3000)
     assert p.experiment.vibration[0].rho == 5e-4 and p.experiment.vibration[0].chi_tilde == 0.18
     # rho = 0 is no vibration at all: no pulse, no vibration terms
     assert sw.points[0].experiment.vibration == ()

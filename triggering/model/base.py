@@ -30,6 +30,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .names import Names
+
 
 @dataclass(frozen=True, eq=False)
 class Law:
@@ -74,14 +76,17 @@ class Law:
     event_state_columns: tuple[str, ...]
     final_state: Callable[..., dict]
     example: Callable[[], tuple]
-    # the drive: what the loading imposes, and how the catalog names it
-    drive: str                 # "strain", "load_point_displacement_m"
-    drive_rate: str            # "shear rate (1/s)", "load-point velocity (m/s)"
-    peak_rate_column: str      # "peak_plastic_strain_rate", "peak_slip_velocity_m_s"
-    # what `triggering report` draws under the stress: (column, axis label, log scale),
-    # and the drive's axis label and scale factor (e.g. m -> mm)
-    report_lower: tuple = ()
-    report_drive: tuple = ()
+    # the drive, the peak-rate column and the report's panels (:mod:`.names`)
+    names: Names
+
+    @property
+    def drive(self) -> str:
+        """The drive's column: ``strain`` (STZ), ``load_point_displacement_m``."""
+        return self.names.drive
+
+    @property
+    def peak_rate_column(self) -> str:
+        return self.names.peak_rate_column
 
     @property
     def n(self) -> int:

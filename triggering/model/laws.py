@@ -16,6 +16,7 @@ from . import rate_state as rs
 from . import stz
 from .base import Law
 from .forcing import forcing_row
+from .names import NAMES
 from .parameters import I_G_OVER_P, Material
 from .parameters import pack as stz_pack
 
@@ -52,9 +53,7 @@ STZ = Law(
     event_state_columns=("plastic_strain_released", "chi_onset", "chi_jump"),
     final_state=lambda y, exp: {"mu": float(y[0]), "chi": float(y[1]), "plastic_strain": float(y[2])},
     example=lambda: (np.array([1e-4, 0.18, 0.0]), stz_pack(Material(), 60.0), forcing_row(0.0, 100.0)),
-    drive="strain", drive_rate="shear rate (1/s)", peak_rate_column="peak_plastic_strain_rate",
-    report_lower=("chi", r"Compactivity $\chi$", False),
-    report_drive=(r"Shear strain $\gamma$", 1.0),
+    names=NAMES["stz"],
 )
 
 
@@ -106,10 +105,7 @@ RATE_STATE = Law(
                                 "slip_m": float(y[2]), "load_point_displacement_m": float(y[3])},
     example=lambda: (np.array([0.6, 0.0, 0.0, 0.0]),
                      rs.pack(rs.RateStateMaterial(), rs.Spring(1e3), 1.0), forcing_row(0.0, 1e-6)),
-    drive="load_point_displacement_m", drive_rate="load-point velocity (m/s)",
-    peak_rate_column="peak_slip_velocity_m_s",
-    report_lower=("theta_s", r"State $\theta$ (s)", True),
-    report_drive=(r"Load-point displacement (mm)", 1e3),
+    names=NAMES["rate-and-state"],
 )
 
 LAWS = {law.name: law for law in (STZ, RATE_STATE)}
