@@ -5,8 +5,6 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-import pandas as pd
-
 from .experiment.spec import Experiment, to_dict
 
 OUTPUT_FILES = ("trajectory.parquet", "events.csv", "summary.json", "spec.yaml",
@@ -43,6 +41,7 @@ class RunResult:
     def statistics(self) -> pd.DataFrame:
         """Stick-slip statistics of this run, one row (see
         :mod:`triggering.analysis.statistics`)."""
+        import pandas as pd
         from .analysis.statistics import run_statistics
         return pd.DataFrame([{"run": self.experiment.name, **run_statistics(self.events)}])
 

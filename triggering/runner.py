@@ -6,7 +6,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from .analysis.events import catalog
 from .analysis.regime import (Regime, RegimeCriteria, classify, classify_final, finite_mean,
@@ -145,6 +144,7 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
     events, extrema = catalog(out.log, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
     trajectory = None
     if out.trajectory is not None:
+        import pandas as pd     # here: runs without a trajectory (sweeps, regime only) never load it
         tr = out.trajectory
         t = tr[:, 0]
         trajectory = pd.DataFrame({

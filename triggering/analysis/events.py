@@ -22,7 +22,6 @@ rate through the thresholds is not a slip).
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
 from numba import njit
 
 from ..solvers.rodas import (L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, ROW_EXT_DOWN,
@@ -169,6 +168,7 @@ def as_frame(columns: dict) -> pd.DataFrame:
     """The catalog's columns as a DataFrame in :data:`EVENT_COLUMNS` order.
     Passing ``columns=`` to pandas reindexes (0.07 of the 0.18 ms it takes
     for a short catalog), so only a dict in another order gets it."""
+    import pandas as pd     # here: a run that only needs the summary never loads pandas
     if list(columns) == EVENT_COLUMNS:
         return pd.DataFrame(columns)
     return pd.DataFrame(columns, columns=EVENT_COLUMNS)

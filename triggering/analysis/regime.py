@@ -36,7 +36,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 
 REGIMES = ("stick-slip", "irregular", "steady sliding", "decaying oscillation")
 
