@@ -61,6 +61,8 @@ def _sweep(args) -> int:
         print("error: give --scheduler or --dask-local, not both", file=sys.stderr)
         return 2
     outdir = Path(args.outdir) if args.outdir else Path("results") / sweep.name
+    if not args.quiet and sweep.points:
+        _compile_notice_if_cold(sweep.points[0].experiment.solver.method)
     res = run_sweep(sweep, outdir, workers=args.workers, scheduler=args.scheduler,
                     dask_local=args.dask_local, retry_failed=args.retry_failed, batch=args.batch,
                     progress=not args.quiet)
@@ -188,6 +190,8 @@ def main(argv: list[str] | None = None) -> int:
         return _clock_advance(exp, outdir, args.quiet)
     from .runner import run
 
+    if not args.quiet:
+        _compile_notice_if_cold(exp.solver.method)
     result = run(exp)
     written = result.write(outdir)
     s = result.summary
@@ -208,9 +212,33 @@ def main(argv: list[str] | None = None) -> int:
     return 0 if result.ok else 1
 
 
+# measured by benchmarks/first_run.py (benchmarks/results/first_run.md)
+COMPILE_TIME = "a few minutes"
+
+
+def compile_notice(what: str) -> None:
+    """Say, before numba compiles ``what``, why the command is silent for a
+    while (a callback for code that knows it is about to compile)."""
+    print(f"compiling {what} (once: numba caches it; {COMPILE_TIME} on 2 cores, later runs load it "
+          "in about a second) ...", file=sys.stderr, flush=True)
+
+
+def _compile_notice_if_cold(method: str) -> None:
+    """:func:`compile_notice` if numba's cache lacks the kernel a run of
+    ``method`` loads."""
+    from .jitcache import is_cached
+    from .runner import KERNELS
+    from .solvers.bound import integrate_stz
+
+    if is_cached(KERNELS.get(method, integrate_stz)) is False:
+        compile_notice(f"the {method} integrator")
+
+
 def _clock_advance(exp, outdir: Path, quiet: bool) -> int:
     from .paired import clock_advance
 
+    if not quiet:
+        _compile_notice_if_cold(exp.solver.method)
     try:
         res = clock_advance(exp)
     except ValueError as exc:
