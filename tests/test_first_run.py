@@ -21,6 +21,49 @@ def test_a_run_that_writes_nothing_imports_no_heavy_package():
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
 
 
+def test_progress_is_called_between_chunks_and_changes_nothing():
+    import triggering
+    calls = []
+    spec = ROOT / "experiments" / "pulses" / "gaussian-train.yaml"    # 16 intervals
+    plain = triggering.run(spec)
+    told = triggering.run(spec, progress=lambda **kw: calls.append(kw))
+    assert len(calls) > 2
+    times = [c["time_s"] for c in calls]
+    assert times[0] == 0.0 and times[-1] == calls[-1]["end_time_s"] and times == sorted(times)
+    assert calls[-1]["n_events"] == plain.summary["n_events"] and calls[-1]["strain"] == 10.0
+    # stopping at breakpoints the schedule has anyway: the same integration
+    assert told.events.equals(plain.events) and told.trajectory.equals(plain.trajectory)
+    assert {k: v for k, v in told.summary["solver"].items() if k != "wall_time_s"} == \
+        {k: v for k, v in plain.summary["solver"].items() if k != "wall_time_s"}
+
+
+def test_progress_of_a_run_that_stops_early():
+    import triggering
+    calls = []
+    spec = {"pressure": 60, "loading": [{"shear_rate": 100, "until_strain": 10}], "outputs": ["regime"]}
+    r = triggering.run(spec, progress=lambda **kw: calls.append(kw))
+    assert r.summary["final_strain"] < 10 and calls[-1]["strain"] <= r.summary["final_strain"]
+    assert [c["strain"] for c in calls] == sorted(c["strain"] for c in calls)
+
+
+def test_the_run_bar_opens_only_on_a_terminal_after_a_while(capsys, monkeypatch):
+    from triggering.cli import _RunProgress
+    kw = dict(end_time_s=1.0, strain=0.5, n_events=3)
+    quiet = _RunProgress(show=True)          # stderr is not a terminal here
+    quiet(time_s=0.0, **kw), quiet(time_s=0.5, **kw)
+    quiet.close()
+    assert quiet.bar is None
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    slow = _RunProgress(show=True, after_s=3600)
+    slow(time_s=0.0, **kw), slow(time_s=0.5, **kw)
+    assert slow.bar is None                  # a run shorter than after_s shows nothing
+    bar = _RunProgress(show=True, after_s=0.0)
+    bar(time_s=0.0, **kw), bar(time_s=0.5, **kw)
+    bar.close()
+    assert "strain 0.5, 3 events" in capsys.readouterr().err
+    assert _RunProgress(show=False).show is False
+
+
 def test_a_cold_kernel_is_announced_before_compiling_unless_quiet(capsys, monkeypatch, tmp_path):
     import triggering.jitcache
     from triggering.cli import main

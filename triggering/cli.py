@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 
@@ -192,7 +193,11 @@ def main(argv: list[str] | None = None) -> int:
 
     if not args.quiet:
         _compile_notice_if_cold(exp.solver.method)
-    result = run(exp)
+    bar = _RunProgress(show=not args.quiet)
+    try:
+        result = run(exp, progress=bar)
+    finally:
+        bar.close()
     written = result.write(outdir)
     s = result.summary
     if not result.ok:
@@ -232,6 +237,40 @@ def _compile_notice_if_cold(method: str) -> None:
 
     if is_cached(KERNELS.get(method, integrate_stz)) is False:
         compile_notice(f"the {method} integrator")
+
+
+class _RunProgress:
+    """The ``progress`` of :func:`triggering.runner.run`: a tqdm bar on a
+    terminal's stderr, opened only once the integration has taken
+    ``after_s`` (most runs take milliseconds: a bar would only flicker)."""
+
+    def __init__(self, show: bool, after_s: float = 2.0):
+        self.show = show and sys.stderr.isatty()
+        self.after_s = after_s
+        self.t0 = None
+        self.bar = None
+
+    def __call__(self, *, time_s: float, end_time_s: float, strain: float, n_events: int) -> None:
+        if not self.show:
+            return
+        now = time.perf_counter()
+        if self.t0 is None:              # the first call: integration starts (compiling is over)
+            self.t0 = now
+        if self.bar is None:
+            if now - self.t0 < self.after_s:
+                return
+            from tqdm import tqdm
+            # initial: the rate and time left count from here, not from t = 0
+            self.bar = tqdm(total=end_time_s, initial=time_s, file=sys.stderr, dynamic_ncols=True,
+                            bar_format="{l_bar}{bar}| t = {n:.4g} of {total:.4g} s "
+                                       "[{elapsed}<{remaining}{postfix}]")
+        self.bar.n = min(time_s, end_time_s)
+        self.bar.set_postfix_str(f"strain {strain:.4g}, {n_events} events", refresh=False)
+        self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _clock_advance(exp, outdir: Path, quiet: bool) -> int:

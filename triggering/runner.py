@@ -29,13 +29,18 @@ TRAJECTORY_COLUMNS = ["time_s", "strain", "shear_stress_MPa", "mu", "chi",
                       "plastic_strain_rate", "plastic_strain", "rho"]
 
 
-def run(spec: Experiment | str | Path | dict) -> RunResult:
+def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
     """Run an experiment given as an :class:`Experiment`, a path to a YAML
     spec, or a spec mapping.  Returns a :class:`RunResult` with
     ``.events``, ``.trajectory`` (if asked for) and ``.summary``.
 
     A spec whose outputs are only the regime (and the summary) stops as
-    soon as the regime is certain (checked every ``regime.chunk_strain``)."""
+    soon as the regime is certain (checked every ``regime.chunk_strain``).
+
+    ``progress``, if given, is called as ``progress(time_s=, end_time_s=,
+    strain=, n_events=)`` once before integrating and between chunks of
+    the integration: the regime checks, else groups of the schedule's
+    intervals (a single-interval run is one chunk)."""
     exp = _as_experiment(spec)
     early = exp.stops_when_classified and exp.solver.method != "scipy-radau"
     chunks = ()
@@ -52,7 +57,7 @@ def run(spec: Experiment | str | Path | dict) -> RunResult:
         regime = None
     else:
         integ = start(exp, schedule)
-        regime = _advance(integ, exp, schedule, schedule.rows_at(chunks))
+        regime = _advance(integ, exp, schedule, schedule.rows_at(chunks), progress)
         out = integ.output()
     wall = time.perf_counter() - wall
     return _result(exp, schedule, out, wall, regime)
@@ -76,21 +81,43 @@ def _solver_options(exp: Experiment) -> dict:
                 max_step=o.max_step, first_step=o.first_step, store=exp.wants("trajectory"))
 
 
-def _advance(integ, exp, schedule, stops) -> Regime | None:
+def _advance(integ, exp, schedule, stops, progress=None) -> Regime | None:
     """Advance to the end, or, through ``stops`` (rows), until the regime is
     certain; returns the regime if it was decided on the way."""
     if not stops:
-        integ.advance()
+        # progress: stop only where the schedule has a breakpoint anyway, so
+        # the integration is the same as in one call
+        for row in _progress_rows(schedule) if progress else [None]:
+            _tell(progress, integ, schedule)
+            integ.advance(row)
+        _tell(progress, integ, schedule)
         return None
     constant = schedule.constant_from()
     for row in [*stops, len(schedule.table)]:
+        _tell(progress, integ, schedule)
         integ.advance(row)
         if integ.done:
+            _tell(progress, integ, schedule)
             return None
         regime = classify_now(integ, exp, schedule, bool(constant[min(row, len(constant) - 1)]))
         if regime is not None and regime.certain:
             return regime
     return None
+
+
+def _progress_rows(schedule, n: int = 100) -> list[int]:
+    """Ends of at most ``n`` groups of intervals, evenly spread in time."""
+    tb = schedule.table
+    rows = schedule.rows_at(np.linspace(tb.t_edges[0], tb.t_edges[-1], n + 1)[1:-1])
+    return sorted({r for r in rows if 0 < r < len(tb)} | {len(tb)})
+
+
+def _tell(progress, integ, schedule) -> None:
+    if progress is not None:
+        from .solvers.rodas import L_KIND, ROW_ON
+        progress(time_s=float(integ.t), end_time_s=float(schedule.timeline.t_end),
+                 strain=float(schedule.strain_at(integ.t)),
+                 n_events=int(np.count_nonzero(integ.log[:integ.nlog, L_KIND] == ROW_ON)))
 
 
 def _regime_inputs(exp, schedule, t, y, in_event) -> dict:
