@@ -86,3 +86,17 @@ def test_is_cached_reads_numba_s_cache_index(tmp_path, monkeypatch):
     mod.f(1.0)
     assert is_cached(mod.f) is True
     assert is_cached(len) is None            # not a numba function: can't tell
+
+
+def test_local_sweep_workers_start_with_the_kernels_loaded():
+    from triggering.sweeps.execute import _pool
+    probe = ("(__import__('sys').modules['triggering.solvers.bound']._warm, "
+             "'triggering.sweeps.execute' in __import__('sys').modules, "
+             "'pandas' in __import__('sys').modules)")
+    pool = _pool(1)
+    try:
+        warm, has_execute, has_pandas = pool.submit(eval, probe).result(timeout=600)
+    finally:
+        pool.shutdown()
+    # forked from the preloaded server: nothing to import or load before a point
+    assert warm and has_execute and not has_pandas

@@ -50,6 +50,9 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _sweep(args) -> int:
+    if not (args.scheduler or args.dask_local):
+        from .sweeps import workers
+        workers.start()          # warms up on the other core while this process reads the spec
     from .experiment.load import SpecError
     from .sweeps import load_sweep, run_sweep
 

@@ -20,10 +20,7 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
-import pandas as pd
-
 from .spec import Point, Sweep
-from .store import Store
 
 
 @dataclass
@@ -88,6 +85,8 @@ def run_sweep(sweep: Sweep, outdir: str | Path, *, workers: int | None = None,
     reruns points recorded with an error or a failed integration.
     ``batch``: points per task (default: enough for ~16 tasks per worker,
     at most 16)."""
+    from .store import Store     # here: a worker, which imports this module, needs no pandas
+
     t0 = time.perf_counter()
     store = Store(outdir)
     done = store.finished()
@@ -186,11 +185,8 @@ class _Backend:
 
 
 def _pool(n: int) -> cf.ProcessPoolExecutor:
-    import multiprocessing as mp
-    # forkserver: workers start from a clean server, not a copy of a parent
-    # that may hold threads (the progress bar, pyarrow, a notebook kernel)
-    method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
-    return cf.ProcessPoolExecutor(n, mp_context=mp.get_context(method))
+    from .workers import context      # warm workers, forked from a preloaded fork server
+    return cf.ProcessPoolExecutor(n, mp_context=context())
 
 
 class _progress:

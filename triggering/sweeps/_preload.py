@@ -1,0 +1,14 @@
+"""Imported by the fork server of local sweep workers (:mod:`.workers`):
+what a point needs, loaded once there, so that every worker forked from it
+starts with the runner imported and the compiled kernels in memory.  Not
+imported anywhere else (importing it runs a tiny experiment)."""
+try:
+    from . import execute  # noqa: F401  (the module of run_batch, which each task unpickles)
+    from ..runner import run
+
+    # the kernel, the schedule's and the event catalog's compiled functions
+    run({"pressure": 50, "loading": [{"shear_rate": 100, "until_strain": 0.01}],
+         "vibration": [{"kind": "window", "rho": 5.0e-4, "start_strain": 0, "end_strain": 0.01}],
+         "outputs": ["regime"]})
+except Exception:        # the workers then warm up on their first point, as without it
+    pass
