@@ -314,7 +314,13 @@ def _report(outdir: Path, dpi: int, quiet: bool) -> int:
 
 def _entry() -> None:
     try:
-        sys.exit(main())
+        status = main()
+        # The interpreter's last garbage collections walk every object numba
+        # and pandas made (half a second, longer than a run); none of ours
+        # needs them: the outputs are written and closed.
+        import gc
+        gc.freeze()
+        sys.exit(status)
     except BrokenPipeError:          # e.g. `triggering run ... | head`
         sys.stderr.close()
         sys.exit(0)
