@@ -12,3 +12,8 @@ try:
          "outputs": ["regime"]})
 except Exception:        # the workers then warm up on their first point, as without it
     pass
+else:
+    # what is loaded stays shared with the workers: their collections neither
+    # walk nor touch (copy) it (the use gc.freeze documents for a pre-fork server)
+    import gc
+    gc.freeze()
