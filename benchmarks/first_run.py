@@ -1,0 +1,190 @@
+"""A newcomer's first minutes: the first run, a later run, a small sweep.
+
+What is measured
+----------------
+From a fresh ``git clone`` of this checkout's commit (``--commit`` for
+another one) into a temporary folder, so that numba's caches are cold, with
+that clone's package imported (``PYTHONPATH``, as ``pip install -e .`` in
+it would) and Python writing its bytecode caches as it does by default:
+
+a. the first run of the README's first command, ``triggering run
+   experiments/paper/fig3-frictional-60MPa.yaml -o OUTDIR``: compiling the
+   integrator included (what it prints on stderr meanwhile is shown);
+a'. (``--rodas-only``, a second fresh clone) the same first run with
+   ``warm_up`` limited to the Rodas kernel, which is what the first run
+   costs once the solver compiles only the kernel a run uses;
+b. a later run of the same command in a new process (best and median of
+   ``--repeat``);
+c. ``triggering sweep experiments/sweeps/small-20.yaml -o OUTDIR -q``: 20
+   points in local worker processes, from a new process, into a fresh
+   folder each time (best and median of ``--repeat``).
+
+Each time is the wall time of the whole command as a user runs it
+(``python -m triggering.cli``).  The machine has 2 cores, shared: the
+load average is printed with the table.
+
+Usage::
+
+    python benchmarks/first_run.py                 # ~ 5-10 min (compiles twice)
+    python benchmarks/first_run.py --no-rodas-only # one compile
+
+The table is printed and written to ``benchmarks/results/first_run.md``.
+"""
+from __future__ import annotations
+
+import _checkout  # noqa: F401  (first: this checkout's triggering)
+import argparse
+import datetime
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = _checkout.ROOT
+COMMAND = ["run", "experiments/paper/fig3-frictional-60MPa.yaml"]      # the README's first command
+SWEEP = "experiments/sweeps/small-20.yaml"
+TARGETS = {"a": 90.0, "b": 1.5, "c": 3.0}
+
+# warm_up as the solver will have it: only the kernel a (Rodas) run uses
+RODAS_ONLY = """
+import numpy as np
+import triggering.runner as runner
+from triggering.model.parameters import Material, pack
+from triggering.model.stz import event_rate, new_workspace, pack_forcing, stz_rates
+from triggering.solvers import bound
+from triggering.solvers.base import IntervalTable
+from triggering.solvers.rodas import solve
+
+def warm_up():
+    table = IntervalTable(np.array([0.0, 1e-9]), pack_forcing(100.0)[None, :],
+                          pack(Material(), 60.0)[None, :], np.array([[1e3, 2e2, 1e2]]))
+    solve(stz_rates, event_rate, bound.pressure_jump, np.array([1e-4, 0.18, 0.0]), table,
+          workspace=new_workspace(), rtol=1e-6, atol=1e-9, max_steps=10, store=True,
+          kernel=bound.integrate_stz)
+
+runner.warm_up = warm_up
+from triggering.cli import main
+raise SystemExit(main({argv!r}))
+"""
+
+
+def clone(commit: str, into: Path) -> Path:
+    dest = into / "triggering"
+    subprocess.run(["git", "clone", "--quiet", "--no-hardlinks", str(ROOT), str(dest)], check=True)
+    subprocess.run(["git", "-C", str(dest), "checkout", "--quiet", "--detach", commit], check=True)
+    spec = dest / SWEEP
+    if not spec.exists():                   # an older commit: time the same sweep
+        spec.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(ROOT / SWEEP, spec)
+    return dest
+
+
+def env_for(checkout: Path) -> dict:
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("PYTHONDONTWRITEBYTECODE", "NUMBA_CACHE_DIR", "NUMBA_DISABLE_JIT")}
+    env["PYTHONPATH"] = str(checkout)
+    return env
+
+
+def timed(argv: list[str], checkout: Path, *, code: str | None = None) -> tuple[float, str]:
+    """Wall time of ``python -m triggering.cli ARGV`` (or ``python -c CODE``)
+    in ``checkout``, and what it wrote on stderr."""
+    cmd = [sys.executable, "-c", code] if code else [sys.executable, "-m", "triggering.cli", *argv]
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, cwd=checkout, env=env_for(checkout), capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if p.returncode != 0:
+        raise SystemExit(f"{' '.join(argv)} failed ({p.returncode}):\n{p.stdout}\n{p.stderr}")
+    return wall, p.stderr
+
+
+def repeat(argv_for, checkout: Path, n: int) -> list[float]:
+    times = []
+    for i in range(n):
+        times.append(timed(argv_for(i), checkout)[0])
+    return times
+
+
+def machine() -> str:
+    cpu = "unknown"
+    for line in Path("/proc/cpuinfo").read_text().splitlines() if Path("/proc/cpuinfo").exists() else []:
+        if line.startswith("model name"):
+            cpu = line.split(":", 1)[1].strip()
+            break
+    import numba
+    import numpy
+    return (f"date: {datetime.datetime.now().astimezone().isoformat(timespec='seconds')}; cpu: {cpu} "
+            f"({os.cpu_count()} logical CPUs); python: {platform.python_version()}; numpy: "
+            f"{numpy.__version__}; numba: {numba.__version__}")
+
+
+def load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--commit", default="HEAD", help="commit to clone (default: this checkout's HEAD)")
+    ap.add_argument("--repeat", type=int, default=5, help="runs of (b) and (c) (default 5)")
+    ap.add_argument("--no-rodas-only", dest="rodas_only", action="store_false",
+                    help="skip (a'), the second cold compile")
+    ap.add_argument("--output", default=str(HERE / "results" / "first_run.md"),
+                    help="where to write the table (default benchmarks/results/first_run.md)")
+    args = ap.parse_args()
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", args.commit],
+                            check=True, capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no"],
+                           capture_output=True, text=True).stdout.strip()
+    lines = [f"# First run, later runs, a small sweep (git {commit}, a fresh clone)", "",
+             "Run: `python benchmarks/first_run.py`.", "", "Machine: " + machine(), ""]
+    if dirty and args.commit == "HEAD":
+        lines += ["(The checkout has uncommitted changes; the clone measures the commit without them.)", ""]
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="bench-first-run-") as tmp:
+        tmp = Path(tmp)
+        co = clone(commit, tmp / "a")
+        where = subprocess.run([sys.executable, "-c", "import triggering; print(triggering.__file__)"],
+                               cwd=co, env=env_for(co), capture_output=True, text=True).stdout
+        assert Path(where.strip()).is_relative_to(co), where       # the clone's package, not another
+        load_a = load()
+        t_a, err_a = timed([*COMMAND, "-o", str(tmp / "out-a")], co)
+        rows.append(("a", "first run of the README's first command (cold numba cache)", [t_a], load_a))
+        if args.rodas_only:
+            co2 = clone(commit, tmp / "a2")
+            load_a2 = load()
+            t_a2, _ = timed([], co2, code=RODAS_ONLY.format(argv=[*COMMAND, "-o", str(tmp / "out-a2")]))
+            rows.append(("a'", "the same, compiling only the Rodas kernel (warm_up as it will be)",
+                         [t_a2], load_a2))
+        load_b = load()
+        t_b = repeat(lambda i: [*COMMAND, "-o", str(tmp / f"out-b{i}"), "-q"], co, args.repeat)
+        rows.append(("b", "a later run, new process (`-q`)", t_b, load_b))
+        # untimed: compiles the few functions a vibration adds to the first run's
+        timed(["sweep", SWEEP, "-o", str(tmp / "sweep-warm"), "-q"], co)
+        load_c = load()
+        t_c = repeat(lambda i: ["sweep", SWEEP, "-o", str(tmp / f"sweep-{i}"), "-q"], co, args.repeat)
+        rows.append(("c", f"`triggering sweep {SWEEP} -q`: 20 points, local workers", t_c, load_c))
+
+    lines += ["| | what | wall time (s), each | best | median | target | | load avg at start |",
+              "|---|---|---|---:|---:|---|---|---|"]
+    for key, what, times, ld in rows:
+        target = TARGETS.get(key.rstrip("'"))
+        best, med = min(times), statistics.median(times)
+        verdict = "" if target is None else ("PASS" if best < target else "FAIL")
+        lines.append(f"| {key} | {what} | {', '.join(f'{t:.2f}' for t in times)} | {best:.2f} | "
+                     f"{med:.2f} | < {target:g} s | {verdict} | {ld} |")
+    notice = [ln for ln in err_a.splitlines() if ln.strip()]
+    lines += ["", "What (a) printed on stderr before its result:", "", "```",
+              *(notice or ["(nothing)"]), "```", ""]
+    text = "\n".join(lines)
+    print(text)
+    Path(args.output).write_text(text)
+
+
+if __name__ == "__main__":
+    main()
