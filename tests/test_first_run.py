@@ -100,3 +100,18 @@ def test_local_sweep_workers_start_with_the_kernels_loaded():
         pool.shutdown()
     # forked from the preloaded server: nothing to import or load before a point
     assert warm and has_execute and not has_pandas
+
+
+def test_steady_sliding_has_amplitude_0_and_no_period_in_strict_json(tmp_path):
+    import json
+
+    import triggering
+    r = triggering.run({"pressure": 50, "loading": [{"shear_rate": 30, "until_strain": 12}],
+                        "outputs": ["regime", "summary"]})
+    assert r.summary["regime"] == "steady sliding"
+    assert r.summary["cycle_amplitude_MPa"] == 0.0 and r.summary["cycle_period_s"] is None
+    r.write(tmp_path)
+    def no_nan(name):
+        raise AssertionError(f"summary.json holds {name}")
+    s = json.loads((tmp_path / "summary.json").read_text(), parse_constant=no_nan)
+    assert s["cycle_period_s"] is None

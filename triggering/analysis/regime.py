@@ -57,8 +57,10 @@ class Regime:
     period_s: float = float("nan")  # its recurrence time
 
     def as_dict(self) -> dict:
+        # no cycle, no period: None (JSON null, an empty cell), never NaN in summary.json
+        period = self.period_s if math.isfinite(self.period_s) else None
         return {"regime": self.name, "regime_certain": self.certain, "regime_reason": self.reason,
-                "cycle_amplitude_MPa": self.amplitude_MPa, "cycle_period_s": self.period_s}
+                "cycle_amplitude_MPa": self.amplitude_MPa, "cycle_period_s": period}
 
 
 def finite_mean(x: np.ndarray) -> float:
