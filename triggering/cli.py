@@ -220,15 +220,16 @@ def main(argv: list[str] | None = None) -> int:
     return 0 if result.ok else 1
 
 
-# measured by benchmarks/first_run.py (benchmarks/results/first_run.md)
-COMPILE_TIME = "a few minutes"
+# measured by benchmarks/first_run.py (benchmarks/results/first_run.md): the
+# Rodas kernel alone 2.2 min, with the Radau5 kernel that warm_up compiles too 3.6
+COMPILE_TIME = "2 to 4 minutes"
 
 
 def compile_notice(what: str) -> None:
     """Say, before numba compiles ``what``, why the command is silent for a
     while (a callback for code that knows it is about to compile)."""
     print(f"compiling {what} (once: numba caches it; {COMPILE_TIME} on 2 cores, later runs load it "
-          "in about a second) ...", file=sys.stderr, flush=True)
+          "in a second or two) ...", file=sys.stderr, flush=True)
 
 
 def _compile_notice_if_cold(method: str) -> None:
