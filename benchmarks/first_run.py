@@ -37,6 +37,7 @@ import argparse
 import datetime
 import os
 import platform
+import resource
 import shutil
 import statistics
 import subprocess
@@ -92,23 +93,28 @@ def env_for(checkout: Path) -> dict:
     return env
 
 
-def timed(argv: list[str], checkout: Path, *, code: str | None = None) -> tuple[float, str]:
+def timed(argv: list[str], checkout: Path, *, code: str | None = None) -> tuple[float, float, str]:
     """Wall time of ``python -m triggering.cli ARGV`` (or ``python -c CODE``)
-    in ``checkout``, and what it wrote on stderr."""
+    in ``checkout``, the CPU time (user + system) of that process, and what
+    it wrote on stderr."""
     cmd = [sys.executable, "-c", code] if code else [sys.executable, "-m", "triggering.cli", *argv]
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     p = subprocess.run(cmd, cwd=checkout, env=env_for(checkout), capture_output=True, text=True)
     wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if p.returncode != 0:
         raise SystemExit(f"{' '.join(argv)} failed ({p.returncode}):\n{p.stdout}\n{p.stderr}")
-    return wall, p.stderr
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime), p.stderr
 
 
-def repeat(argv_for, checkout: Path, n: int) -> list[float]:
-    times = []
+def repeat(argv_for, checkout: Path, n: int) -> tuple[list[float], list[float]]:
+    walls, cpus = [], []
     for i in range(n):
-        times.append(timed(argv_for(i), checkout)[0])
-    return times
+        wall, cpu, _ = timed(argv_for(i), checkout)
+        walls.append(wall)
+        cpus.append(cpu)
+    return walls, cpus
 
 
 def machine() -> str:
@@ -153,31 +159,36 @@ def main() -> None:
                                cwd=co, env=env_for(co), capture_output=True, text=True).stdout
         assert Path(where.strip()).is_relative_to(co), where       # the clone's package, not another
         load_a = load()
-        t_a, err_a = timed([*COMMAND, "-o", str(tmp / "out-a")], co)
-        rows.append(("a", "first run of the README's first command (cold numba cache)", [t_a], load_a))
+        t_a, c_a, err_a = timed([*COMMAND, "-o", str(tmp / "out-a")], co)
+        rows.append(("a", "first run of the README's first command (cold numba cache)", [t_a], [c_a],
+                     load_a))
         if args.rodas_only:
             co2 = clone(commit, tmp / "a2")
             load_a2 = load()
-            t_a2, _ = timed([], co2, code=RODAS_ONLY.format(argv=[*COMMAND, "-o", str(tmp / "out-a2")]))
+            t_a2, c_a2, _ = timed([], co2, code=RODAS_ONLY.format(argv=[*COMMAND, "-o", str(tmp / "out-a2")]))
             rows.append(("a'", "the same, compiling only the Rodas kernel (warm_up as it will be)",
-                         [t_a2], load_a2))
+                         [t_a2], [c_a2], load_a2))
         load_b = load()
         t_b = repeat(lambda i: [*COMMAND, "-o", str(tmp / f"out-b{i}"), "-q"], co, args.repeat)
-        rows.append(("b", "a later run, new process (`-q`)", t_b, load_b))
+        rows.append(("b", "a later run, new process (`-q`)", *t_b, load_b))
         # untimed: compiles the few functions a vibration adds to the first run's
         timed(["sweep", SWEEP, "-o", str(tmp / "sweep-warm"), "-q"], co)
         load_c = load()
         t_c = repeat(lambda i: ["sweep", SWEEP, "-o", str(tmp / f"sweep-{i}"), "-q"], co, args.repeat)
-        rows.append(("c", f"`triggering sweep {SWEEP} -q`: 20 points, local workers", t_c, load_c))
+        rows.append(("c", f"`triggering sweep {SWEEP} -q`: 20 points, local workers", *t_c, load_c))
 
-    lines += ["| | what | wall time (s), each | best | median | target | | load avg at start |",
-              "|---|---|---|---:|---:|---|---|---|"]
-    for key, what, times, ld in rows:
-        target = TARGETS.get(key.rstrip("'"))
+    lines += ["| | what | wall time (s), each | best | median | target (best) | | CPU s, best | "
+              "load avg at start |",
+              "|---|---|---|---:|---:|---|---|---:|---|"]
+    for key, what, times, cpus, ld in rows:
+        target = TARGETS[key.rstrip("'")]
         best, med = min(times), statistics.median(times)
-        verdict = "" if target is None else ("PASS" if best < target else "FAIL")
         lines.append(f"| {key} | {what} | {', '.join(f'{t:.2f}' for t in times)} | {best:.2f} | "
-                     f"{med:.2f} | < {target:g} s | {verdict} | {ld} |")
+                     f"{med:.2f} | < {target:g} s | {'PASS' if best < target else 'FAIL'} | "
+                     f"{min(cpus):.2f} | {ld} |")
+    lines += ["", "CPU s: user + system time of the command's process (for the sweep, not its "
+              "workers); on a shared machine it is what the wall time would be without the "
+              "others' load, for a command that runs in one process."]
     notice = [ln for ln in err_a.splitlines() if ln.strip()]
     lines += ["", "What (a) printed on stderr before its result:", "", "```",
               *(notice or ["(nothing)"]), "```", ""]
