@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 MAX_DPI = 2400                 # a 7 in wide figure at 2400 dpi is 17k pixels: enough for print
@@ -100,6 +101,9 @@ SCHEDULER_TIMEOUT_S = 5
 
 
 def _sweep(args) -> int:
+    if not (args.scheduler or args.dask_local):
+        from .sweeps import workers
+        workers.start()          # warms up on the other core while this process reads the spec
     from .outdir import check_writable
     from .sweeps import load_sweep, run_sweep
 
@@ -122,6 +126,8 @@ def _sweep(args) -> int:
         except (OSError, TimeoutError, ValueError, TypeError) as exc:
             return _error(f"--scheduler {args.scheduler}: cannot reach it within "
                           f"{SCHEDULER_TIMEOUT_S} s ({type(exc).__name__}: {_first_line(exc)})")
+    if not args.quiet and sweep.points:
+        _compile_notice_if_cold(sweep.points[0].experiment)
     try:
         res = run_sweep(sweep, outdir, workers=args.workers, client=client,
                         dask_local=args.dask_local, retry_failed=args.retry_failed, batch=args.batch,
@@ -303,7 +309,13 @@ def _command(args) -> int:
     check_writable(outdir, output_names(exp.wants("trajectory"), exp.wants("events"),
                                         exp.wants("summary") or exp.wants("regime"),
                                         exp.wants("statistics")))
-    result = run(exp)
+    if not args.quiet:
+        _compile_notice_if_cold(exp)
+    bar = _RunProgress(show=not args.quiet)
+    try:
+        result = run(exp, progress=bar)
+    finally:
+        bar.close()
     written = result.write(outdir)
     s = result.summary
     if not result.ok:
@@ -326,9 +338,69 @@ def _command(args) -> int:
     return 0 if result.ok else 1
 
 
+# measured by benchmarks/first_run.py (benchmarks/results/first_run.md): the
+# Rodas kernel alone 1.8-2.2 min, with the Radau5 kernel that warm_up compiles too 3.6-4.5
+COMPILE_TIME = "2 to 5 minutes"
+
+
+def compile_notice(what: str) -> None:
+    """Say, before numba compiles ``what``, why the command is silent for a
+    while (a callback for code that knows it is about to compile)."""
+    print(f"compiling {what} (once: numba caches it; {COMPILE_TIME} on 2 cores, later runs load it "
+          "in a second or two) ...", file=sys.stderr, flush=True)
+
+
+def _compile_notice_if_cold(exp) -> None:
+    """:func:`compile_notice` if numba's cache lacks the kernel a run of
+    ``exp`` loads (its law and method)."""
+    from .jitcache import is_cached
+    from .solvers.bound import kernel
+    from .solvers.methods import method
+
+    m = method(exp.solver.method)
+    if m.compiled and is_cached(kernel(exp.law, m)) is False:
+        compile_notice(f"the {m.integrator} integrator for the {exp.law.name} model")
+
+
+class _RunProgress:
+    """The ``progress`` of :func:`triggering.runner.run`: a tqdm bar on a
+    terminal's stderr, opened only once the integration has taken
+    ``after_s`` (most runs take milliseconds: a bar would only flicker)."""
+
+    def __init__(self, show: bool, after_s: float = 2.0):
+        self.show = show and sys.stderr.isatty()
+        self.after_s = after_s
+        self.t0 = None
+        self.bar = None
+
+    def __call__(self, *, time_s: float, end_time_s: float, strain: float, n_events: int) -> None:
+        if not self.show:
+            return
+        now = time.perf_counter()
+        if self.t0 is None:              # the first call: integration starts (compiling is over)
+            self.t0 = now
+        if self.bar is None:
+            if now - self.t0 < self.after_s:
+                return
+            from tqdm import tqdm
+            # initial: the rate and time left count from here, not from t = 0
+            self.bar = tqdm(total=end_time_s, initial=time_s, file=sys.stderr, dynamic_ncols=True,
+                            bar_format="{l_bar}{bar}| t = {n:.4g} of {total:.4g} s "
+                                       "[{elapsed}<{remaining}{postfix}]")
+        self.bar.n = min(time_s, end_time_s)
+        self.bar.set_postfix_str(f"strain {strain:.4g}, {n_events} events", refresh=False)
+        self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
 def _clock_advance(exp, outdir: Path, quiet: bool) -> int:
     from .paired import clock_advance
 
+    if not quiet:
+        _compile_notice_if_cold(exp)
     try:
         res = clock_advance(exp)
     except ValueError as exc:
@@ -373,6 +445,11 @@ def _interrupted(exc: BaseException) -> bool:
 def _entry() -> None:
     try:
         code = main()
+        # The interpreter's last garbage collections walk every object numba
+        # and pandas made (half a second, longer than a run); none of ours
+        # needs them: the outputs are written and closed.
+        import gc
+        gc.freeze()
     except BrokenPipeError:          # e.g. `triggering run ... | head`
         sys.stderr.close()
         code = 0

@@ -5,8 +5,6 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-import pandas as pd
-
 from .experiment.spec import Experiment, to_dict
 
 # a folder holds one run: a new one replaces the files of the "run" slot of
@@ -34,6 +32,7 @@ class RunResult:
         if self.trajectory_columns is None:
             return None
         if "_trajectory" not in self.__dict__:
+            import pandas as pd     # here: a run that only needs the summary never loads pandas
             self.__dict__["_trajectory"] = pd.DataFrame(self.trajectory_columns)
         return self.__dict__["_trajectory"]
 
@@ -54,6 +53,7 @@ class RunResult:
     def statistics(self) -> pd.DataFrame:
         """Stick-slip statistics of this run, one row (see
         :mod:`triggering.analysis.statistics`)."""
+        import pandas as pd
         from .analysis.statistics import run_statistics
         return pd.DataFrame([{"run": self.experiment.name, **run_statistics(self.events)}])
 

@@ -25,7 +25,6 @@ rate through the thresholds is not a slip).
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
 from numba import njit
 
 from ..solvers.base import (L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, ROW_EXT_DOWN,
@@ -183,6 +182,7 @@ def as_frame(columns: dict) -> pd.DataFrame:
     """The catalog's columns as a DataFrame, in the order :func:`catalog`
     builds them (passing ``columns=`` to pandas would reindex: 0.07 of the
     0.18 ms it takes for a short catalog)."""
+    import pandas as pd     # here: a run that only needs the summary never loads pandas
     return pd.DataFrame(columns)
 
 

@@ -78,18 +78,6 @@ class KernelCache:
             self._kernels[key] = _make_kernel(self._digest, name, method.table_integrator, law)
         return self._kernels[key]
 
-    def is_cached(self, law, method) -> bool:
-        """Whether numba's on-disk cache already holds this kernel (so the
-        first call only loads it); False where that cannot be told."""
-        k = self.kernel(law, method)
-        if k.signatures:
-            return True
-        try:
-            import os
-            return os.path.exists(k._cache._cache_file._index_path)
-        except AttributeError:           # numba internals moved: say it may compile
-            return False
-
 
 KERNELS = KernelCache()
 

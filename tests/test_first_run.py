@@ -1,0 +1,117 @@
+"""A first run's impression: what a run imports, the compile notice, the
+progress hook.  (How long things take is measured by
+benchmarks/first_run.py, not here.)"""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from conftest import ROOT
+
+HEAVY = ("pandas", "pyarrow", "obspy", "matplotlib", "pint", "tqdm")
+
+
+def test_a_run_that_writes_nothing_imports_no_heavy_package():
+    code = ("import sys, triggering\n"
+            "r = triggering.run({'pressure': 50, 'loading': [{'shear_rate': 30, 'until_strain': 3}],"
+            " 'outputs': ['regime', 'summary']})\n"
+            "assert r.summary['status'] == 'success'\n"
+            f"print(sorted(set({HEAVY!r}) & set(sys.modules)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def test_progress_is_called_between_chunks_and_changes_nothing():
+    import triggering
+    calls = []
+    spec = ROOT / "experiments" / "pulses" / "gaussian-train.yaml"    # 16 intervals
+    plain = triggering.run(spec)
+    told = triggering.run(spec, progress=lambda **kw: calls.append(kw))
+    assert len(calls) > 2
+    times = [c["time_s"] for c in calls]
+    assert times[0] == 0.0 and times[-1] == calls[-1]["end_time_s"] and times == sorted(times)
+    assert calls[-1]["n_events"] == plain.summary["n_events"] and calls[-1]["strain"] == 10.0
+    # stopping at breakpoints the schedule has anyway: the same integration
+    assert told.events.equals(plain.events) and told.trajectory.equals(plain.trajectory)
+    assert {k: v for k, v in told.summary["solver"].items() if k != "wall_time_s"} == \
+        {k: v for k, v in plain.summary["solver"].items() if k != "wall_time_s"}
+
+
+def test_progress_of_a_run_that_stops_early():
+    import triggering
+    calls = []
+    spec = {"pressure": 60, "loading": [{"shear_rate": 100, "until_strain": 10}], "outputs": ["regime"]}
+    r = triggering.run(spec, progress=lambda **kw: calls.append(kw))
+    assert r.summary["final_strain"] < 10 and calls[-1]["strain"] <= r.summary["final_strain"]
+    assert [c["strain"] for c in calls] == sorted(c["strain"] for c in calls)
+
+
+def test_the_run_bar_opens_only_on_a_terminal_after_a_while(capsys, monkeypatch):
+    from triggering.cli import _RunProgress
+    kw = dict(end_time_s=1.0, strain=0.5, n_events=3)
+    quiet = _RunProgress(show=True)          # stderr is not a terminal here
+    quiet(time_s=0.0, **kw), quiet(time_s=0.5, **kw)
+    quiet.close()
+    assert quiet.bar is None
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    slow = _RunProgress(show=True, after_s=3600)
+    slow(time_s=0.0, **kw), slow(time_s=0.5, **kw)
+    assert slow.bar is None                  # a run shorter than after_s shows nothing
+    bar = _RunProgress(show=True, after_s=0.0)
+    bar(time_s=0.0, **kw), bar(time_s=0.5, **kw)
+    bar.close()
+    assert "strain 0.5, 3 events" in capsys.readouterr().err
+    assert _RunProgress(show=False).show is False
+
+
+def test_a_cold_kernel_is_announced_before_compiling_unless_quiet(capsys, monkeypatch, tmp_path):
+    import triggering.jitcache
+    from triggering.cli import main
+    monkeypatch.setattr(triggering.jitcache, "is_cached", lambda dispatcher: False)
+    spec = str(ROOT / "experiments" / "paper" / "fig3-frictionless-60MPa.yaml")
+    assert main(["run", spec, "-o", str(tmp_path / "a")]) == 0
+    assert "compiling the rodas integrator" in capsys.readouterr().err
+    assert main(["run", spec, "-o", str(tmp_path / "b"), "-q"]) == 0
+    assert capsys.readouterr() == ("", "")
+
+
+def test_is_cached_reads_numba_s_cache_index(tmp_path, monkeypatch):
+    import importlib
+    from triggering.jitcache import is_cached
+    (tmp_path / "jitprobe.py").write_text(
+        "from numba import njit\n\n@njit(cache=True)\ndef f(x):\n    return x + 1.0\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    mod = importlib.import_module("jitprobe")
+    assert is_cached(mod.f) is False
+    mod.f(1.0)
+    assert is_cached(mod.f) is True
+    assert is_cached(len) is None            # not a numba function: can't tell
+
+
+def test_local_sweep_workers_start_with_the_kernels_loaded():
+    from triggering.sweeps.execute import _pool
+    probe = ("(__import__('sys').modules['triggering.solvers.bound']._warm, "
+             "'triggering.sweeps.execute' in __import__('sys').modules, "
+             "'pandas' in __import__('sys').modules)")
+    pool = _pool(1)
+    try:
+        warm, has_execute, has_pandas = pool.submit(eval, probe).result(timeout=600)
+    finally:
+        pool.shutdown()
+    # forked from the preloaded server: nothing to import or load before a point
+    assert warm and has_execute and not has_pandas
+
+
+def test_steady_sliding_has_amplitude_0_and_no_period_in_strict_json(tmp_path):
+    import json
+
+    import triggering
+    r = triggering.run({"pressure": 50, "loading": [{"shear_rate": 30, "until_strain": 12}],
+                        "outputs": ["regime", "summary"]})
+    assert r.summary["regime"] == "steady sliding"
+    assert r.summary["cycle_amplitude_MPa"] == 0.0 and r.summary["cycle_period_s"] is None
+    r.write(tmp_path)
+    def no_nan(name):
+        raise AssertionError(f"summary.json holds {name}")
+    s = json.loads((tmp_path / "summary.json").read_text(), parse_constant=no_nan)
+    assert s["cycle_period_s"] is None
