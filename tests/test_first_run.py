@@ -90,7 +90,7 @@ def test_is_cached_reads_numba_s_cache_index(tmp_path, monkeypatch):
 
 def test_local_sweep_workers_start_with_the_kernels_loaded():
     from triggering.sweeps.execute import _pool
-    probe = ("(__import__('sys').modules['triggering.solvers.bound']._warm, "
+    probe = ("(bool(__import__('sys').modules['triggering.solvers.bound'].KERNELS.warm), "
              "'triggering.sweeps.execute' in __import__('sys').modules, "
              "'pandas' in __import__('sys').modules)")
     pool = _pool(1)
