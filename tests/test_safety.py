@@ -463,7 +463,7 @@ def test_a_name_with_a_path_writes_nothing_outside(tmp_path, monkeypatch, capsys
 
 def test_the_output_folder_is_checked_before_integrating(tmp_path, monkeypatch, capsys):
     import triggering.runner
-    monkeypatch.setattr(triggering.runner, "run", lambda exp: pytest.fail("integrated first"))
+    monkeypatch.setattr(triggering.runner, "run", lambda exp, **kw: pytest.fail("integrated first"))
     spec = _write(tmp_path, "s.yaml", GOOD)
     assert main(["run", str(spec), "-o", "/dev/null"]) == 2
 
@@ -493,7 +493,7 @@ def _entry(argv, monkeypatch, capsys) -> tuple[int, str]:
 def test_ctrl_c_is_one_line_and_exit_130(raised, tmp_path, monkeypatch, capsys):
     import triggering.runner
 
-    def interrupted(exp):
+    def interrupted(exp, **kw):
         if raised == "keyboard":
             raise KeyboardInterrupt
         try:
@@ -510,7 +510,7 @@ def test_ctrl_c_is_one_line_and_exit_130(raised, tmp_path, monkeypatch, capsys):
 
 def test_a_system_error_of_another_kind_is_not_hidden(tmp_path, monkeypatch, capsys):
     import triggering.runner
-    monkeypatch.setattr(triggering.runner, "run", lambda exp: (_ for _ in ()).throw(SystemError("bug")))
+    monkeypatch.setattr(triggering.runner, "run", lambda exp, **kw: (_ for _ in ()).throw(SystemError("bug")))
     spec = _write(tmp_path, "s.yaml", GOOD)
     with pytest.raises(SystemError):
         _entry(["run", str(spec), "-o", str(tmp_path / "o")], monkeypatch, capsys)

@@ -691,6 +691,18 @@ def _outputs(ctx: _Ctx, v: Any) -> tuple[str, ...]:
     return tuple(o for o in OUTPUTS if o in items)
 
 
+def _name(ctx: _Ctx, d: dict) -> str:
+    """The spec's ``name``: a label (it names the folder results/<name>), not a path."""
+    name = d.get("name", "")
+    if not isinstance(name, str):
+        raise ctx.error("name", f"expected a string, got {_describe(name)}")
+    why = name_problem(name) if name else None
+    if why:
+        raise ctx.error("name", f"expected a label for the run (it names the folder results/<name>): "
+                        f"{why}, got {name!r}")
+    return name
+
+
 def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = None,
               base: Path | None = None, limits: Limits | None = None) -> Experiment:
     ctx = _Ctx(source, lines or {}, base, limits)
@@ -705,13 +717,7 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         return rate_state_experiment(ctx, d)
     _foreign_key(ctx, d, "", model, TOP_KEYS)
     _check_keys(ctx, d, TOP_KEYS, "", required=("pressure", "loading"))
-    name = d.get("name", "")
-    if not isinstance(name, str):
-        raise ctx.error("name", f"expected a string, got {_describe(name)}")
-    why = name_problem(name) if name else None
-    if why:
-        raise ctx.error("name", f"expected a label for the run (it names the folder results/<name>): "
-                        f"{why}, got {name!r}")
+    name = _name(ctx, d)
     material, label = _material(ctx, d.get("material"))
     friction = d.get("friction", True)
     if not isinstance(friction, bool):

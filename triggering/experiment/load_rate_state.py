@@ -85,17 +85,11 @@ def _initial(ctx, v: Any, loading) -> RateStateInitial:
 
 def rate_state_experiment(ctx, d: dict) -> Experiment:
     """The :class:`~.spec.Experiment` of a rate-and-state spec mapping ``d``."""
-    from .load import (_check_keys, _describe, _events, _foreign_key, _loading, _number, _outputs,
-                       _regime, _solver, _trajectory_every, name_problem)
+    from .load import (_check_keys, _events, _foreign_key, _loading, _name, _number, _outputs,
+                       _regime, _solver, _trajectory_every)
     _foreign_key(ctx, d, "", MODEL, TOP_KEYS)
     _check_keys(ctx, d, TOP_KEYS, "", required=("material", "pressure", "spring", "loading"))
-    name = d.get("name", "")
-    if not isinstance(name, str):
-        raise ctx.error("name", f"expected a string, got {_describe(name)}")
-    why = name_problem(name) if name else None
-    if why:
-        raise ctx.error("name", f"expected a label for the run (it names the folder results/<name>): "
-                        f"{why}, got {name!r}")
+    name = _name(ctx, d)
     material = _material(ctx, d.get("material"))
     sigma = _number(ctx, d, "pressure", "", unit="MPa", lo=0.0, lo_open=True, required=True)
     spring = _spring(ctx, d.get("spring"))

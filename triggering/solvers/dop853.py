@@ -87,6 +87,23 @@ def _scratch(n, tab):
 
 
 @njit(inline="always")
+def _stage(fun, TA, TC, K, st, t, h, y, u, fk, P, F, ws, J):
+    """Stage ``st``: K[st] = f(t + c h, y + h sum_j a_j K[j]); False outside
+    the domain.  ``fk`` is a borrowed vector: a row view of K per call would
+    cost reference counting."""
+    n = y.shape[0]
+    for i in range(n):
+        acc = 0.0
+        for j in range(st):
+            acc += TA[st, j] * K[j, i]
+        u[i] = y[i] + h * acc
+    ok = fun(t + TC[st] * h, u, P, F, ws, fk, J, False)
+    for i in range(n):
+        K[st, i] = fk[i]
+    return ok
+
+
+@njit(inline="always")
 def _straddles(a, b, thr):
     return (a - thr) * (b - thr) <= 0.0
 
@@ -129,15 +146,7 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
             K[0, i] = f0[i]
         ok = True
         for st in range(1, s):
-            for i in range(n):
-                acc = 0.0
-                for j in range(st):
-                    acc += TA[st, j] * K[j, i]
-                u[i] = y[i] + h * acc
-            # into a borrowed vector: a row view of K per call costs reference counting
-            ok = fun(t + TC[st] * h, u, P, F, ws, fk, J, False) and ok
-            for i in range(n):
-                K[st, i] = fk[i]
+            ok = _stage(fun, TA, TC, K, st, t, h, y, u, fk, P, F, ws, J) and ok
         for i in range(n):
             acc = 0.0
             for j in range(s):
@@ -178,14 +187,7 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
                     or (thr_ext > 0.0 and _straddles(g_prev, g_new, thr_ext))
                     or (s_prev == s_prev and s_new == s_new and (s_prev >= 0.0) != (s_new >= 0.0))):
                 for st in range(s + 1, 16):
-                    for i in range(n):
-                        acc = 0.0
-                        for j in range(st):
-                            acc += TA[st, j] * K[j, i]
-                        u[i] = y[i] + h * acc
-                    ok = fun(t + TC[st] * h, u, P, F, ws, fk, J, False) and ok
-                    for i in range(n):
-                        K[st, i] = fk[i]
+                    ok = _stage(fun, TA, TC, K, st, t, h, y, u, fk, P, F, ws, J) and ok
                 stats[S_FUN] += 16 - s - 1
                 for i in range(n):
                     dy = ynew[i] - y[i]

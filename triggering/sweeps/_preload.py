@@ -10,8 +10,8 @@ try:
     run({"pressure": 50, "loading": [{"shear_rate": 100, "until_strain": 0.01}],
          "vibration": [{"kind": "window", "rho": 5.0e-4, "start_strain": 0, "end_strain": 0.01}],
          "outputs": ["regime"]})
-except Exception:        # the workers then warm up on their first point, as without it
-    pass
+except BaseException:    # the workers then warm up on their first point, as without it (a
+    pass                 # Ctrl-C while the server still compiles is the parent's to report)
 else:
     # what is loaded stays shared with the workers: their collections neither
     # walk nor touch (copy) it (the use gc.freeze documents for a pre-fork server)
