@@ -67,7 +67,7 @@ from numba import njit
 
 from .base import DOMAIN_ERROR, K_H, S_ACCEPTED, S_FUN, S_LU, S_REJECTED, SUCCESS
 from .step import (EPS, _borrow, _initial_step, _lu, _lu_solve, dense_eval, err_norm, finish_step,
-                   gustafsson, interval_start, jacobian_at, outside, step_guard, table_integrator)
+                   gustafsson, interval_branch, jacobian_at, outside, step_guard, table_integrator)
 
 NIT = 7                    # Newton iterations at the most (radau5.f default)
 SAFE = 0.9
@@ -150,14 +150,14 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
     f0, u, ynew, scal, ev, y_old = _borrow((V[0], V[1], V[2], V[3], V[4], V[5]))
     y, P, F, ws = _borrow((y, P, F, ws))
 
-    # f and J at the step start: here, then after each accepted step
+    # f and J at the step start: at the loop's top, at the interval's start
+    # and after each accepted step (one call site: each inlines the whole
+    # right-hand side into the kernel, and its compile time grows with them)
     t = t0
-    ok, g_prev = interval_start(fun, obs, sw, t, y, P, F, ws, f0, J, stats)
-    if not ok:
-        return DOMAIN_ERROR, t, traj, ntraj, log, nlog
+    g_prev = interval_branch(obs, sw, t, y, P, F, ws)
+    have_jac = False
     first = not carry[K_H] > 0.0     # the first step of the whole run
-    h = carry[K_H] if not first else _initial_step(t0, t1, y, f0, rtol, atol)
-    h = min(h, hmax)
+    h = min(carry[K_H], hmax)
     fnewt = max(10.0 * EPS / rtol, min(0.03, math.sqrt(rtol)))
     # Newton: the contraction estimate, and the cap on h after a failure
     faccon = 1.0
@@ -176,6 +176,13 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
     status = SUCCESS
 
     while t < t1:
+        if not have_jac:
+            if not jacobian_at(fun, t, y, P, F, ws, f0, J, stats):
+                return DOMAIN_ERROR, t, traj, ntraj, log, nlog
+            have_jac = True
+            if first and not h > 0.0:
+                h = min(_initial_step(t0, t1, y, f0, rtol, atol), hmax)
+                h_old = h
         status, h, last = step_guard(stats, max_steps, t, t1, h, n_domain)
         if status != SUCCESS:
             break
@@ -338,8 +345,7 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
             have_guess = not cut
             if cut:
                 faccon = 1.0
-            if t < t1 and not jacobian_at(fun, t, y, P, F, ws, f0, J, stats):
-                return DOMAIN_ERROR, t, traj, ntraj, log, nlog
+            have_jac = False
         else:
             stats[S_REJECTED] += 1
             h = 0.1 * h if first else hnew

@@ -21,7 +21,7 @@ from numba import njit
 
 from .base import DOMAIN_ERROR, K_H, S_ACCEPTED, S_FUN, S_LU, S_REJECTED, SUCCESS
 from .step import (_borrow, _dfdt, _initial_step, _lu, _lu_solve, err_norm, finish_step, gustafsson,
-                   interval_start, jacobian_at, outside, step_guard, table_integrator)
+                   interval_branch, jacobian_at, outside, step_guard, table_integrator)
 
 # Step-size controller (rodas.f defaults): 0.2 <= h_new/h <= 6, safety 0.9.
 FAC_MIN, FAC_MAX, SAFE = 0.2, 6.0, 0.9
@@ -62,16 +62,12 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
     ft[:] = 0.0
 
     t = t0
-    ok, g_prev = interval_start(fun, obs, sw, t, y, P, F, ws, f0, J, stats)
-    if not ok:
-        return DOMAIN_ERROR, t, traj, ntraj, log, nlog
-    if tscale > 0.0:
-        _dfdt(fun, t, y, P, F, ws, tscale, fs, fm, J, ft, stats)
-    have_jac = True
-    h = carry[K_H]
-    if not h > 0.0:
-        h = _initial_step(t0, t1, y, f0, rtol, atol)
-    h = min(h, hmax)
+    g_prev = interval_branch(obs, sw, t, y, P, F, ws)
+    # f, J (and df/dt) at the step start are evaluated in one place, the
+    # loop's top: each call site of fun inlines the whole right-hand side
+    # into the kernel, and its compile time grows with them
+    have_jac = False
+    h = min(carry[K_H], hmax)
     reject = False
     n_accepted_here = 0
     h_acc = h
@@ -81,15 +77,17 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
     n_switch = 0
 
     while t < t1:
-        status, h, last = step_guard(stats, max_steps, t, t1, h, n_domain)
-        if status != SUCCESS:
-            break
         if not have_jac:
             if not jacobian_at(fun, t, y, P, F, ws, f0, J, stats):
                 return DOMAIN_ERROR, t, traj, ntraj, log, nlog
+            if not h > 0.0:          # the run's first step
+                h = min(_initial_step(t0, t1, y, f0, rtol, atol), hmax)
             if tscale > 0.0:
                 _dfdt(fun, t, y, P, F, ws, tscale, fs, fm, J, ft, stats)
             have_jac = True
+        status, h, last = step_guard(stats, max_steps, t, t1, h, n_domain)
+        if status != SUCCESS:
+            break
 
         # W = I/(gamma h) - J
         fac = 1.0 / (h * GAMMA)

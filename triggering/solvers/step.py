@@ -216,8 +216,9 @@ def _dfdt(fun, t, y, P, F, ws, tscale, fp, fm, J, ft, stats):
     want_jac=False)."""
     # not below the resolution of t itself, or the difference is of round-off
     dt = max(1e-5 * tscale, 64.0 * EPS * abs(t), 1e-300)
-    fun(t + dt, y, P, F, ws, fp, J, False)
-    fun(t - dt, y, P, F, ws, fm, J, False)
+    # one call site in a loop: each site would inline the whole right-hand side
+    for k in range(2):
+        fun(t + dt if k == 0 else t - dt, y, P, F, ws, fp if k == 0 else fm, J, False)
     stats[S_FUN] += 2
     for i in range(y.shape[0]):
         ft[i] = (fp[i] - fm[i]) / (2.0 * dt)
@@ -296,16 +297,23 @@ def jacobian_at(fun, t, y, P, F, ws, f0, J, stats):
 
 
 @njit(inline="always")
-def interval_start(fun, obs, sw, t, y, P, F, ws, f0, J, stats):
-    """At the start of an interval: the branch ws[WS_BRANCH] (the sign of ``sw``,
-    0 where it is NaN), f and its Jacobian.  Returns (ok, obs), ok False
-    outside the domain."""
+def interval_branch(obs, sw, t, y, P, F, ws):
+    """At the start of an interval: the branch ws[WS_BRANCH] (the sign of
+    ``sw``, 0 where it is NaN).  Returns obs there."""
     s_now = sw(t, y, P, F)
     if math.isnan(s_now):
         ws[WS_BRANCH] = 0.0
     else:
         ws[WS_BRANCH] = 1.0 if s_now >= 0.0 else -1.0
-    return jacobian_at(fun, t, y, P, F, ws, f0, J, stats), obs(t, y, P, F)
+    return obs(t, y, P, F)
+
+
+@njit(inline="always")
+def interval_start(fun, obs, sw, t, y, P, F, ws, f0, J, stats):
+    """:func:`interval_branch`, then f and its Jacobian.  Returns (ok,
+    obs), ok False outside the domain."""
+    g = interval_branch(obs, sw, t, y, P, F, ws)
+    return jacobian_at(fun, t, y, P, F, ws, f0, J, stats), g
 
 
 @njit(inline="always")
