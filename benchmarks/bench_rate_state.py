@@ -8,9 +8,10 @@ Two scenes:
   1 -> 10 um/s at t = 10 s): the error is the largest |mu - mu_ref| at
   t = 0, 1, ..., 40 s.  Baselines: what rsfmodel itself does -- LSODA (it
   calls odeint) at its default rtol = atol = 1e-12, in its units (um, s),
-  across the step, with a plain Python right-hand side that, as rsfmodel's
-  does, evaluates numpy functions on scalars and looks the load-point
-  velocity up in the time table at every call -- and the same with a lean
+  across the step, with a plain Python right-hand side built as rsfmodel's
+  is (the state written into a model object and its state-relation objects
+  at every call, numpy functions on scalars, the load-point velocity looked
+  up in the time table by a boolean mask) -- and the same with a lean
   ``math`` right-hand side (so the ratio does not rest on a slow baseline).
 * **stick-slip** (experiments/rate-and-state/rsf-stick-slip.yaml to t = 1000 s:
   three slip events below K_c with radiation damping): the error is the
@@ -83,17 +84,52 @@ def vs_reference() -> np.ndarray:
     return np.where(T_OUT <= 10, s1.sol(np.minimum(T_OUT, 10))[0], s2.sol(np.maximum(T_OUT, 10))[0])
 
 
-def vs_rsfmodel_like():
-    """rsfmodel's way: numpy on scalars, the load-point velocity looked up
-    in the table of the output times at every call, LSODA across the step."""
-    times = T_OUT
-    vlp_table = np.where(times >= 10, 10.0, 1.0)
+class _AgingState:
+    """One state variable as rsfmodel models it: an object holding b, Dc and
+    its current theta, asked for its friction term and its rate."""
 
-    def f(t, y):
-        v = V0 * np.exp((y[0] - MU0 - B * np.log(V0 * y[1] / DC)) / A)
-        vlp = vlp_table[times <= t][-1]
-        return [K * (vlp - v), 1.0 - v * y[1] / DC]
-    return solve_ivp(f, (0, 40), [MU0, DC / V0], method="LSODA", rtol=1e-12, atol=1e-12, t_eval=times)
+    def __init__(self, b, dc):
+        self.b, self.dc, self.theta = b, dc, None
+
+    def friction_term(self, model):
+        return self.b * np.log(model.v0 * self.theta / self.dc)
+
+    def rate(self, model):
+        return 1.0 - model.v * self.theta / self.dc
+
+
+class _RsfmodelLike:
+    """The spring-slider the way rsfmodel evaluates it (its structure, not
+    its code): the state written into attributes of a model object and of
+    its state-relation objects at every call, V from the friction law with
+    numpy functions on scalars, the load-point velocity looked up in the
+    table of the output times by a boolean mask."""
+
+    def __init__(self):
+        self.a, self.mu0, self.v0, self.k = A, MU0, V0, K
+        self.states = [_AgingState(B, DC)]
+        self.time = T_OUT
+        self.vlp = np.where(T_OUT >= 10, 10.0, 1.0)
+        self.mu = self.v = None
+
+    def rhs(self, t, w):
+        self.mu = w[0]
+        for i, s in enumerate(self.states):
+            s.theta = w[i + 1]
+        terms = 0.0
+        for s in self.states:
+            terms += s.friction_term(self)
+        self.v = self.v0 * math.exp((self.mu - self.mu0 - terms) / self.a)
+        vlp = self.vlp[self.time <= t][-1]
+        return [self.k * (vlp - self.v)] + [s.rate(self) for s in self.states]
+
+
+def vs_rsfmodel_like():
+    """rsfmodel's way (LSODA, which its odeint call is, at its rtol = atol =
+    1e-12, across the step) on :class:`_RsfmodelLike`."""
+    m = _RsfmodelLike()
+    return solve_ivp(m.rhs, (0, 40), [MU0, DC / V0], method="LSODA", rtol=1e-12, atol=1e-12,
+                     t_eval=T_OUT)
 
 
 def vs_lean():

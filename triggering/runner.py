@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis.events import catalog
+from .analysis.events import catalog, sampled
 from .analysis.regime import (Regime, RegimeCriteria, classify, classify_final, finite_mean,
                               may_decide)
 from .experiment.load import load
@@ -15,8 +15,8 @@ from .experiment.schedule import build_schedule, build_timeline
 from .experiment.spec import Experiment
 from .results import RunResult
 from .solvers import radau
-from .solvers.base import (K_IN_EVENT, L_KIND, L_OBS, L_T, L_Y0, ROW_EXT_DOWN, ROW_EXT_UP, ROW_ON,
-                           ROW_SEGMENT_END, ROW_START, STATUS_NAMES, STATUS_WHY, SUCCESS, T_Y0)
+from .solvers.base import (K_IN_EVENT, L_KIND, ROW_EXT_DOWN, ROW_EXT_UP, ROW_ON, STATUS_NAMES,
+                           STATUS_WHY, SUCCESS, T_Y0)
 from .solvers.bound import warm_up
 from .solvers.integration import Integration
 from .solvers.methods import method
@@ -58,7 +58,7 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
     wall = time.perf_counter() - wall
     if samples is not None:
         import dataclasses
-        out = dataclasses.replace(out, trajectory=_sampled(out.log, samples[samples <= out.t_reached]))
+        out = dataclasses.replace(out, trajectory=sampled(out.log, samples[samples <= out.t_reached]))
     return _result(exp, schedule, out, wall, regime)
 
 
@@ -69,20 +69,6 @@ def _sample_times(exp: Experiment, t_end: float) -> np.ndarray | None:
     dt = exp.trajectory_every
     k = np.arange(0, math.floor(t_end / dt * (1 + 1e-12)) + 1)
     return np.minimum(k * dt, t_end)
-
-
-def _sampled(log: np.ndarray, samples: np.ndarray) -> np.ndarray:
-    """The trajectory (:func:`~triggering.solvers.base.traj_width` layout)
-    at the sample times, from the log: each sample is a breakpoint, so the
-    row that starts the run or ends an interval there is its state (the
-    nearest one, where a sample fell within round-off of another
-    breakpoint)."""
-    at = log[(log[:, L_KIND] == ROW_START) | (log[:, L_KIND] == ROW_SEGMENT_END)]
-    t = at[:, L_T]
-    i = np.searchsorted(t, samples)
-    lo, hi = np.clip(i - 1, 0, len(t) - 1), np.clip(i, 0, len(t) - 1)
-    rows = at[np.where(np.abs(t[hi] - samples) < np.abs(t[lo] - samples), hi, lo)]
-    return np.column_stack([rows[:, L_T], rows[:, L_Y0:], rows[:, L_OBS]])
 
 
 def start(exp: Experiment, schedule) -> Integration:

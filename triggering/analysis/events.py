@@ -28,7 +28,7 @@ import numpy as np
 from numba import njit
 
 from ..solvers.base import (L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, ROW_EXT_DOWN,
-                            ROW_EXT_UP, ROW_OFF, ROW_ON)
+                            ROW_EXT_UP, ROW_OFF, ROW_ON, ROW_SEGMENT_END, ROW_START)
 
 def event_columns_of(law) -> list[str]:
     """The catalog's columns for ``law`` (a :class:`triggering.model.base.Law`),
@@ -139,6 +139,36 @@ def _scan(log, p, drive, min_duration):
             X[2, j] = 1.0 if log[r, L_KIND] == ROW_EXT_UP else 0.0
             j += 1
     return C, X
+
+
+@njit(cache=True)
+def sampled(log, samples):
+    """The trajectory (:func:`~triggering.solvers.base.traj_width` layout) at
+    the sample times of ``trajectory: {every: dt}``, from the log: each
+    sample is a breakpoint, so the row that starts the run or ends an
+    interval there holds its state (the nearest such row, where a sample
+    fell within round-off of another breakpoint and was merged with it).
+    ``samples`` increase and lie within the run."""
+    ny = log.shape[1] - L_Y0
+    rows = np.empty(log.shape[0], dtype=np.int64)
+    m = 0
+    for r in range(log.shape[0]):
+        k = int(log[r, L_KIND])
+        if k == ROW_START or k == ROW_SEGMENT_END:
+            rows[m] = r
+            m += 1
+    out = np.empty((samples.shape[0], ny + 2))
+    j = 0
+    for i in range(samples.shape[0]):
+        s = samples[i]
+        while j + 1 < m and abs(log[rows[j + 1], L_T] - s) <= abs(log[rows[j], L_T] - s):
+            j += 1
+        r = rows[j]
+        out[i, 0] = log[r, L_T]
+        for c in range(ny):
+            out[i, 1 + c] = log[r, L_Y0 + c]
+        out[i, ny + 1] = log[r, L_OBS]
+    return out
 
 
 def catalog(log: np.ndarray, law, drive_at, pressure_at, min_duration: float = 0.0) -> tuple[dict, dict]:
