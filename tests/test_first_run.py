@@ -21,20 +21,42 @@ def test_a_run_that_writes_nothing_imports_no_heavy_package():
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
 
 
-def test_progress_is_called_between_chunks_and_changes_nothing():
+def test_progress_is_told_while_the_kernel_runs_and_changes_nothing():
+    """A thread reads the kernel's time reached while it runs (one interval
+    here: nothing to pause at); the integration is bit-identical."""
     import triggering
     calls = []
-    spec = ROOT / "experiments" / "pulses" / "gaussian-train.yaml"    # 16 intervals
+    spec = {"pressure": 60, "loading": [{"shear_rate": 100, "until_strain": 1500}],
+            "outputs": ["events", "summary"]}
     plain = triggering.run(spec)
     told = triggering.run(spec, progress=lambda **kw: calls.append(kw))
-    assert len(calls) > 2
     times = [c["time_s"] for c in calls]
+    assert len(calls) >= 3 and 0.0 < times[1] < times[-1], calls     # during the run, too
     assert times[0] == 0.0 and times[-1] == calls[-1]["end_time_s"] and times == sorted(times)
-    assert calls[-1]["n_events"] == plain.summary["n_events"] and calls[-1]["strain"] == 10.0
-    # stopping at breakpoints the schedule has anyway: the same integration
-    assert told.events.equals(plain.events) and told.trajectory.equals(plain.trajectory)
+    assert calls[-1]["n_events"] == plain.summary["n_events"] and calls[-1]["strain"] == 1500.0
+    assert told.events.equals(plain.events)
     assert {k: v for k, v in told.summary["solver"].items() if k != "wall_time_s"} == \
         {k: v for k, v in plain.summary["solver"].items() if k != "wall_time_s"}
+
+
+def test_ctrl_c_stops_a_running_kernel_at_once():
+    """SIGINT while the main thread is inside a kernel that would run for
+    seconds: the watch thread stops it at its next step."""
+    import os
+    import signal
+    import threading
+    import time
+
+    import pytest
+
+    import triggering
+    spec = {"pressure": 60, "loading": [{"shear_rate": 100, "until_strain": 1e5}],
+            "outputs": ["events", "summary"]}
+    threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT)).start()
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        triggering.run(spec, progress=lambda **kw: None)
+    assert time.perf_counter() - t0 < 2.0       # the whole run: about a minute
 
 
 def test_progress_of_a_run_that_stops_early():

@@ -15,8 +15,8 @@ from .experiment.schedule import build_schedule, build_timeline
 from .experiment.spec import Experiment
 from .results import RunResult
 from .solvers import radau
-from .solvers.base import (K_IN_EVENT, L_KIND, ROW_EXT_DOWN, ROW_EXT_UP, ROW_ON, STATUS_NAMES,
-                           STATUS_WHY, SUCCESS, T_Y0)
+from .solvers.base import (INTERRUPTED, K_IN_EVENT, L_KIND, ROW_EXT_DOWN, ROW_EXT_UP, ROW_ON,
+                           STATUS_NAMES, STATUS_WHY, SUCCESS, T_Y0)
 from .solvers.bound import warm_up
 from .solvers.integration import Integration
 from .solvers.methods import method
@@ -31,9 +31,9 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
     soon as the regime is certain (checked every ``regime.chunk`` of the drive).
 
     ``progress``, if given, is called as ``progress(time_s=, end_time_s=,
-    strain=, n_events=)`` once before integrating and between chunks of
-    the integration: the regime checks, else groups of the schedule's
-    intervals (a single-interval run is one chunk)."""
+    strain=, n_events=)`` before integrating, every 0.2 s while the kernel
+    runs (from a second thread) and at the end; a Ctrl-C then stops the
+    kernel at its next step (KeyboardInterrupt)."""
     exp = _as_experiment(spec)
     m = method(exp.solver.method)
     early = exp.stops_when_classified and m.resumable
@@ -88,40 +88,41 @@ def _solver_options(exp: Experiment) -> dict:
 
 def _advance(integ, exp, schedule, stops, progress=None) -> Regime | None:
     """Advance to the end, or, through ``stops`` (rows), until the regime is
-    certain; returns the regime if it was decided on the way."""
+    certain; returns the regime if it was decided on the way.  With
+    ``progress``, a thread reports the kernel's progress while it runs and
+    stops it at once on Ctrl-C (:class:`~triggering.solvers.watch.Watch`;
+    the integration is the same, watched or not)."""
+    if progress is None:
+        return _advance_through(integ, exp, schedule, stops)
+    from .solvers.watch import Watch
+
+    t_end = float(schedule.timeline.t_end)
+
+    def tell(t, n_onsets):
+        progress(time_s=t, end_time_s=t_end, strain=float(schedule.strain_at(t)), n_events=n_onsets)
+
+    tell(float(integ.t), int(np.count_nonzero(integ.log[:integ.nlog, L_KIND] == ROW_ON)))
+    with Watch(integ, tell):
+        regime = _advance_through(integ, exp, schedule, stops)
+    if integ.status == INTERRUPTED:
+        raise KeyboardInterrupt
+    tell(float(integ.t), int(np.count_nonzero(integ.log[:integ.nlog, L_KIND] == ROW_ON)))
+    return regime
+
+
+def _advance_through(integ, exp, schedule, stops) -> Regime | None:
     if not stops:
-        # progress: stop only where the schedule has a breakpoint anyway, so
-        # the integration is the same as in one call
-        for row in _progress_rows(schedule) if progress else [None]:
-            _tell(progress, integ, schedule)
-            integ.advance(row)
-        _tell(progress, integ, schedule)
+        integ.advance()
         return None
     constant = schedule.constant_from()
     for row in [*stops, len(schedule.table)]:
-        _tell(progress, integ, schedule)
         integ.advance(row)
         if integ.done:
-            _tell(progress, integ, schedule)
             return None
         regime = classify_now(integ, exp, schedule, bool(constant[min(row, len(constant) - 1)]))
         if regime is not None and regime.certain:
             return regime
     return None
-
-
-def _progress_rows(schedule, n: int = 100) -> list[int]:
-    """Ends of at most ``n`` groups of intervals, evenly spread in time."""
-    tb = schedule.table
-    rows = schedule.rows_at(np.linspace(tb.t_edges[0], tb.t_edges[-1], n + 1)[1:-1])
-    return sorted({r for r in rows if 0 < r < len(tb)} | {len(tb)})
-
-
-def _tell(progress, integ, schedule) -> None:
-    if progress is not None:
-        progress(time_s=float(integ.t), end_time_s=float(schedule.timeline.t_end),
-                 strain=float(schedule.strain_at(integ.t)),
-                 n_events=int(np.count_nonzero(integ.log[:integ.nlog, L_KIND] == ROW_ON)))
 
 
 def _regime_inputs(exp, schedule, t, y, in_event) -> dict:

@@ -68,7 +68,8 @@ Status codes
 ------------
 ``SUCCESS``, ``MAX_STEPS`` (the step budget ran out), ``STEP_UNDERFLOW``
 (the step size fell below the round-off of t), ``DOMAIN_ERROR`` (the
-state left the domain and no smaller step cured it); messages in
+state left the domain and no smaller step cured it), ``INTERRUPTED``
+(``stats[S_STOP]`` was set while the kernel ran); messages in
 :data:`STATUS_WHY`.  A failure never leaves NaN in the result: the state
 reached and the log so far are returned.
 
@@ -91,17 +92,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 # Status codes.
-SUCCESS, MAX_STEPS, STEP_UNDERFLOW, DOMAIN_ERROR = 0, 1, 2, 3
+SUCCESS, MAX_STEPS, STEP_UNDERFLOW, DOMAIN_ERROR, INTERRUPTED = 0, 1, 2, 3, 4
 
 STATUS_NAMES = {
     SUCCESS: "success",
     MAX_STEPS: "max_steps",
     STEP_UNDERFLOW: "step_underflow",
     DOMAIN_ERROR: "domain_error",
+    INTERRUPTED: "interrupted",
 }
 
 STATUS_WHY = {
     MAX_STEPS: "the step budget (solver.max_steps) ran out",
+    INTERRUPTED: "interrupted (a stop was asked for while it ran, e.g. Ctrl-C)",
     STEP_UNDERFLOW: "the step size fell below the round-off limit of the time variable "
                     "(the solution changes faster than the solver can resolve)",
     DOMAIN_ERROR: "the state left the model's domain (e.g. chi <= 0, or a non-finite rate) "
@@ -114,10 +117,13 @@ ROW_START, ROW_ON, ROW_OFF, ROW_EXT_UP, ROW_EXT_DOWN, ROW_SEGMENT_END = 0, 1, 2,
 L_KIND, L_T, L_OBS, L_MAX_Y0, L_MIN_Y0, L_MAX_OBS, L_Y0 = range(7)
 # Trajectory columns: time, the state from T_Y0, then obs (at traj_width(n) - 1).
 T_T, T_Y0 = 0, 1
-# Carried between segments: open-event flag, running extremes, next step size.
-K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, K_MAX_OBS, K_H, N_CARRY = range(6)
-# Counters.
-S_ACCEPTED, S_REJECTED, S_FUN, S_JAC, S_LU, S_ROOT, S_SWITCH, N_STATS = range(8)
+# Carried between segments: open-event flag, running extremes, next step size;
+# and, for a thread that watches a running kernel (it releases the GIL), the
+# time reached and the number of slip onsets so far.
+K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, K_MAX_OBS, K_H, K_T, K_N_ON, N_CARRY = range(8)
+# Counters; S_STOP is not one: a watching thread sets it to stop the kernel at
+# its next step (status INTERRUPTED).
+S_ACCEPTED, S_REJECTED, S_FUN, S_JAC, S_LU, S_ROOT, S_SWITCH, S_STOP, N_STATS = range(9)
 # The workspace slot the integrator owns: the branch of the switching function.
 WS_BRANCH = 1
 

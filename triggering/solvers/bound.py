@@ -54,8 +54,9 @@ def _make_kernel(digest: str, name: str, table_integrator, law):
     fn = types.FunctionType(kernel.__code__, scope, name, None, kernel.__closure__)
     fn.__qualname__ = name
     # error_model="numpy": a division by zero anywhere in the kernel gives
-    # inf/NaN, which the integrator rejects as a step, instead of raising
-    return njit(cache=True, error_model="numpy")(fn)
+    # inf/NaN, which the integrator rejects as a step, instead of raising;
+    # nogil: a thread may watch its progress (carry) and stop it (stats)
+    return njit(cache=True, error_model="numpy", nogil=True)(fn)
 
 
 class KernelCache:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import (K_MAX_Y0, K_MIN_Y0, L_OBS, N_STATS, ROW_START, S_ACCEPTED, S_FUN, S_JAC,
+from .base import (K_MAX_Y0, K_MIN_Y0, K_T, L_OBS, N_STATS, ROW_START, S_ACCEPTED, S_FUN, S_JAC,
                    S_LU, S_REJECTED, S_ROOT, S_SWITCH, SUCCESS, SolverOutput, log_width, traj_width)
 from .step import _log_row, _traj_row, new_carry
 
@@ -40,6 +40,7 @@ class Integration:
         self.atol = np.full(n, atol) if np.ndim(atol) == 0 else np.array(atol, dtype=float)
         self.hmax = np.inf if max_step is None else float(max_step)
         self.carry = new_carry(0.0 if first_step is None else float(first_step))
+        self.carry[K_T] = float(table.t_edges[0])
         self.traj = np.empty((4096 if store else 1, traj_width(n)))
         self.log = np.empty((64, log_width(n)))
         self.stats = np.zeros(N_STATS, dtype=np.int64)
@@ -70,7 +71,18 @@ class Integration:
                 tb.tscale[a:stop], self.y, self.ws, self.rtol, self.atol, self.hmax, self.max_steps,
                 self.carry, self.store, self.traj, self.ntraj, self.log, self.nlog, self.stats)
         if self.kernel is not None:
-            out = self.kernel(*args)
+            try:
+                out = self.kernel(*args)
+            except SystemError as exc:
+                # a Ctrl-C that arrived while the kernel ran is raised as it
+                # returns, and numba's dispatcher reports that as a SystemError
+                # (its context, or its context's)
+                e = exc.__context__
+                while e is not None and not isinstance(e, KeyboardInterrupt):
+                    e = e.__context__
+                if e is not None:
+                    raise KeyboardInterrupt from None
+                raise
         else:
             out = self.method.table_integrator(law.rates, law.obs, law.jump, law.switch, law.obsw, *args)
         self.status, self.t, self.traj, self.ntraj, self.log, self.nlog = out

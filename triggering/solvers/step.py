@@ -46,10 +46,10 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .base import (DOMAIN_ERROR, K_H, K_IN_EVENT, K_MAX_OBS, K_MAX_Y0, K_MIN_Y0, L_KIND, L_MAX_OBS,
-                   L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, MAX_STEPS, N_CARRY, ROW_EXT_DOWN, ROW_EXT_UP,
-                   ROW_OFF, ROW_ON, ROW_SEGMENT_END, S_ACCEPTED, S_FUN, S_JAC, S_REJECTED, S_ROOT,
-                   S_SWITCH, STEP_UNDERFLOW, SUCCESS, T_T, T_Y0, WS_BRANCH)
+from .base import (DOMAIN_ERROR, INTERRUPTED, K_H, K_IN_EVENT, K_MAX_OBS, K_MAX_Y0, K_MIN_Y0, K_N_ON,
+                   K_T, L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, MAX_STEPS, N_CARRY,
+                   ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF, ROW_ON, ROW_SEGMENT_END, S_ACCEPTED, S_FUN, S_JAC,
+                   S_REJECTED, S_ROOT, S_STOP, S_SWITCH, STEP_UNDERFLOW, SUCCESS, T_T, T_Y0, WS_BRANCH)
 
 EPS = 2.220446049250313e-16       # the float64 machine epsilon
 
@@ -60,6 +60,8 @@ def new_carry(h0: float = 0.0) -> np.ndarray:
     c[K_MIN_Y0] = np.inf
     c[K_MAX_OBS] = -np.inf
     c[K_H] = h0
+    c[K_T] = np.nan
+    c[K_N_ON] = 0.0
     return c
 
 
@@ -195,6 +197,8 @@ def _log_row(log, nlog, kind, t, y, g, carry):
     carry[K_MAX_Y0] = y[0]
     carry[K_MIN_Y0] = y[0]
     carry[K_MAX_OBS] = g
+    if kind == ROW_ON:
+        carry[K_N_ON] += 1.0
     return log, nlog + 1
 
 
@@ -277,6 +281,8 @@ def step_guard(stats, max_steps, t, t1, h, n_domain):
     """Before a step: the step budget and the round-off limit on h, and h
     cut to end on t1 if it nearly does.  Returns (status, h, last); the
     integration goes on where status is SUCCESS."""
+    if stats[S_STOP] != 0:
+        return INTERRUPTED, h, False
     if stats[S_ACCEPTED] + stats[S_REJECTED] >= max_steps:
         return MAX_STEPS, h, False
     hmin = 16.0 * EPS * max(abs(t), 1e-300)
@@ -515,6 +521,7 @@ def finish_step(fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new,
         hnew = min(hnew, h)
     if not last:
         carry[K_H] = min(hnew, hmax)
+    carry[K_T] = t                   # for a thread watching the kernel
     return t, min(hnew, hmax), g_new, cut, n_switch, traj, ntraj, log, nlog
 
 def table_integrator(integrate, new_scratch):
