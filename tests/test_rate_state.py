@@ -145,21 +145,34 @@ def _onset_events(ref, vlp):
     return ev
 
 
-@pytest.mark.parametrize("method", ["rodas", "radau5"])
-def test_stick_slip_with_radiation_damping_matches_radau(method):
-    """Below K_c, with radiation damping: recurrence and stress drop to 1e-4."""
+def _stick_slip(method: str) -> dict:
     d = _spec("rsf-stick-slip")
     d["loading"] = [{"velocity": "1 um/s", "until_time": 1000}]
     d["solver"] = {"method": method, "rtol": 1e-8}
     d["outputs"] = ["events", "summary"]
-    r = triggering.run(d)
+    return d
+
+
+@pytest.fixture(scope="module")
+def stick_slip_reference():
+    """The reference solution of the stick-slip scene (10 s: computed once)."""
+    exp = from_dict(_stick_slip("rodas"))
+    (sol,) = Reference(exp).solve([exp.law.initial_state(exp)[0], 20.0, 0.0], [1000.0], [1e-6],
+                                  events=(_onset_events, _extremum_events))
+    return sol
+
+
+# rodas5p runs on the same compiled kernel as rodas (another tableau); radau5
+# on rate and state is checked by the slip-law test, and costs its compile once
+@pytest.mark.parametrize("method", ["rodas", "rodas5p"])
+def test_stick_slip_with_radiation_damping_matches_radau(method, stick_slip_reference):
+    """Below K_c, with radiation damping: recurrence and stress drop to 1e-4."""
+    r = triggering.run(_stick_slip(method))
     exp = r.experiment
     assert exp.spring.stiffness < critical_stiffness(exp.material, exp.pressure)
     ev = r.events
     assert len(ev) >= 3
-    ref = Reference(exp)
-    (sol,) = ref.solve([exp.law.initial_state(exp)[0], 20.0, 0.0], [1000.0], [1e-6],
-                       events=(_onset_events, _extremum_events))
+    sol = stick_slip_reference
     onsets = sol.t_events[0]
     ext_mu = sol.y_events[1][:, 0] * exp.pressure
     assert len(onsets) == len(ev)
