@@ -25,6 +25,7 @@ that of :mod:`.step`, with the contract of :mod:`.base`.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -60,17 +61,20 @@ def _coefficients():
             np.ascontiguousarray(d.E3), np.ascontiguousarray(d.E5), np.ascontiguousarray(d.D), M, n)
 
 
-A, C, B, E3, E5, D, M, N_STAGES = _coefficients()
-
-
 class Dop853Tableau:
-    """The coefficients as the compiled integrator takes them."""
+    """The coefficients as the compiled integrator takes them, read from
+    scipy on first use (importing scipy.integrate costs 0.4 s: a run of
+    another method never pays it)."""
     name = "DOP853"
     reference = "Hairer, Norsett & Wanner, Solving ODEs I (1993), Sec. II.10; dop853.f"
     order = 8
 
+    @functools.cached_property
+    def _tab(self):
+        return _coefficients()
+
     def as_tuple(self):
-        return (A, C, B, E3, E5, D, M, N_STAGES)
+        return self._tab
 
 
 DOP853 = Dop853Tableau()
