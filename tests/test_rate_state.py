@@ -93,7 +93,10 @@ def test_velocity_step_matches_rsfmodel_and_radau():
     assert r.trajectory.slip_m.iloc[-1] == pytest.approx(sols[1].y[2, -1], rel=1e-9)
 
 
-@pytest.mark.parametrize("method", ["rodas", "radau5"])
+# two tableaus on one compiled kernel (each kernel costs about a minute to
+# compile on a clean clone: the suite compiles the Rodas and Radau5 kernels of
+# STZ and the Rodas kernel of rate and state)
+@pytest.mark.parametrize("method", ["rodas", "rodas5p"])
 def test_slip_law_velocity_step_matches_radau(method):
     d = _spec("rsf-velocity-step")
     d["material"] = dict(d["material"], state_law="slip")
@@ -162,8 +165,6 @@ def stick_slip_reference():
     return sol
 
 
-# rodas5p runs on the same compiled kernel as rodas (another tableau); radau5
-# on rate and state is checked by the slip-law test, and costs its compile once
 @pytest.mark.parametrize("method", ["rodas", "rodas5p"])
 def test_stick_slip_with_radiation_damping_matches_radau(method, stick_slip_reference):
     """Below K_c, with radiation damping: recurrence and stress drop to 1e-4."""

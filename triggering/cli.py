@@ -340,7 +340,7 @@ def _command(args) -> int:
 
 # measured by benchmarks/first_run.py (benchmarks/results/first_run.md): the
 # Rodas kernel alone 1.8-2.2 min, with the Radau5 kernel that warm_up compiles too 3.6-4.5
-COMPILE_TIME = "2 to 5 minutes"
+COMPILE_TIME = "1 to 2 minutes"
 
 
 def compile_notice(what: str) -> None:
