@@ -59,7 +59,7 @@ summary] vs [trajectory, events, summary]; (b) no vibration terms at rho =
 stopping once the regime is certain, outputs [regime, summary] (measured if
 the package has it, else "not implemented yet (issue 4)"); (d) branching
 the Fig. 6 pair (vibration on/off) at strain 6 with
-``rodas.Integration.branch`` against two integrations (likewise); the
+``Integration.branch`` against two integrations (likewise); the
 diagram
 ``benchmarks/results/work_precision.png``; everything in
 ``benchmarks/results/work_precision.md`` with machine info.
@@ -483,7 +483,7 @@ def early_stop_rows(fig3: Scene, rtols: list[float], repeats: int) -> list[str]:
 def branching_rows(rtols: list[float], repeats: int) -> list[str]:
     """(d) the Fig. 6 pair (window rho 5e-4 for 6 < strain < 8, and the same
     without vibration) as two independent integrations, and as one up to
-    strain 6 branched there (``rodas.Integration.branch`` + ``with_table``:
+    strain 6 branched there (``Integration.branch`` + ``with_table``:
     a library-level API, there is no spec for paired runs).  Integration
     alone, schedules built beforehand; both tables have a breakpoint at
     strain 6, so the branched pair must equal the independent one exactly."""

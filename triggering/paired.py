@@ -17,7 +17,7 @@ the pulse start.
 
 Branching: the baseline is integrated once more with a breakpoint at every
 pulse start, and each perturbed run continues from a copy of its state
-there (:meth:`triggering.solvers.rodas.Integration.branch`), so the common
+there (:meth:`triggering.solvers.integration.Integration.branch`), so the common
 prefix is computed once; each perturbed run stops a mean recurrence after
 the baseline's ``events_after``-th event past the pulse.  ``branch=False``
 runs every perturbed experiment from t = 0 instead (the check).
