@@ -63,6 +63,11 @@ class Watch:
 
     def __exit__(self, *exc):
         self._done.set()
+        if self._pipe is not None:
+            try:                      # wake the thread from its select at once
+                os.write(self._pipe[1], b"\0")
+            except OSError:           # the pipe is full: it is awake anyway
+                pass
         self._thread.join()
         if self._pipe is not None:
             signal.set_wakeup_fd(self._old_fd)
