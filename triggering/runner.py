@@ -15,8 +15,8 @@ from .experiment.schedule import build_schedule, build_timeline
 from .experiment.spec import Experiment
 from .results import RunResult
 from .solvers import radau
-from .solvers.base import (INTERRUPTED, K_IN_EVENT, L_KIND, ROW_EXT_DOWN, ROW_EXT_UP, ROW_ON,
-                           STATUS_NAMES, STATUS_WHY, SUCCESS, T_Y0)
+from .solvers.base import (INTERRUPTED, K_IN_EVENT, K_N_ON, L_KIND, ROW_EXT_DOWN, ROW_EXT_UP,
+                           ROW_ON, STATUS_NAMES, STATUS_WHY, SUCCESS, T_Y0)
 from .solvers.bound import warm_up
 from .solvers.integration import Integration
 from .solvers.methods import method
@@ -101,12 +101,13 @@ def _advance(integ, exp, schedule, stops, progress=None) -> Regime | None:
     def tell(t, n_onsets):
         progress(time_s=t, end_time_s=t_end, strain=float(schedule.strain_at(t)), n_events=n_onsets)
 
-    tell(float(integ.t), int(np.count_nonzero(integ.log[:integ.nlog, L_KIND] == ROW_ON)))
+    # the onsets so far: counted by the kernel as it logs them (carry[K_N_ON])
+    tell(float(integ.t), int(integ.carry[K_N_ON]))
     with Watch(integ, tell):
         regime = _advance_through(integ, exp, schedule, stops)
     if integ.status == INTERRUPTED:
         raise KeyboardInterrupt
-    tell(float(integ.t), int(np.count_nonzero(integ.log[:integ.nlog, L_KIND] == ROW_ON)))
+    tell(float(integ.t), int(integ.carry[K_N_ON]))
     return regime
 
 

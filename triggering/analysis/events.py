@@ -30,17 +30,6 @@ from numba import njit
 from ..solvers.base import (L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, ROW_EXT_DOWN,
                             ROW_EXT_UP, ROW_OFF, ROW_ON, ROW_SEGMENT_END, ROW_START)
 
-def event_columns_of(law) -> list[str]:
-    """The catalog's columns for ``law`` (a :class:`triggering.model.base.Law`),
-    in order: the drive is named by the law (``onset_strain`` for STZ,
-    ``onset_load_point_displacement_m`` for rate and state), and so are the
-    columns of the state at onset and end and of the peak slip rate."""
-    d = law.drive
-    return ["event", "onset_time_s", f"onset_{d}", "end_time_s", f"end_{d}", "duration_s",
-            "peak_stress_MPa", "min_stress_MPa", "stress_drop_MPa", "stress_drop_over_p",
-            *law.event_state_columns, law.peak_rate_column, "recurrence_s", "cycle_phase"]
-
-
 def may_be_empty(law) -> tuple[str, ...]:
     """Columns that may be NaN: those of the end of an event still open when
     the run ends, and the recurrence of the first event."""
@@ -172,8 +161,8 @@ def sampled(log, samples):
 
 
 def catalog(log: np.ndarray, law, drive_at, pressure_at, min_duration: float = 0.0) -> tuple[dict, dict]:
-    """The event catalog (:func:`event_columns_of` ``law``, as numpy
-    columns) and the located stress maxima and minima (d mu/dt = 0,
+    """The event catalog (numpy columns, in this order; the drive, the state
+    columns and the peak rate named by ``law``) and the located stress maxima and minima (d mu/dt = 0,
     columns time_s, stress_MPa, is_max, in time order) of ``log``, from one
     pass over it.  ``drive_at(t)`` maps time to the drive (total strain,
     load-point displacement), ``pressure_at(t)`` to the pressure (MPa) for
