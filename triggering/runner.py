@@ -182,6 +182,7 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
         tr = out.trajectory
         trajectory = law.trajectory(tr[:, 0], tr[:, T_Y0:T_Y0 + law.n], tr[:, T_Y0 + law.n], schedule,
                                     exp)
+        trajectory.update(schedule.stress_columns(tr[:, 0]))
     final_strain = float(schedule.strain_at(out.t_reached))
     drive = law.drive.replace("_", " ").removesuffix(" m")
     if regime is None:

@@ -21,6 +21,7 @@ import yaml
 from ..model.parameters import PRESETS, Material
 from .limits import DEFAULT as DEFAULT_LIMITS
 from .limits import Limits
+from .load_stress import stress_list
 from .spec import (CHUNK_KEYS, DEFAULT_OUTPUTS, LOADING_KEYS, METHODS, MODELS, OUTPUTS, PULSE_KINDS,
                    ClockAdvance, EventOptions, Experiment, InitialState, LoadingSegment, Pulse,
                    RegimeOptions, SolverOptions, WaveformPulse, default_chi_tilde)
@@ -28,7 +29,7 @@ from .spec import (CHUNK_KEYS, DEFAULT_OUTPUTS, LOADING_KEYS, METHODS, MODELS, O
 __all__ = ["SpecError", "load", "parse", "from_dict", "read_yaml"]
 
 TOP_KEYS = ("name", "description", "model", "material", "friction", "pressure", "initial", "loading",
-            "vibration", "solver", "events", "regime", "clock_advance", "trajectory", "outputs")
+            "vibration", "stress", "solver", "events", "regime", "clock_advance", "trajectory", "outputs")
 # The keys only one law has, and where each law's own keys are listed.
 RATE_STATE_ONLY = ("spring",)
 # Units a quantity with units may be converted to (plain numbers are taken in them).
@@ -456,11 +457,23 @@ def _path(ctx: _Ctx, d: dict, k: str, key: str, required: bool = False) -> str |
 
 def _pulse(ctx: _Ctx, d: dict, key: str, kind: str) -> Pulse:
     rho = _number(ctx, d, "rho", key, lo=0.0, required=True)
+    return Pulse(kind=kind, rho=rho,
+                 chi_tilde=_number(ctx, d, "chi_tilde", key, lo=0.0, lo_open=True,
+                                   default=default_chi_tilde(rho) if rho > 0 else None),
+                 **_placement(ctx, d, key, kind))
+
+
+def _placement(ctx: _Ctx, d: dict, key: str, kind: str) -> dict:
+    """Where a pulse of ``kind`` is (start, end or duration, or centre and
+    sigma for a Gaussian; a step has a start only), its shape parameter and
+    its repetition (count, period): the fields :class:`Pulse` and
+    :class:`StressPulse` share."""
     if kind == "gaussian":
         _one_of(ctx, d, key, ("center_time", "center_strain"), "where the pulse peaks")
     else:
         _one_of(ctx, d, key, ("start_time", "start_strain"), "where the pulse starts")
-        _one_of(ctx, d, key, ("end_time", "end_strain", "duration"), "where the pulse ends")
+        if kind != "step":
+            _one_of(ctx, d, key, ("end_time", "end_strain", "duration"), "where the pulse ends")
     for a, b in (("start_strain", "end_strain"), ("start_time", "end_time")):
         if isinstance(d.get(a), (int, float)) and isinstance(d.get(b), (int, float)) and d[b] <= d[a]:
             raise ctx.error(f"{key}.{b}", f"expected a value > {a} ({d[a]:g}), got {d[b]:g}")
@@ -470,10 +483,7 @@ def _pulse(ctx: _Ctx, d: dict, key: str, kind: str) -> Pulse:
     period = _number(ctx, d, "period", key, unit="s", lo=0.0, lo_open=True)
     if count > 1 and period is None:
         raise ctx.error(f"{key}.period", "required key is missing: a train (count > 1) needs a period (s)")
-    p = Pulse(
-        kind=kind, rho=rho,
-        chi_tilde=_number(ctx, d, "chi_tilde", key, lo=0.0, lo_open=True,
-                          default=default_chi_tilde(rho) if rho > 0 else None),
+    p = dict(
         start_time=_number(ctx, d, "start_time", key, unit="s"),
         start_strain=_number(ctx, d, "start_strain", key, lo=0.0),
         end_time=_number(ctx, d, "end_time", key, unit="s"),
@@ -485,13 +495,15 @@ def _pulse(ctx: _Ctx, d: dict, key: str, kind: str) -> Pulse:
         center_strain=_number(ctx, d, "center_strain", key, lo=0.0),
         count=count, period=period)
     if count > 1:
-        length = (2 * 8.0 * p.sigma) if kind == "gaussian" else None
+        length = (2 * 8.0 * p["sigma"]) if kind == "gaussian" else None
         if length is not None and period < length:
             raise ctx.error(f"{key}.period", f"expected a period >= the pulse length ({length:g} s), got {period:g}")
     return p
 
 
-def _waveform(ctx: _Ctx, d: dict, key: str) -> WaveformPulse:
+def _record_source(ctx: _Ctx, d: dict, key: str) -> dict:
+    """The keys that say which record and how it is read (file, response,
+    seed_id, units, bandpass), checked."""
     file = _path(ctx, d, "file", key, required=True)
     response = _path(ctx, d, "response", key)
     seed_id = d.get("seed_id")
@@ -506,11 +518,17 @@ def _waveform(ctx: _Ctx, d: dict, key: str) -> WaveformPulse:
                 and 0 < bp[0] < bp[1]):
             raise ctx.error(f"{key}.bandpass", f"expected [fmin, fmax] in Hz with 0 < fmin < fmax, got {_describe(bp) if not isinstance(bp, list) else bp}")
         bp = (float(bp[0]), float(bp[1]))
-    _one_of(ctx, d, key, ("rho_peak", "rho_per_m_s2"), "how the intensity is scaled to rho")
     if d.get("start_time") is not None and d.get("start_strain") is not None:
         raise ctx.error(f"{key}.start_strain", "expected one of start_time, start_strain, got both")
+    return dict(file=file, seed_id=seed_id, response=response, bandpass=bp, units=units)
+
+
+def _waveform(ctx: _Ctx, d: dict, key: str) -> WaveformPulse:
+    source = _record_source(ctx, d, key)
+    file = source["file"]
+    _one_of(ctx, d, key, ("rho_peak", "rho_per_m_s2"), "how the intensity is scaled to rho")
     w = WaveformPulse(
-        file=file, chi_tilde=0.0, seed_id=seed_id, response=response, bandpass=bp, units=units,
+        chi_tilde=0.0, **source,
         rho_peak=_number(ctx, d, "rho_peak", key, lo=0.0, lo_open=True),
         rho_per_m_s2=_number(ctx, d, "rho_per_m_s2", key, unit="", lo=0.0, lo_open=True),
         time_scale=_number(ctx, d, "time_scale", key, lo=0.0, lo_open=True, default=1.0),
@@ -745,6 +763,7 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         name=name, material=material, material_name=label, pressure=pressure,
         loading=loading, initial=initial,
         vibration=_vibration(ctx, d.get("vibration")),
+        stress=stress_list(ctx, d.get("stress"), model),
         solver=_solver(ctx, d.get("solver")), events=_events(ctx, d.get("events")),
         regime=_regime(ctx, d.get("regime")),
         clock_advance=_clock_advance(ctx, d.get("clock_advance")),
@@ -802,6 +821,8 @@ def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
             n_bp += {"window": 2, "gaussian": 3}.get(v.kind, 4) * len(times)
             if v.kind != "window":
                 spans += [(a, b, key) for a, b in times if a < tl.t_end]
+        if exp.stress:
+            n_bp += _check_stress(exp, tl, spans)
     except ScheduleError as exc:
         raise ctx.error(exc.key, str(exc)) from None
     if exp.stops_when_classified:            # the runner pauses at every chunk to classify
@@ -819,6 +840,29 @@ def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
     if overlap > lim.overlapping_pulses:
         raise ctx.error(key, lim.exceeded("overlapping_pulses", "hann, tukey or gaussian pulses at "
                                           "one moment", overlap))
+
+
+def _check_stress(exp: Experiment, tl, spans: list) -> int:
+    """Stress perturbations placed (errors by key): none may start after
+    the loading ends, and the normal stress must stay > 0 (checked on the
+    table itself).  Adds their analytic pulses to ``spans``; returns the
+    breakpoints they add."""
+    import numpy as np
+
+    from .schedule import ScheduleError, build_schedule
+    from .stress import place_stress
+    placed = place_stress(exp.stress, tl, tl.t_end)
+    for key, t0, t1, _ in placed.spans:
+        if t0 >= tl.t_end:
+            p = exp.stress[int(key[7:-1])]
+            where = next((k for k in ("start_strain", "center_strain", "center_time") if getattr(p, k, None)
+                          is not None), "start_time")
+            raise ScheduleError(f"{key}.{where}", f"the perturbation starts after the loading ends "
+                                f"(t = {tl.t_end:.9g} s): it would never act on the run")
+    spans += [(a, b, "stress") for _, a, b, _, _, _, _ in placed.pulses if a < tl.t_end]
+    if "normal" in placed.components:
+        build_schedule(exp, timeline=tl)        # raises where sigma could reach 0
+    return int(sum(np.size(c) for c in placed.cuts))
 
 
 def _max_overlap(spans) -> tuple[int, str]:

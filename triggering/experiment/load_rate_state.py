@@ -18,11 +18,12 @@ from __future__ import annotations
 from typing import Any
 
 from ..model.rate_state import STATE_LAWS, RateStateMaterial, Spring, critical_stiffness
+from .load_stress import stress_list
 from .spec import Experiment, RateStateInitial
 
 TOP_KEYS = ("name", "description", "model", "material", "pressure", "spring", "initial", "loading",
-            "solver", "events", "regime", "trajectory", "outputs")
-MATERIAL_KEYS = ("a", "b", "dc", "v0", "mu0", "state_law", "regularized")
+            "stress", "solver", "events", "regime", "trajectory", "outputs")
+MATERIAL_KEYS = ("a", "b", "dc", "v0", "mu0", "state_law", "regularized", "alpha")
 INITIAL_KEYS = ("velocity", "theta")
 SPRING_KEYS = ("stiffness", "radiation_damping")
 MODEL = "rate-and-state"
@@ -50,7 +51,17 @@ def _material(ctx, v: Any) -> RateStateMaterial:
         dc=_number(ctx, d, "dc", "material", unit="m", lo=0.0, lo_open=True, required=True),
         v0=_number(ctx, d, "v0", "material", unit="m/s", lo=0.0, lo_open=True, default=1e-6),
         mu0=_number(ctx, d, "mu0", "material", default=0.6),
-        state_law=law, regularized=reg)
+        state_law=law, regularized=reg, alpha=_alpha(ctx, d))
+
+
+def _alpha(ctx, d: dict) -> float:
+    """Linker & Dieterich's alpha (rsf:ld): >= 0, and only with b > 0."""
+    from .load import _number
+    alpha = _number(ctx, d, "alpha", "material", lo=0.0, default=0.0)
+    if alpha > 0 and d.get("b") == 0:
+        raise ctx.error("material.alpha", "expected alpha = 0 with b = 0 (rsf:ld changes theta by "
+                        f"alpha/b), got {alpha:g}")
+    return alpha
 
 
 def _spring(ctx, v: Any) -> Spring:
@@ -102,6 +113,7 @@ def rate_state_experiment(ctx, d: dict) -> Experiment:
     exp = Experiment(
         name=name, model=MODEL, material=material, material_name=label, pressure=sigma,
         spring=spring, loading=loading, initial=_initial(ctx, d.get("initial"), loading),
+        stress=stress_list(ctx, d.get("stress"), MODEL),
         solver=_solver(ctx, d.get("solver")), events=_events(ctx, d.get("events"), MODEL),
         regime=_regime(ctx, d.get("regime"), MODEL, chunk_default=CHUNK_DC * material.dc),
         outputs=_outputs(ctx, d.get("outputs")), friction=False, source=ctx.source,

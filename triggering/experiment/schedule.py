@@ -19,9 +19,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..model.forcing import (FT_GDOT, FT_GDOT_SLOPE, FT_NPULSE, FT_PULSE0, FT_RHO, FT_RHO_SLOPE,
-                             FT_T0, FT_W, FT_W_SLOPE, GAUSS_CUT, KIND_GAUSSIAN, KIND_TUKEY,
-                             PK_END, PK_START, PULSE_STRIDE, forcing_at)
+from ..model.forcing import (COMPONENT_NORMAL, COMPONENT_SHEAR, FT_GDOT, FT_GDOT_SLOPE,
+                             FT_NPULSE, FT_NSTRESS, FT_PULSE0, FT_RHO, FT_RHO_SLOPE, FT_SIG,
+                             FT_SIG_SLOPE, FT_STRESS, FT_T0, FT_TAU, FT_TAU_RATE, FT_W, FT_W_SLOPE,
+                             GAUSS_CUT, KIND_GAUSSIAN, KIND_TUKEY, PK_AMP, PK_AUX, PK_END,
+                             PK_START, PULSE_STRIDE, forcing_at, stress_perturbation)
 from ..solvers.base import IntervalTable
 from .spec import Experiment, Pulse, WaveformPulse
 
@@ -212,10 +214,20 @@ def record_rho(w: WaveformPulse, tl: Timeline, key: str) -> tuple[np.ndarray, np
 
 # --- the table ----------------------------------------------------------
 
+_NONE = np.zeros(0)
+
+
 @dataclass(frozen=True)
 class Schedule:
+    """The timeline and the breakpoint table; with stress perturbations
+    (issue 12), the static steps (``shear_steps``, ``normal_steps``: their
+    times and running sums in MPa, see :func:`.stress.steps_before`) and
+    the components perturbed (``stress_components``)."""
     timeline: Timeline
     table: IntervalTable
+    shear_steps: tuple = (_NONE, _NONE)
+    normal_steps: tuple = (_NONE, _NONE)
+    stress_components: frozenset = frozenset()
 
     def strain_at(self, t):
         return self.timeline.strain_at(t)
@@ -246,9 +258,51 @@ class Schedule:
         return np.logical_and.accumulate(ok[::-1])[::-1]   # ok here and at every later row
 
     def pressure_at(self, t) -> np.ndarray:
-        """Pressure at times t; a time on a breakpoint has the pressure of
-        the interval it ends (the state there is the one before any step)."""
-        return self.timeline.pressure_at(t, ends=True)
+        """Pressure (the normal stress, for rate and state) at times t,
+        perturbations included; a time on a breakpoint has the pressure of
+        the interval it ends (the state there is the one before any step),
+        except where it repeats in ``t``: a log or trajectory holds a state
+        jump as two rows at one time, the second after the jump."""
+        t = np.asarray(t, dtype=float)
+        after = _repeated(t) if self.jumps else None
+        p = self.timeline.pressure_at(t, ends=True)
+        if after is not None:
+            p = np.where(after, self.timeline.pressure_at(t, ends=False), p)
+        if "normal" not in self.stress_components:
+            return p
+        return p + self.stress_perturbation_at(t)[1]
+
+    @functools.cached_property
+    def jumps(self) -> bool:
+        """The state may jump at a breakpoint (pressure or stress steps)."""
+        return bool(len(self.shear_steps[0]) or len(self.normal_steps[0])
+                    or np.any(self.timeline.pressure[1:] != self.timeline.pressure[:-1]))
+
+    def stress_perturbation_at(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """(shear, normal) stress perturbation (MPa) at times t: the steps
+        so far plus the transients; zeros where there are none."""
+        from .stress import steps_before
+        t = np.asarray(t, dtype=float)
+        if not self.stress_components:
+            return np.zeros(t.shape), np.zeros(t.shape)
+        tau, sig = _stress_series(np.atleast_1d(t), np.atleast_1d(self.table.interval_of(t)),
+                                  self.table.F)
+        after = _repeated(t)          # the second row at a jump's time: after it (pressure_at)
+        tau = tau + steps_before(t.ravel(), *self.shear_steps, after)
+        sig = sig + steps_before(t.ravel(), *self.normal_steps, after)
+        return tau.reshape(t.shape), sig.reshape(t.shape)
+
+    def stress_columns(self, t) -> dict:
+        """The trajectory's perturbation columns (only those perturbed)."""
+        if not self.stress_components:
+            return {}
+        tau, sig = self.stress_perturbation_at(t)
+        out = {}
+        if "shear" in self.stress_components:
+            out["shear_stress_perturbation_MPa"] = tau
+        if "normal" in self.stress_components:
+            out["normal_stress_perturbation_MPa"] = sig
+        return out
 
 
 @njit(cache=True)
@@ -257,6 +311,26 @@ def _rho_series(t, idx, Fs):
     for i in range(t.shape[0]):
         out[i] = forcing_at(t[i], Fs[idx[i]])[1]
     return out
+
+
+def _repeated(t: np.ndarray) -> np.ndarray | None:
+    """Where a series of times repeats the previous one (None: nowhere)."""
+    if t.ndim != 1 or t.size < 2:
+        return None
+    rep = np.empty(t.size, dtype=bool)
+    rep[0] = False
+    np.equal(t[1:], t[:-1], out=rep[1:])
+    return rep if rep.any() else None
+
+
+@njit(cache=True)
+def _stress_series(t, idx, Fs):
+    """The transient (shear, normal) stress perturbations at times t."""
+    tau = np.empty(t.shape[0])
+    sig = np.empty(t.shape[0])
+    for i in range(t.shape[0]):
+        tau[i], _, sig[i], _ = stress_perturbation(t[i], Fs[idx[i]])
+    return tau, sig
 
 
 def build_schedule(exp: Experiment, extra_times=(), timeline: Timeline | None = None) -> Schedule:
@@ -299,27 +373,104 @@ def build_schedule(exp: Experiment, extra_times=(), timeline: Timeline | None = 
         if pr not in Prow:
             Prow[pr] = law.pack(exp, pr)
     P_seg = np.array([Prow[pr] for pr in tl.pressure.tolist()])
-    rec_off = np.array([0, *itertools.accumulate(len(r) for r in rec_t)], dtype=np.int64)
+    placed = None
+    if exp.stress:
+        from .stress import place_stress
+        placed = place_stress(exp.stress, tl, t_end)
+        cuts += placed.cuts
+    srec = placed.records if placed else []
     bp, F, P, thr, tscale = _assemble(
         np.concatenate(cuts), t_end, tl.t, tl.rate0, tl.slope, tl.ref_rate, P_seg,
         np.array(windows, dtype=float).reshape(-1, 4), np.array(pulses, dtype=float).reshape(-1, 7),
-        np.concatenate(rec_t) if rec_t else _NONE, np.concatenate(rec_rho) if rec_rho else _NONE,
-        rec_off, np.array(rec_inv_ct, dtype=float), float(exp.events.on), float(exp.events.off))
-    return Schedule(tl, IntervalTable(bp, F, P, thr, tscale))
+        *_records(rec_t, rec_rho, rec_inv_ct), float(exp.events.on), float(exp.events.off),
+        placed.pulse_array() if placed else _NO_PULSES,
+        *_records([r[0] for r in srec], [r[1] for r in srec], [r[2] for r in srec]))
+    if placed is None:
+        return Schedule(tl, IntervalTable(bp, F, P, thr, tscale))
+    shear, normal = placed.step_arrays("shear"), placed.step_arrays("normal")
+    P = _stress_rows(exp, tl, bp, F, P, shear, normal, placed)
+    return Schedule(tl, IntervalTable(bp, F, P, thr, tscale), shear, normal,
+                    frozenset(placed.components))
 
 
-_NONE = np.zeros(0)
+_NO_PULSES = np.zeros((0, 7))
+
+
+def _records(times, values, codes):
+    """Sampled records as _assemble takes them: concatenated times and
+    values, the offsets that split them, one code each."""
+    off = np.array([0, *itertools.accumulate(len(r) for r in times)], dtype=np.int64)
+    return (np.concatenate(times) if times else _NONE, np.concatenate(values) if values else _NONE,
+            off, np.array(codes, dtype=float))
+
+
+def _stress_rows(exp, tl, bp, F, P, shear, normal, placed) -> np.ndarray:
+    """The parameter rows with the static stress: normal steps change the
+    row's pressure (packed anew), and the law's stress slots get the sum of
+    the shear steps and the transient normal stress at each interval's
+    start (what its ``jump`` needs).  Refuses a normal stress that could
+    reach zero (a bound: the steps, the records' ends and every negative
+    pulse overlapping an interval at its peak)."""
+    from .stress import steps_before
+    law = exp.law
+    a, b = bp[:-1], bp[1:]
+    mid = 0.5 * (a + b)
+    i_tau, i_sig = law.stress_slots
+    P = P.copy()
+    pressure = tl.pressure_at(mid)
+    if len(normal[0]):
+        pressure = pressure + steps_before(mid, *normal)
+        packed = {}
+        for k, pr in enumerate(pressure.tolist()):
+            if pr > 0 and pr not in packed:
+                packed[pr] = law.pack(exp, pr)
+            if pr > 0:
+                P[k] = packed[pr]
+    P[:, i_tau] = steps_before(mid, *shear)
+    idx = np.arange(len(a))
+    if "normal" in placed.components:
+        sig_a = _stress_series(a, idx, F)[1]
+        P[:, i_sig] = sig_a
+        floor = pressure + np.minimum(sig_a, _stress_series(b, idx, F)[1]) + _negative_normal(F)
+        k = int(np.argmin(floor))
+        if not floor[k] > 0:
+            t_bad = float(a[k])
+            key = next((key for key, t0, t1, c in placed.spans if c == "normal" and t0 <= b[k]
+                        and t1 >= t_bad), "stress")
+            raise ScheduleError(f"{key}.amplitude" if key != "stress" else key,
+                                f"the normal stress would fall to {floor[k]:.6g} MPa <= 0 near "
+                                f"t = {t_bad:.9g} s (pressure {pressure[k]:.6g} MPa plus the "
+                                "perturbations); expected it to stay > 0")
+    return P
+
+
+@njit(cache=True)
+def _negative_normal(F):
+    """Per row: the sum of the negative peaks of its analytic normal-stress
+    pulses beyond what its ends show (a lower bound of their dip)."""
+    out = np.zeros(F.shape[0])
+    for i in range(F.shape[0]):
+        base = FT_PULSE0 + PULSE_STRIDE * int(F[i, FT_NPULSE])
+        for k in range(int(F[i, FT_NSTRESS])):
+            j = base + k * PULSE_STRIDE
+            if F[i, j + PK_AUX] == COMPONENT_NORMAL and F[i, j + PK_AMP] < 0.0:
+                out[i] += F[i, j + PK_AMP]
+    return out
 
 
 @njit(cache=True)
 def _assemble(cuts, t_end, seg_t, seg_rate0, seg_slope, seg_ref, P_seg, windows, pulses,
-              rec_t, rec_rho, rec_off, rec_inv_ct, on, off):
+              rec_t, rec_rho, rec_off, rec_inv_ct, on, off, spulses, srec_t, srec_v, srec_off,
+              srec_comp):
     """The table's arrays (t_edges, F, P, thresholds, tscale) from the
     breakpoint candidates ``cuts`` and the placed forcing: the loading
     segments (start times ``seg_t``, rates, reference rates, parameter
     rows), ``windows`` (start, end, rho, 1/chi_tilde), analytic ``pulses``
     (the six PK_* values, then their time scale) and sampled records
-    (concatenated times and rho, split at ``rec_off``).  Compiled: it is
+    (concatenated times and rho, split at ``rec_off``); the analytic stress
+    pulses ``spulses`` (as ``pulses``, the component in PK_AUX) and the
+    stress records (times, MPa, split at ``srec_off``, component codes
+    ``srec_comp``).  Compiled: it is
     most of the fixed cost of a short run, in many small array steps."""
     bp = np.sort(cuts)
     bp = bp[(bp >= 0.0) & (bp <= t_end)]
@@ -340,11 +491,14 @@ def _assemble(cuts, t_end, seg_t, seg_rate0, seg_slope, seg_ref, P_seg, windows,
         seg = np.minimum(np.maximum(np.searchsorted(seg_t, mid) - 1, 0), nseg - 1)
 
     count = 0
-    if len(pulses):
+    if len(pulses) or len(spulses):
         for i in range(n):
             c = 0
             for k in range(len(pulses)):
                 if pulses[k, PK_START] < b[i] and pulses[k, PK_END] > a[i]:
+                    c += 1
+            for k in range(len(spulses)):
+                if spulses[k, PK_START] < b[i] and spulses[k, PK_END] > a[i]:
                     c += 1
             count = max(count, c)
     F = np.zeros((n, FT_PULSE0 + PULSE_STRIDE * count))
@@ -387,7 +541,34 @@ def _assemble(cuts, t_end, seg_t, seg_rate0, seg_slope, seg_ref, P_seg, windows,
                     F[i, base + j] = pulses[k, j]
                 tscale[i] = min(tscale[i], pulses[k, PULSE_STRIDE])
                 F[i, FT_NPULSE] += 1.0
+    # stress records (linear between samples) and analytic stress pulses,
+    # the latter after the row's vibration pulses
+    for r in range(len(srec_comp)):
+        tr, vr = srec_t[srec_off[r]:srec_off[r + 1]], srec_v[srec_off[r]:srec_off[r + 1]]
+        on_r = (mid > tr[0]) & (mid < tr[-1])
+        va, vb = np.interp(a[on_r], tr, vr), np.interp(b[on_r], tr, vr)
+        sl = (vb - va) / (b[on_r] - a[on_r])
+        rows = np.flatnonzero(on_r)
+        for j in range(len(rows)):
+            i = rows[j]
+            if srec_comp[r] == COMPONENT_SHEAR:
+                F[i, FT_TAU] += va[j]
+                F[i, FT_TAU_RATE] += sl[j]
+            else:
+                F[i, FT_SIG] += va[j]
+                F[i, FT_SIG_SLOPE] += sl[j]
+            F[i, FT_STRESS] = 1.0
+    for k in range(len(spulses)):
+        for i in range(n):
+            if spulses[k, PK_START] < b[i] and spulses[k, PK_END] > a[i]:
+                base = FT_PULSE0 + PULSE_STRIDE * int(F[i, FT_NPULSE] + F[i, FT_NSTRESS])
+                for j in range(PULSE_STRIDE):
+                    F[i, base + j] = spulses[k, j]
+                tscale[i] = min(tscale[i], spulses[k, PULSE_STRIDE])
+                F[i, FT_NSTRESS] += 1.0
+                F[i, FT_STRESS] = 1.0
     for i in range(n):
-        if F[i, FT_GDOT_SLOPE] == 0.0 and F[i, FT_RHO_SLOPE] == 0.0 and F[i, FT_NPULSE] == 0.0:
+        if (F[i, FT_GDOT_SLOPE] == 0.0 and F[i, FT_RHO_SLOPE] == 0.0 and F[i, FT_NPULSE] == 0.0
+                and F[i, FT_NSTRESS] == 0.0 and F[i, FT_SIG_SLOPE] == 0.0):
             tscale[i] = 0.0      # constant forcing: df/dt = 0
     return bp, F, P, thr, tscale

@@ -21,6 +21,9 @@ LOADING_KEYS = {"stz": ("shear_rate", "shear_rate_end", "until_strain"),
 OUTPUTS = ("trajectory", "events", "summary", "regime", "statistics")
 DEFAULT_OUTPUTS = ("trajectory", "events", "summary")
 PULSE_KINDS = ("window", "hann", "tukey", "gaussian", "waveform")
+STRESS_KINDS = ("step", "window", "hann", "tukey", "gaussian", "waveform")
+STRESS_COMPONENTS = ("shear", "normal")
+MAPPINGS = ("plane-wave",)
 METHODS = ("rodas", "rodas4", "rodas5p", "radau5", "dop853", "scipy-radau")   # rodas = rodas4
 
 # Paper, Sec. V.C and the Fig. 8 discussion: chi_tilde = 0.18 at rho = 5e-4,
@@ -129,6 +132,59 @@ class WaveformPulse:
 
 
 @dataclass(frozen=True)
+class StressPulse:
+    """A perturbation of the shear or normal stress on the fault
+    (``component``) of peak ``amplitude`` (MPa, signed: a positive shear
+    perturbation loads the fault, a positive normal one clamps it).
+
+    kind: ``step`` (a permanent change of the stress at its start, a jump
+    of the state there), or the transient shapes of :class:`Pulse`
+    (``window``, ``hann``, ``tukey``, ``gaussian``) placed the same way,
+    trains included."""
+    kind: str
+    component: str
+    amplitude: float
+    start_time: float | None = None
+    start_strain: float | None = None
+    end_time: float | None = None
+    end_strain: float | None = None
+    duration: float | None = None
+    taper: float | None = None
+    sigma: float | None = None
+    center_time: float | None = None
+    center_strain: float | None = None
+    count: int = 1
+    period: float | None = None
+
+
+@dataclass(frozen=True)
+class StressWaveform:
+    """A real seismogram as a stress perturbation (``component`` shear or
+    normal), linear between its samples.  The ground velocity v(t)
+    (:func:`.waveform.read_velocity`) becomes stress by ``mapping:
+    plane-wave`` (shear G v / c_s, normal (lambda + 2G) v / c_p; see
+    :func:`.waveform.plane_wave_stress`) or is scaled to the peak
+    ``amplitude_peak`` (MPa).  Placement and ``time_scale`` as for
+    :class:`WaveformPulse`."""
+    file: str
+    component: str
+    seed_id: str | None = None
+    response: str | None = None
+    bandpass: tuple[float, float] | None = None
+    units: str | None = None
+    mapping: str | None = None
+    shear_modulus: float | None = None      # MPa
+    shear_wave_speed: float | None = None   # m/s
+    p_wave_speed: float | None = None       # m/s
+    lame_lambda: float | None = None        # MPa; None: = shear_modulus (a Poisson solid)
+    amplitude_peak: float | None = None     # MPa
+    time_scale: float = 1.0
+    start_time: float | None = None
+    start_strain: float | None = None
+    kind: str = "waveform"
+
+
+@dataclass(frozen=True)
 class SolverOptions:
     method: str = "rodas"
     rtol: float = 1e-6
@@ -200,6 +256,8 @@ class Experiment:
     # the trajectory at every multiple of this time (s), not at every step
     trajectory_every: float | None = None
     vibration: tuple[Pulse | WaveformPulse, ...] = ()
+    # stress perturbations (both laws); empty: the kernels skip their terms
+    stress: tuple[StressPulse | StressWaveform, ...] = ()
     solver: SolverOptions = SolverOptions()
     events: EventOptions = EventOptions()
     regime: RegimeOptions = RegimeOptions()
@@ -263,6 +321,19 @@ def _regime_dict(exp: Experiment) -> dict:
     return d
 
 
+def _pulse_dicts(pulses) -> list:
+    """Vibration or stress pulses as spec entries: kind first, unset and
+    default (count 1) fields left out."""
+    from dataclasses import asdict
+    out = []
+    for v in pulses:
+        d = _drop_none(asdict(v))
+        if d.get("count") == 1:
+            d.pop("count")
+        out.append({"kind": d.pop("kind"), **d})
+    return out
+
+
 def to_dict(exp: Experiment) -> dict:
     """The experiment as a spec mapping that :func:`.load.from_dict` reads
     back to an equal experiment: every default made explicit ("as run")."""
@@ -282,6 +353,7 @@ def to_dict(exp: Experiment) -> dict:
             "material": {f.name: getattr(exp.material, f.name) for f in dc_fields(exp.material)},
             "pressure": exp.pressure, "spring": asdict(exp.spring),
             "initial": _drop_none(asdict(exp.initial)), "loading": loading,
+            **({"stress": _pulse_dicts(exp.stress)} if exp.stress else {}),
             "solver": {**asdict(exp.solver), "atol": exp.solver.atol_value},
             "events": asdict(exp.events), "regime": _regime_dict(exp),
             **({"trajectory": {"every": exp.trajectory_every}} if exp.trajectory_every else {}),
@@ -290,12 +362,7 @@ def to_dict(exp: Experiment) -> dict:
     base = exp.material_name.split(" ")[0]
     material = {"preset": base}
     material.update({f.name: getattr(exp.material, f.name) for f in dc_fields(exp.material)})
-    vibration = []
-    for v in exp.vibration:
-        d = _drop_none(asdict(v))
-        if d.get("count") == 1:
-            d.pop("count")
-        vibration.append({"kind": d.pop("kind"), **d})
+    vibration = _pulse_dicts(exp.vibration)
     return {
         "name": exp.name,
         "material": material,
@@ -304,6 +371,7 @@ def to_dict(exp: Experiment) -> dict:
         "initial": asdict(exp.initial),
         "loading": loading,
         "vibration": vibration,
+        **({"stress": _pulse_dicts(exp.stress)} if exp.stress else {}),
         "solver": {**asdict(exp.solver), "atol": exp.solver.atol_value},
         "events": asdict(exp.events),
         "regime": _regime_dict(exp),

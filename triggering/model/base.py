@@ -56,6 +56,11 @@ class Law:
     * ``final_state(y, exp) -> dict``: the state in the summary, by name;
     * ``example() -> (y, P, F)``: a valid state, parameter row and forcing
       row (a kernel is compiled or loaded by a call on them).
+
+    ``stress_slots``: the indices in the parameter row of the sum of the
+    shear stress steps so far and of the transient normal stress
+    perturbation at the interval's start (MPa), which the schedule writes
+    and ``jump`` reads (stress perturbations, :mod:`.forcing`).
     """
     name: str
     description: str
@@ -66,6 +71,7 @@ class Law:
     obsw: Any
     jump: Any
     elastic_index: int
+    stress_slots: tuple[int, int]
     new_workspace: Callable[[], np.ndarray]
     pack: Callable[..., np.ndarray]
     initial_state: Callable[..., np.ndarray]

@@ -50,7 +50,23 @@ slip), slip delta and load-point displacement x_lp (m)::
 V is not a state variable: it is solved from rsf:balance at each
 evaluation (closed form at eta = 0; Newton otherwise), so the balance holds
 exactly at every point and d tau/dt = K (V_lp - V) is the only stiff
-equation.  Units: stresses MPa, lengths m, velocities m/s, time s,
+equation.
+
+Stress perturbations (issue 12): a shear perturbation tau_ext(t) adds to
+the loading stress and a normal one to sigma, sigma(t) = sigma_P +
+sigma_ext(t), with the state response of Linker & Dieterich (1992, JGR 97,
+4923) to a change of normal stress (rsf:ld)::
+
+    d tau/dt   = K (V_lp - V) + d tau_ext/dt                    rsf:spring
+    d theta/dt = (rsf:aging or rsf:slip) - alpha theta (d sigma/dt)/(b sigma)   rsf:ld
+
+so that, with mu = tau/sigma,
+d mu/dt = (K/sigma)(V_lp - V) + (d tau_ext/dt)/sigma - mu (d sigma/dt)/sigma
+and d psi/dt gains -(alpha/b)(d sigma/dt)/sigma.  alpha is a material
+constant (Linker & Dieterich measured 0.2 on granite; 0, the default, is
+no state response).  A step (:func:`stress_jump`) keeps tau + the shear
+step continuous and jumps theta by (sigma_old/sigma_new)^(alpha/b); V then
+follows from rsf:balance, so it jumps too.  Units: stresses MPa, lengths m, velocities m/s, time s,
 stiffness MPa/m, eta MPa s/m.
 """
 from __future__ import annotations
@@ -61,11 +77,14 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit
 
-from .forcing import forcing_at
+from .forcing import FT_STRESS, forcing_at, stress_perturbation
 
 # Packed parameter row.
+# R_TAU_STEPS, R_SIGMA_EXT0: the sum of the shear stress steps so far and
+# the transient normal perturbation at the interval's start (MPa), written
+# by the schedule for the state jump.
 (R_A, R_B, R_DC, R_V0, R_MU0, R_K_OVER_SIGMA, R_ETA_OVER_SIGMA, R_SIGMA, R_SLIP_LAW, R_REGULARIZED,
- N_RS_PARAMS) = range(11)
+ R_ALPHA_OVER_B, R_TAU_STEPS, R_SIGMA_EXT0, N_RS_PARAMS) = range(14)
 STATE_LAWS = ("aging", "slip")
 
 
@@ -81,6 +100,7 @@ class RateStateMaterial:
     mu0: float = 0.6             # steady-state friction at V0
     state_law: str = "aging"     # aging (Dieterich) | slip (Ruina)
     regularized: bool = False    # rsf:regularized
+    alpha: float = 0.0           # Linker-Dieterich normal-stress coefficient (rsf:ld)
 
     def __post_init__(self):
         for f in fields(self):
@@ -94,6 +114,9 @@ class RateStateMaterial:
                 raise ValueError(f"material parameter {name!r} must be > 0, got {getattr(self, name)!r}")
         if self.b < 0:
             raise ValueError(f"material parameter 'b' must be >= 0, got {self.b!r}")
+        if self.alpha < 0 or (self.alpha > 0 and self.b == 0):
+            raise ValueError(f"material parameter 'alpha' must be >= 0, and needs b > 0 (rsf:ld has "
+                             f"alpha/b), got alpha = {self.alpha!r}, b = {self.b!r}")
         if self.state_law not in STATE_LAWS:
             raise ValueError(f"state_law must be one of {', '.join(STATE_LAWS)}, got {self.state_law!r}")
 
@@ -132,6 +155,9 @@ def pack(material: RateStateMaterial, spring: Spring, sigma: float) -> np.ndarra
     P[R_SIGMA] = sigma
     P[R_SLIP_LAW] = 1.0 if material.state_law == "slip" else 0.0
     P[R_REGULARIZED] = 1.0 if material.regularized else 0.0
+    P[R_ALPHA_OVER_B] = material.alpha / material.b if material.alpha > 0 else 0.0
+    P[R_TAU_STEPS] = 0.0
+    P[R_SIGMA_EXT0] = 0.0
     return P
 
 
@@ -145,14 +171,14 @@ def friction(material: RateStateMaterial, v: float, theta: float) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def slip_velocity(mu, psi, P, guess):
-    """V from the balance mu = f(V, theta) + (eta/sigma) V (rsf:balance),
-    with dV/dmu and dV/dpsi.  ``guess``: a previous V (NaN: none), the
-    start of Newton's method where eta > 0.  Returns (V, V_mu, V_psi)."""
+def slip_velocity(mu, psi, P, guess, e):
+    """V from the balance mu = f(V, theta) + e V (rsf:balance), e = eta/sigma
+    (``P[R_ETA_OVER_SIGMA]`` at the row's sigma), with dV/dmu and dV/dpsi.
+    ``guess``: a previous V (NaN: none), the start of Newton's method where
+    eta > 0.  Returns (V, V_mu, V_psi)."""
     a = P[R_A]
     b = P[R_B]
     v0 = P[R_V0]
-    e = P[R_ETA_OVER_SIGMA]
     c0 = P[R_MU0] + b * psi
     if P[R_REGULARIZED] == 0.0:
         # unknown x = ln(V/V0): a x + e V0 e^x = mu - c0, increasing and convex
@@ -205,6 +231,19 @@ def slip_velocity(mu, psi, P, guess):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def stress_terms(t, P, F):
+    """(K/sigma, eta/sigma, (d tau_ext/dt)/sigma, (d sigma/dt)/sigma) at
+    time t, sigma = sigma_P + sigma_ext(t) (rsf:spring, rsf:ld); the row's
+    own values and zeros where it has no stress perturbation."""
+    if F[FT_STRESS] == 0.0:
+        return P[R_K_OVER_SIGMA], P[R_ETA_OVER_SIGMA], 0.0, 0.0
+    _, tau_rate, sig_ext, sig_rate = stress_perturbation(t, F)
+    sig = P[R_SIGMA] + sig_ext
+    scale = P[R_SIGMA] / sig
+    return P[R_K_OVER_SIGMA] * scale, P[R_ETA_OVER_SIGMA] * scale, tau_rate / sig, sig_rate / sig
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def rate_state_rates(t, y, P, F, ws, f, J, want_jac):
     """The right-hand side of rsf:spring, rsf:aging or rsf:slip, the slip
     and the load-point displacement, and its Jacobian, in the signature of
@@ -216,13 +255,13 @@ def rate_state_rates(t, y, P, F, ws, f, J, want_jac):
         f[:] = math.nan
         return False
     vlp = forcing_at(t, F)[0]
-    V, V_mu, V_psi = slip_velocity(mu, psi, P, ws[0])
+    k, e, stress_rate, sig_rate = stress_terms(t, P, F)
+    V, V_mu, V_psi = slip_velocity(mu, psi, P, ws[0], e)
     if not math.isfinite(V):
         f[:] = math.nan
         return False
     ws[0] = V
     dc = P[R_DC]
-    k = P[R_K_OVER_SIGMA]
     u = abs(V)
     s = 1.0 if V >= 0.0 else -1.0
     if P[R_SLIP_LAW] == 0.0:
@@ -231,8 +270,8 @@ def rate_state_rates(t, y, P, F, ws, f, J, want_jac):
     else:
         lvt = math.log(u / P[R_V0]) + psi if u > 0.0 else 0.0   # ln(V theta / Dc)
         psidot = -u / dc * lvt
-    f[0] = k * (vlp - V)
-    f[1] = psidot
+    f[0] = k * (vlp - V) + (stress_rate - mu * sig_rate)
+    f[1] = psidot - P[R_ALPHA_OVER_B] * sig_rate
     f[2] = V
     f[3] = vlp
     if not want_jac:
@@ -244,7 +283,7 @@ def rate_state_rates(t, y, P, F, ws, f, J, want_jac):
         dlv = -(lvt + 1.0) / dc if u > 0.0 else 0.0       # d psidot / d|V|
         p_mu = dlv * s * V_mu
         p_psi = -u / dc + dlv * s * V_psi
-    J[0, 0] = -k * V_mu
+    J[0, 0] = -k * V_mu - sig_rate
     J[0, 1] = -k * V_psi
     J[1, 0] = p_mu
     J[1, 1] = p_psi
@@ -263,7 +302,7 @@ def slip_rate(t, y, P, F):
     """The observable: the slip velocity V (m/s), NaN outside the domain."""
     if not (math.isfinite(y[0]) and math.isfinite(y[1])):
         return math.nan
-    return slip_velocity(y[0], y[1], P, math.nan)[0]
+    return slip_velocity(y[0], y[1], P, math.nan, stress_terms(t, P, F)[1])[0]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -279,13 +318,22 @@ def slip_rate_no_switch(t, y, P, F):
 
 
 @njit(cache=True, error_model="numpy")
-def normal_stress_jump(y, P_old, P_new):
-    """State map where sigma steps between intervals: the shear stress
-    carries over (mu = tau/sigma jumps), theta is continuous (no Linker &
-    Dieterich response), and V follows from rsf:balance."""
-    if P_new[R_SIGMA] == P_old[R_SIGMA]:
+def stress_jump(y, P_old, P_new):
+    """State map where sigma or the static shear stress steps between
+    intervals (a loading normal-stress step; a stress step): tau plus the
+    shear step carries over (so mu = tau/sigma jumps), theta jumps by
+    (sigma_old/sigma_new)^(alpha/b) (rsf:ld integrated across the step;
+    continuous at alpha = 0), and V follows from rsf:balance.  sigma
+    includes the transient normal perturbation there (itself continuous)."""
+    d_tau = P_new[R_TAU_STEPS] - P_old[R_TAU_STEPS]
+    if P_new[R_SIGMA] == P_old[R_SIGMA] and d_tau == 0.0:
         return False
-    y[0] = y[0] * P_old[R_SIGMA] / P_new[R_SIGMA]
+    sig = P_new[R_SIGMA_EXT0]
+    s_old = P_old[R_SIGMA] + sig
+    s_new = P_new[R_SIGMA] + sig
+    y[0] = (y[0] * s_old + d_tau) / s_new
+    if P_new[R_ALPHA_OVER_B] != 0.0:
+        y[1] -= P_new[R_ALPHA_OVER_B] * math.log(s_new / s_old)
     return True
 
 

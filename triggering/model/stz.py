@@ -31,9 +31,10 @@ import math
 import numpy as np
 from numba import njit
 
-from .forcing import forcing_at, forcing_row
+from .forcing import FT_STRESS, forcing_at, forcing_row, stress_perturbation
 from .parameters import (I_A, I_A0, I_CHI0, I_CHI1, I_CHIA, I_EPS0, I_EPS1, I_G_OVER_P,
-                         I_K_T, I_MU1, I_MU2, I_PRESSURE, I_Q0, I_R0, I_TAU, I_TAU_F, I_XI0)
+                         I_K_T, I_MU1, I_MU2, I_PRESSURE, I_Q0, I_R0, I_SIGMA_EXT0, I_TAU,
+                         I_TAU_F, I_TAU_STEPS, I_XI0)
 
 _SMALLEST_S = 1e-300
 
@@ -215,11 +216,18 @@ def plastic_strain_rate(mu, chi, P, rho):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac):
+def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac, p_scale=1.0, stress_rate=0.0, p_rate=0.0):
     """Right-hand side f = dy/dt of eq:sdot, eq:xdot, eq:v_pl at imposed
     shear rate ``gdot``, vibration intensity ``rho`` and w = sum rho_i /
     chi_tilde_i (see :mod:`.forcing`) and, if ``want_jac``, the Jacobian J
     (3x3, row = equation, column = variable).
+
+    Stress perturbations (see :func:`stress_terms`): ``p_scale`` = p_P / p,
+    the parameter row's pressure over the pressure now, ``stress_rate`` =
+    (d s_ext/dt) / p and ``p_rate`` = (dp/dt) / p.  With mu = s/p,
+    eq:sdot becomes d mu/dt = (G/p)(gdot - gdot_pl) + stress_rate -
+    mu p_rate, and the inertial time tau = a sqrt(rho_G/p) scales as
+    sqrt(p_scale); the defaults (1, 0, 0) are the paper's fixed p.
 
     ``ws[0]``, ``ws[2]``, ``ws[3]``, ``ws[4]`` carry the warm start of
     :func:`chi_hat_warm` (u, L, du/dL, d2u/dL2) between calls; ``ws[1]`` selects the branch of eq:m_eq
@@ -234,7 +242,7 @@ def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac):
     if not (chi > 0.0 and math.isfinite(mu) and math.isfinite(chi)):
         f[:] = math.nan
         return False
-    tau = P[I_TAU]
+    tau = P[I_TAU] if p_scale == 1.0 else P[I_TAU] * math.sqrt(p_scale)
     R0 = P[I_R0]
 
     # yield-stress parameter and STZ density, eq:mu_0 and Lambda_eq = 2 e^{-1/chi}
@@ -284,8 +292,8 @@ def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac):
         r = math.exp(-q * q / rho)
         chidot += C2 * (rho - r * chi * w)
 
-    Gp = P[I_G_OVER_P]
-    f[0] = Gp * (gdot - g)
+    Gp = P[I_G_OVER_P] * p_scale
+    f[0] = Gp * (gdot - g) + (stress_rate - mu * p_rate)
     f[1] = chidot
     f[2] = g
     if not want_jac:
@@ -320,7 +328,7 @@ def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac):
         rq = -2.0 * r * q * q / rho
         cd_mu += -C2 * chi * w * rq * lq_mu
         cd_chi += -C2 * w * (r + chi * rq * lq_chi)
-    J[0, 0] = -Gp * g_mu
+    J[0, 0] = -Gp * g_mu - p_rate
     J[0, 1] = -Gp * g_chi
     J[0, 2] = 0.0
     J[1, 0] = cd_mu
@@ -333,11 +341,25 @@ def stz_core(y, P, gdot, rho, w, ws, f, J, want_jac):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def stress_terms(t, P, F):
+    """(p_scale, stress_rate, p_rate) of :func:`stz_core` at time t: the
+    shear stress perturbation adds its rate to eq:sdot, the normal one is
+    the pressure p = p_P + sigma_ext(t) (issue 12; the paper keeps p
+    fixed).  (1, 0, 0) where the row has no stress perturbation."""
+    if F[FT_STRESS] == 0.0:
+        return 1.0, 0.0, 0.0
+    _, tau_rate, sig, sig_rate = stress_perturbation(t, F)
+    p = P[I_PRESSURE] + sig
+    return P[I_PRESSURE] / p, tau_rate / p, sig_rate / p
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def stz_rates(t, y, P, F, ws, f, J, want_jac):
     """The right-hand side at time t with the forcing row F (see
-    :mod:`.forcing`), in the signature of :mod:`triggering.solvers.rodas`."""
+    :mod:`.forcing`), in the signature of :mod:`triggering.solvers.base`."""
     gdot, rho, w = forcing_at(t, F)
-    return stz_core(y, P, gdot, rho, w, ws, f, J, want_jac)
+    p_scale, stress_rate, p_rate = stress_terms(t, P, F)
+    return stz_core(y, P, gdot, rho, w, ws, f, J, want_jac, p_scale, stress_rate, p_rate)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -368,7 +390,9 @@ def yield_switch(t, y, P, F):
 def event_rate(t, y, P, F):
     """Observable the integrator watches for slip events: gdot_pl (1/s)."""
     gdot, rho, w = forcing_at(t, F)
-    return plastic_strain_rate(y[0], y[1], P, rho)
+    g = plastic_strain_rate(y[0], y[1], P, rho)
+    # gdot_pl is proportional to 1/tau, and tau to sqrt(p_scale)
+    return g if F[FT_STRESS] == 0.0 else g / math.sqrt(stress_terms(t, P, F)[0])
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -385,6 +409,8 @@ def event_rate_and_switch(t, y, P, F):
     yv = mu * e / M * T
     phi, _ = bias_deficit(yv, 0.5 * rho / P[I_R0])
     g = 4.0 * P[I_EPS0] * P[I_R0] / P[I_TAU] * e * T * phi
+    if F[FT_STRESS] != 0.0:
+        g /= math.sqrt(stress_terms(t, P, F)[0])
     return g, (math.nan if rho > 0.0 else yv - 1.0)
 
 
@@ -401,17 +427,16 @@ def pack_forcing(shear_rate: float, rho: float = 0.0, chi_tilde: float = 0.2) ->
 
 
 @njit(cache=True, error_model="numpy")
-def shear_stress_continuous(mu, p_old, p_new):
-    """mu after a pressure step: the elastically stored shear stress
-    s = mu p does not jump, so mu does (our reading; the paper keeps p fixed)."""
-    return mu * p_old / p_new
-
-
-@njit(cache=True, error_model="numpy")
 def pressure_jump(y, P_old, P_new):
-    """State map where the pressure steps between intervals (see
-    :func:`shear_stress_continuous`)."""
-    if P_new[I_PRESSURE] == P_old[I_PRESSURE]:
+    """State map where the pressure or the static shear stress steps between
+    intervals (a loading pressure step, a stress step of issue 12): the
+    elastically stored shear stress s = mu p does not jump except by the
+    shear step, so mu does (our reading; the paper keeps p fixed); chi and
+    the plastic strain are continuous.  p includes the transient normal
+    perturbation there (itself continuous)."""
+    d_tau = P_new[I_TAU_STEPS] - P_old[I_TAU_STEPS]
+    if P_new[I_PRESSURE] == P_old[I_PRESSURE] and d_tau == 0.0:
         return False
-    y[0] = shear_stress_continuous(y[0], P_old[I_PRESSURE], P_new[I_PRESSURE])
+    sig = P_new[I_SIGMA_EXT0]
+    y[0] = (y[0] * (P_old[I_PRESSURE] + sig) + d_tau) / (P_new[I_PRESSURE] + sig)
     return True

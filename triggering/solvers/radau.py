@@ -73,7 +73,17 @@ def solve(law, y0, table, *, rtol, atol, max_steps, max_step=None, first_step=No
         F, P = table.F[i], table.P[i]
         thr_on, thr_off, thr_ext = table.thresholds[i]
         if i > 0 and jump(y, table.P[i - 1], P):
+            # as :func:`.step.jump_crossing`: a threshold the jump crossed
             rows.max_y0 = rows.min_y0 = y[0]
+            g = obs(t_reached, y, P, F)
+            if not in_event and g >= thr_on:
+                rows.add(ROW_ON, t_reached, y, g)
+                in_event = True
+            elif in_event and g <= thr_off:
+                rows.add(ROW_OFF, t_reached, y, g)
+                in_event = False
+            if store:
+                traj.append(np.r_[t_reached, y, g])
 
         def rhs(t, yy, F=F, P=P):
             fun(t, yy, P, F, ws, f, J, False)

@@ -524,6 +524,25 @@ def finish_step(fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new,
     carry[K_T] = t                   # for a thread watching the kernel
     return t, min(hnew, hmax), g_new, cut, n_switch, traj, ntraj, log, nlog
 
+@njit(inline="always")
+def jump_crossing(obs, t, y, P, F, thr_on, thr_off, carry, store, traj, ntraj, log, nlog):
+    """After a state jump at a breakpoint (a stress step): the observable
+    may have jumped across an event threshold, where no step sees it cross
+    (a step looks for g_prev < on <= g_new).  Opens (or closes) the event
+    at the jump's time, and stores the state after the jump in the
+    trajectory (the row before it ended the previous interval)."""
+    g = obs(t, y, P, F)
+    if carry[K_IN_EVENT] == 0.0 and g >= thr_on:
+        carry[K_IN_EVENT] = 1.0
+        log, nlog = _log_row(log, nlog, ROW_ON, t, y, g, carry)
+    elif carry[K_IN_EVENT] != 0.0 and g <= thr_off:
+        carry[K_IN_EVENT] = 0.0
+        log, nlog = _log_row(log, nlog, ROW_OFF, t, y, g, carry)
+    if store:
+        traj, ntraj = _traj_row(traj, ntraj, t, y, g)
+    return log, nlog, traj, ntraj
+
+
 def table_integrator(integrate, new_scratch):
     """``integrate_table`` for an interval integrator with the signature
     of :func:`integrate` (this module's, or :func:`.radau5.integrate`);
@@ -544,6 +563,8 @@ def table_integrator(integrate, new_scratch):
             if i > 0 and jump(y, Ps[i - 1], Ps[i]):
                 carry[K_MAX_Y0] = y[0]
                 carry[K_MIN_Y0] = y[0]
+                log, nlog, traj, ntraj = jump_crossing(obs, t, y, Ps[i], Fs[i], thr[i, 0], thr[i, 1],
+                                                       carry, store, traj, ntraj, log, nlog)
             status, t, traj, ntraj, log, nlog = integrate(
                 fun, obs, sw, obsw, tab, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], tscale[i], ws,
                 rtol, atol, hmax, max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, store, traj,

@@ -1,0 +1,140 @@
+"""The ``stress:`` section of a spec (both laws), read with the checks of
+:mod:`.load`::
+
+    stress:
+      - {kind: step, component: shear, amplitude: 0.05 MPa, start_time: 1700}
+      - {kind: gaussian, component: normal, amplitude: -0.05 MPa, sigma: 2, center_time: 1700}
+      - {kind: waveform, component: shear, file: data/IU.ULN.00.LH1.2015-07-18.mseed,
+         response: data/IU.ULN.00.LH1.xml, bandpass: [0.01, 0.1], mapping: plane-wave,
+         shear_modulus: 30 GPa, shear_wave_speed: 3.5 km/s, start_time: 1700}
+
+Amplitudes in MPa (any pressure unit), signed: positive shear loads the
+fault, positive normal clamps it.  Placement as for ``vibration`` (by time;
+for STZ also by strain).  What each kind does: :mod:`.stress`.
+"""
+from __future__ import annotations
+
+import difflib
+from typing import Any
+
+from .spec import MAPPINGS, STRESS_COMPONENTS, STRESS_KINDS, StressPulse, StressWaveform
+
+_PLACE = ("start_time", "start_strain", "end_time", "end_strain", "duration", "count", "period")
+STRESS_KEYS = {
+    "step": ("component", "amplitude", "start_time", "start_strain", "count", "period"),
+    "window": ("component", "amplitude", *_PLACE),
+    "hann": ("component", "amplitude", *_PLACE),
+    "tukey": ("component", "amplitude", *_PLACE, "taper"),
+    "gaussian": ("component", "amplitude", "center_time", "center_strain", "sigma", "count", "period"),
+    "waveform": ("component", "file", "seed_id", "response", "bandpass", "units", "mapping",
+                 "shear_modulus", "shear_wave_speed", "p_wave_speed", "lame_lambda",
+                 "amplitude_peak", "time_scale", "start_time", "start_strain"),
+}
+# the keys that place by the drive: STZ's total strain only
+_STRAIN_KEYS = ("start_strain", "end_strain", "center_strain")
+
+
+def stress_list(ctx, v: Any, model: str) -> tuple:
+    """The ``stress`` list: :class:`StressPulse` and :class:`StressWaveform`."""
+    from .load import _list, _mapping
+    if v is None:
+        return ()
+    out = []
+    for i, item in enumerate(_list(ctx, v, "stress", allow_empty=True)):
+        key = f"stress[{i}]"
+        p = stress_entry(ctx, _mapping(ctx, item, key), key, model)
+        if p.kind == "waveform" or p.amplitude != 0:
+            out.append(p)   # amplitude 0 is no perturbation (a sweep's zero point): no terms at all
+    return tuple(out)
+
+
+def _kind_and_keys(ctx, d: dict, key: str, model: str, kinds=STRESS_KINDS) -> str:
+    from .load import _check_keys, _describe
+    kind = d.get("kind")
+    if kind is None:
+        raise ctx.error(f"{key}.kind", f"required key is missing (one of {', '.join(kinds)})")
+    if kind not in kinds:
+        near = difflib.get_close_matches(str(kind), kinds, n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        raise ctx.error(f"{key}.kind", f"expected one of {', '.join(kinds)}, got {_describe(kind)}{hint}")
+    if kind == "step":
+        for k in ("duration", "end_time", "end_strain"):
+            if k in d:
+                raise ctx.error(f"{key}.{k}", "a step is a permanent change from its start: it has no "
+                                f"{k}; use kind: window for a change that ends")
+    if model != "stz":
+        for k in _STRAIN_KEYS:
+            if k in d:
+                raise ctx.error(f"{key}.{k}", f"placement by strain is for the stz model, not for {model}; "
+                                f"place it by time ({k.replace('strain', 'time')}, s)")
+    _check_keys(ctx, d, ("kind", *STRESS_KEYS[kind]), key)
+    return kind
+
+
+def _component(ctx, d: dict, key: str) -> str:
+    from .load import _describe
+    c = d.get("component")
+    if c is None:
+        raise ctx.error(f"{key}.component", f"required key is missing (one of {', '.join(STRESS_COMPONENTS)})")
+    if c not in STRESS_COMPONENTS:
+        near = difflib.get_close_matches(str(c), STRESS_COMPONENTS, n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        raise ctx.error(f"{key}.component", f"expected one of {', '.join(STRESS_COMPONENTS)}, "
+                        f"got {_describe(c)}{hint}")
+    return c
+
+
+def stress_entry(ctx, d: dict, key: str, model: str):
+    """One entry of ``stress`` (or the pulse of a clock-advance block)."""
+    from .load import _number, _placement
+    kind = _kind_and_keys(ctx, d, key, model)
+    component = _component(ctx, d, key)
+    if kind == "waveform":
+        return _stress_waveform(ctx, d, key, component)
+    amplitude = _number(ctx, d, "amplitude", key, unit="MPa", required=True)
+    return StressPulse(kind=kind, component=component, amplitude=amplitude,
+                       **_placement(ctx, d, key, kind))
+
+
+def _stress_waveform(ctx, d: dict, key: str, component: str) -> StressWaveform:
+    import dataclasses
+
+    from .load import _describe, _number, _one_of, _record_source
+    source = _record_source(ctx, d, key)
+    _one_of(ctx, d, key, ("mapping", "amplitude_peak"), "how the ground velocity becomes stress")
+    mapping = d.get("mapping")
+    if mapping is not None and mapping not in MAPPINGS:
+        raise ctx.error(f"{key}.mapping", f"expected one of {', '.join(MAPPINGS)}, got {_describe(mapping)}")
+    need = ()
+    if mapping == "plane-wave":
+        need = ("shear_modulus", "shear_wave_speed") if component == "shear" else ("shear_modulus", "p_wave_speed")
+        for k in need:
+            if d.get(k) is None:
+                wave = "S" if component == "shear" else "P"
+                raise ctx.error(f"{key}.{k}", f"required key is missing: the plane-wave mapping of a "
+                                f"{component} stress ({wave} wave) needs {' and '.join(need)}")
+    else:
+        for k in ("shear_modulus", "shear_wave_speed", "p_wave_speed", "lame_lambda"):
+            if k in d:
+                raise ctx.error(f"{key}.{k}", "only for mapping: plane-wave; amplitude_peak scales the "
+                                "record by itself")
+    w = StressWaveform(
+        component=component, **source, mapping=mapping,
+        shear_modulus=_number(ctx, d, "shear_modulus", key, unit="MPa", lo=0.0, lo_open=True),
+        shear_wave_speed=_number(ctx, d, "shear_wave_speed", key, unit="m/s", lo=0.0, lo_open=True),
+        p_wave_speed=_number(ctx, d, "p_wave_speed", key, unit="m/s", lo=0.0, lo_open=True),
+        lame_lambda=_number(ctx, d, "lame_lambda", key, unit="MPa", lo=0.0),
+        amplitude_peak=_number(ctx, d, "amplitude_peak", key, unit="MPa"),
+        time_scale=_number(ctx, d, "time_scale", key, lo=0.0, lo_open=True, default=1.0),
+        start_time=_number(ctx, d, "start_time", key, unit="s", default=None),
+        start_strain=_number(ctx, d, "start_strain", key, lo=0.0))
+    if w.start_time is None and w.start_strain is None:
+        w = dataclasses.replace(w, start_time=0.0)
+    # read it now: a bad trace id or response is a spec error, found before running
+    from .stress import read_velocity_record
+    from .waveform import WaveformError
+    try:
+        read_velocity_record(w.file, w.seed_id, w.response, w.bandpass, w.units)
+    except WaveformError as exc:
+        raise ctx.error(f"{key}.{exc.key}", str(exc.args[0])) from None
+    return w
