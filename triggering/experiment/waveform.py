@@ -57,6 +57,14 @@ Processing applied to a record, in order (each step is named in
 The intensity within the taper (5 % of the record at each end), and within
 about 1/fmin of the ends when band-passed, is shaped by the processing,
 not only by the ground.
+
+Ground velocity as stress.  A plane wave of particle velocity v and speed c
+strains the ground by v / c, so an S wave carries the shear stress
+tau = G v / c_s and a P wave the normal stress sigma = (lambda + 2G) v / c_p
+(:func:`dynamic_shear_stress`, :func:`dynamic_normal_stress`,
+:func:`plane_wave_stress`; G PGV / c_s is the peak dynamic stress of
+Hill et al. 1993, Gomberg et al. 1998, van der Elst & Savage 2015).  Units:
+v m/s, G and lambda MPa, speeds m/s, stresses MPa.
 """
 from __future__ import annotations
 
@@ -81,8 +89,10 @@ _DERIVATIVE_ORDER = {"displacement": 0, "velocity": 1, "acceleration": 2}
 
 class WaveformError(ValueError):
     """Bad waveform input.  ``.key`` is the spec sub-key at fault ('file',
-    'seed_id', 'response', 'bandpass', 'units'), ``.args[0]`` the message
-    (what was expected and what was found)."""
+    'seed_id', 'response', 'bandpass', 'units'; for the plane-wave stress
+    'component', 'shear_modulus', 'shear_wave_speed', 'p_wave_speed',
+    'lame_lambda'), ``.args[0]`` the message (what was expected and what
+    was found)."""
 
     def __init__(self, key: str, message: str):
         super().__init__(message)
@@ -259,6 +269,110 @@ def _fd_second_derivative(d: np.ndarray, dt: float) -> np.ndarray:
     a[0] = c @ d[:m]
     a[n - 1] = c @ d[::-1][:m]
     return a / dt ** 2
+
+
+# --- plane-wave stress -----------------------------------------------------
+
+COMPONENTS = ("shear", "normal")
+
+
+def peak_ground_velocity(velocity) -> float:
+    """PGV = max |v| over the record (m/s for v in m/s): the amplitude the
+    triggering literature reports, and by :func:`dynamic_shear_stress` the
+    peak dynamic stress G PGV / c_s."""
+    v = _finite_velocity(velocity)
+    return float(np.max(np.abs(v))) if v.size else 0.0
+
+
+def dynamic_shear_stress(velocity, shear_modulus: float, shear_wave_speed: float) -> np.ndarray:
+    """Shear stress of a plane S wave, tau = G v / c_s (MPa for v in m/s,
+    G in MPa, c_s in m/s).
+
+    For u_y(x, t) = f(x - c_s t), v = du_y/dt = -c_s f' and the shear stress
+    is G du_y/dx = -G v / c_s: the strain is the particle velocity over the
+    wave speed, so tau = rho c_s v, the shear impedance times v (rho c_s^2 =
+    G; Aki & Richards 2002, *Quantitative Seismology*, ch. 5; the strain
+    estimate checked against strainmeters by Gomberg & Agnew 1996, BSSA 86,
+    212).  This is the peak dynamic stress of remote triggering, G PGV / c_s
+    (Hill et al. 1993, Science 260, 1617; Gomberg et al. 1998, JGR 103,
+    24411; van der Elst & Savage 2015, JGR 120, 3406).  The sign follows v
+    (the minus sign of a wave travelling towards +x is a matter of
+    orientation, not modelled: the recorded component is taken to act whole
+    on the fault, as on an optimally oriented one, an upper bound of the
+    resolved stress).  For surface waves c_s stands for the
+    phase velocity (Gomberg & Agnew 1996)."""
+    G = _positive(shear_modulus, "shear_modulus", "shear modulus G (MPa)")
+    c = _positive(shear_wave_speed, "shear_wave_speed", "shear-wave speed c_s (m/s)")
+    return _finite_velocity(velocity) * (G / c)
+
+
+def dynamic_normal_stress(velocity, shear_modulus: float, p_wave_speed: float,
+                          lame_lambda: float | None = None) -> np.ndarray:
+    """Normal stress of a plane P wave, sigma = (lambda + 2G) v / c_p (MPa
+    for v in m/s, G and lambda in MPa, c_p in m/s).
+
+    For u_x(x, t) = f(x - c_p t), du_x/dx = -v / c_p and sigma_xx = (lambda +
+    2G) du_x/dx: the P-wave modulus times the strain, rho c_p v (rho c_p^2 =
+    lambda + 2G; Aki & Richards 2002, ch. 5); positive is compression for v
+    along the direction of travel.  ``lame_lambda`` defaults to G, a Poisson
+    solid (nu = 1/4, c_p = sqrt(3) c_s); lambda = G (c_p^2 / c_s^2 - 2) is
+    the value that agrees with both wave speeds.  Sign and orientation as in
+    :func:`dynamic_shear_stress`."""
+    G = _positive(shear_modulus, "shear_modulus", "shear modulus G (MPa)")
+    c = _positive(p_wave_speed, "p_wave_speed", "P-wave speed c_p (m/s)")
+    lam = G if lame_lambda is None else _number(lame_lambda, "lame_lambda", "Lame parameter lambda (MPa)")
+    # the bulk modulus lambda + 2G/3 must be positive for a stable solid (nu > -1)
+    if not lam + 2.0 * G / 3.0 > 0.0:
+        raise WaveformError("lame_lambda", f"expected a Lame parameter lambda > -2G/3 = {-2.0 * G / 3.0:g} MPa "
+                                           f"(a positive bulk modulus), got {lam:g}")
+    return _finite_velocity(velocity) * ((lam + 2.0 * G) / c)
+
+
+def plane_wave_stress(velocity, component: str, shear_modulus: float,
+                      shear_wave_speed: float | None = None, p_wave_speed: float | None = None,
+                      lame_lambda: float | None = None) -> np.ndarray:
+    """The stress (MPa) that a ground velocity v (m/s) exerts as a plane
+    wave: ``component`` 'shear', an S wave, :func:`dynamic_shear_stress`
+    (needs ``shear_wave_speed``); 'normal', a P wave,
+    :func:`dynamic_normal_stress` (needs ``p_wave_speed``; ``lame_lambda``
+    defaults to G).  The speed the component does not use is ignored.
+    Raises :class:`WaveformError` with the key at fault ('component',
+    'shear_modulus', 'shear_wave_speed', 'p_wave_speed', 'lame_lambda')."""
+    if component == "shear":
+        if shear_wave_speed is None:
+            raise WaveformError("shear_wave_speed", "a shear stress from a plane S wave, G v / c_s, needs the "
+                                                    "shear-wave speed c_s (m/s); expected shear_wave_speed, got none")
+        return dynamic_shear_stress(velocity, shear_modulus, shear_wave_speed)
+    if component == "normal":
+        if p_wave_speed is None:
+            raise WaveformError("p_wave_speed", "a normal stress from a plane P wave, (lambda + 2G) v / c_p, needs "
+                                                "the P-wave speed c_p (m/s); expected p_wave_speed, got none")
+        return dynamic_normal_stress(velocity, shear_modulus, p_wave_speed, lame_lambda)
+    raise WaveformError("component", f"expected one of {', '.join(COMPONENTS)}, got {component!r}")
+
+
+def _number(value, key: str, what: str) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise WaveformError(key, f"expected the {what} as a number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise WaveformError(key, f"expected a finite {what}, got {x:g}")
+    return x
+
+
+def _positive(value, key: str, what: str) -> float:
+    x = _number(value, key, what)
+    if not x > 0.0:
+        raise WaveformError(key, f"expected a {what} > 0, got {x:g}")
+    return x
+
+
+def _finite_velocity(velocity) -> np.ndarray:
+    v = np.asarray(velocity, dtype=float)
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"velocity has {int(np.sum(~np.isfinite(v)))} non-finite samples")
+    return v
 
 
 # --- reading ---------------------------------------------------------------
