@@ -1,5 +1,6 @@
-"""Real seismograms as vibration: from a seismogram file to the intensity
-time series that rho is made from.
+"""Real seismograms as vibration and as stress: from a seismogram file to
+the intensity time series that rho is made from, and to the ground velocity
+whose plane-wave stress acts on the fault.
 
 Lieou et al. (2015), Sec. II: "rho is proportional to the vibrational
 amplitude, and the square of the frequency".  We read this as the intensity
@@ -15,11 +16,14 @@ I to rho belongs to the experiment (``rho_peak`` or ``rho_per_m_s2``).
 :func:`read_intensity` is the I/O edge: it reads any format ObsPy reads,
 picks one channel, turns the samples into ground displacement (response
 removal, or integration of velocity / acceleration), optionally band-passes,
-and applies the transform.  ObsPy is imported inside it only, so importing
-this module stays cheap.
+and applies the transform.  :func:`read_velocity` is the same edge with the
+ground velocity (m/s) as its output, for the dynamic stress of a plane wave
+(below).  ObsPy is imported inside them only, so importing this module
+stays cheap.
 
 Processing applied to a record, in order (each step is named in
-``WaveformIntensity.note``):
+``WaveformIntensity.note`` and ``GroundVelocity.note``; both readers share
+it, step 3 ends in displacement for one and in velocity for the other):
 
 1. gaps of at most ``MAX_GAP_SAMPLES`` samples are bridged by linear
    interpolation; longer gaps are refused (interpolating across them would
@@ -37,12 +41,13 @@ Processing applied to a record, in order (each step is named in
    that the f^2 weighting then amplifies again;
 
    * with a response (StationXML): ObsPy's ``remove_response(output='DISP')``
-     with that ``pre_filt`` and ``water_level=60`` dB (ObsPy's default; a
-     guard against notches inside the band, the pre-filter does the real
-     work).  The samples are counts; ``stats.calib`` is not applied (the
+     (``'VEL'`` for velocity) with that ``pre_filt`` and ``water_level=60``
+     dB (ObsPy's default; a guard against notches inside the band, the
+     pre-filter does the real work).  The samples are counts; ``stats.calib`` is not applied (the
      response carries the full gain);
    * without: the samples times ``stats.calib`` are in the SI ``units``
-     given (m, m/s, m/s^2) and are divided by (2 pi i f)^k, k = 0, 1, 2,
+     given (m, m/s, m/s^2) and are divided by (2 pi i f)^k, k = 0, 1, 2
+     (by (2 pi i f)^(k - 1) for velocity: displacement is differentiated),
      times the same low ramp.  The frequency domain, rather than cumulative
      trapezoids plus a high-pass, because it inverts differentiation exactly
      at every frequency: the trapezoid rule's gain (theta/2)/tan(theta/2),
@@ -51,12 +56,30 @@ Processing applied to a record, in order (each step is named in
      files are accelerations by definition (scale factor in gal; ObsPy's
      ``calib`` converts counts to m/s^2): ``units`` may be omitted for them;
 4. optional band-pass: Butterworth, 4 poles, zero phase (forward and
-   backward, so 8 poles in amplitude and -6 dB at the corners);
-5. :func:`intensity_from_displacement`.
+   backward, so 8 poles in amplitude and -6 dB at the corners), of the
+   displacement or of the velocity (the filter commutes with d/dt);
+5. :func:`intensity_from_displacement` (read_intensity only).
 
 The intensity within the taper (5 % of the record at each end), and within
 about 1/fmin of the ends when band-passed, is shaped by the processing,
-not only by the ground.
+not only by the ground; so is the velocity.  And a steady signal that
+fills the record to its ends is correlated with t: the linear detrend takes
+that trend out (negligible in the intensity, which weighs it by f^2), and
+out of an acceleration it leaves a slow drift in the velocity, up to 6 % of
+a sine's velocity amplitude in the interior.  Motion inside a record that
+is quiet at its ends, as a seismogram is, comes back to 1e-7.
+
+Velocity is processed straight to velocity, not differentiated from the
+processed displacement.  With a response, ObsPy deconvolves on a zero-padded
+FFT and cuts the result back to the record, so the displacement it returns
+is not periodic on the record (nor is a band-passed one: ``sosfiltfilt``
+pads the ends) and a spectral derivative of it rings from the wrap; and the
+60 dB water level is set on the displacement response, which clips other
+frequencies than on the velocity response.  Measured on the shipped
+records, the derivative of the displacement is 8.9 % above ObsPy's own
+``remove_response(output='VEL')`` PGV at IU.ULN (no band-pass) and 2.6 times
+it for K-NET AKT013 band-passed 0.1-10 Hz; processed straight to velocity
+the PGVs agree with ObsPy's to 0.08 % and 0.03 % (tests/test_wave_stress.py).
 
 Ground velocity as stress.  A plane wave of particle velocity v and speed c
 strains the ground by v / c, so an S wave carries the shear stress
@@ -103,6 +126,17 @@ class WaveformError(ValueError):
 class WaveformIntensity:
     t: np.ndarray            # s, from the first sample of the record (starts at 0)
     intensity: np.ndarray    # m/s^2: displacement envelope x (instantaneous frequency)^2
+    seed_id: str
+    sampling_rate: float     # Hz of t
+    starttime: str           # ISO UTC of the first sample
+    units_in: str            # what the file held: 'counts' (response removed), 'displacement', 'velocity', 'acceleration'
+    note: str                # one line: processing applied
+
+
+@dataclass(frozen=True)
+class GroundVelocity:
+    t: np.ndarray            # s, from the first sample of the record (starts at 0)
+    velocity: np.ndarray     # m/s, ground velocity of the channel
     seed_id: str
     sampling_rate: float     # Hz of t
     starttime: str           # ISO UTC of the first sample
@@ -397,6 +431,41 @@ def read_intensity(path, *, seed_id: str | None = None, response: str | None = N
     in the returned ``note``.  Raises :class:`WaveformError` naming the spec
     key at fault.
     """
+    d, record, notes = _ground_motion(path, seed_id, response, bandpass, units, "displacement")
+    intensity = intensity_from_displacement(d, record["sampling_rate"])
+    notes.append("intensity = analytic-acceleration envelope / (4 pi^2)")
+    return WaveformIntensity(intensity=intensity, note="; ".join(notes), **record)
+
+
+def read_velocity(path, *, seed_id: str | None = None, response: str | None = None,
+                  bandpass: tuple[float, float] | None = None,
+                  units: str | None = None) -> GroundVelocity:
+    """Ground velocity (m/s) of one channel of a seismogram file.
+
+    The arguments, their checks and the processing are those of
+    :func:`read_intensity` (module docstring), with velocity as the output:
+    the response is removed to velocity (``output='VEL'``), or the SI
+    samples are divided by (2 pi i f)^(k - 1), k = 0, 1, 2 for
+    displacement, velocity, acceleration; ``bandpass`` filters the velocity.
+    Raises :class:`WaveformError` naming the spec key at fault.
+    """
+    v, record, notes = _ground_motion(path, seed_id, response, bandpass, units, "velocity")
+    return GroundVelocity(velocity=v, note="; ".join(notes), **record)
+
+
+# the output of _ground_motion: its derivative order, ObsPy's name for it.
+# Velocity is processed to velocity, not differentiated from the processed
+# displacement: that one is not periodic on the record (ObsPy deconvolves
+# zero-padded, the band-pass pads) and its water level is set on another
+# response (module docstring, last paragraphs)
+_OUTPUTS = {"displacement": (0, "DISP"), "velocity": (1, "VEL")}
+
+
+def _ground_motion(path, seed_id, response, bandpass, units, output):
+    """One channel of ``path`` as ground ``output`` ('displacement' or
+    'velocity'), processed as the module docstring says: the samples (m or
+    m/s), the record's t, seed_id, sampling_rate, starttime and units_in
+    (the fields both readers return), and the notes of the steps."""
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise WaveformError("file", f"expected a seismogram file, found no file at {path}")
@@ -447,6 +516,7 @@ def read_intensity(path, *, seed_id: str | None = None, response: str | None = N
     notes.append(f"demeaned, linear trend removed, {TAPER_FRACTION:.0%} cosine taper at each end")
     T = n / fs
     f1, f2 = LOW_RAMP[0] / T, LOW_RAMP[1] / T
+    k_out, obspy_output = _OUTPUTS[output]
 
     if response is not None:
         units_in = "counts"
@@ -456,13 +526,13 @@ def read_intensity(path, *, seed_id: str | None = None, response: str | None = N
         inv = _read_inventory(response)
         _check_response(inv, tr, response)
         try:
-            tr.remove_response(inventory=inv, output="DISP", pre_filt=pre_filt,
+            tr.remove_response(inventory=inv, output=obspy_output, pre_filt=pre_filt,
                                water_level=WATER_LEVEL_DB, zero_mean=False, taper=False)
         except Exception as exc:
             raise WaveformError("response", f"could not remove the response of {tr.id} with "
                                             f"{os.path.basename(response)}: {exc}") from None
-        d = np.asarray(tr.data, dtype=float)
-        notes.append(f"response removed with {os.path.basename(response)} to displacement "
+        y = np.asarray(tr.data, dtype=float)
+        notes.append(f"response removed with {os.path.basename(response)} to {output} "
                      f"(pre_filt {_hz(pre_filt)} Hz, water level {WATER_LEVEL_DB:g} dB)")
         if float(tr.stats.calib) != 1.0:
             notes.append(f"stats.calib {float(tr.stats.calib):.6g} not applied (the response carries the gain)")
@@ -474,22 +544,20 @@ def read_intensity(path, *, seed_id: str | None = None, response: str | None = N
             x = x * calib
             notes.append(f"samples x calib {calib:.6g}" + (" (K-NET scale factor, counts to m/s^2)"
                                                            if fmt in _KNET_FORMATS else ""))
-        d = _to_displacement(x, fs, k, f1, f2)
-        how = {0: "displacement", 1: "velocity integrated once", 2: "acceleration integrated twice"}[k]
-        notes.append(f"{how} in the frequency domain (high-pass ramp {_hz((f1, f2))} Hz)")
+        y = _integrate_spectrally(x, fs, k - k_out, f1, f2)
+        how = {-1: " differentiated once", 0: "", 1: " integrated once", 2: " integrated twice"}[k - k_out]
+        notes.append(f"{units}{how} in the frequency domain (high-pass ramp {_hz((f1, f2))} Hz)")
 
     if band is not None:
         from scipy.signal import butter, sosfiltfilt
 
         sos = butter(BUTTER_POLES, band, btype="bandpass", fs=fs, output="sos")
-        d = sosfiltfilt(sos, d)
+        y = sosfiltfilt(sos, y)
         notes.append(f"band-pass {band[0]:g}-{band[1]:g} Hz (Butterworth {BUTTER_POLES} poles, zero phase)")
 
-    intensity = intensity_from_displacement(d, fs)
-    notes.append("intensity = analytic-acceleration envelope / (4 pi^2)")
-    return WaveformIntensity(
-        t=np.arange(n) / fs, intensity=intensity, seed_id=tr.id, sampling_rate=fs,
-        starttime=str(tr.stats.starttime), units_in=units_in, note="; ".join(notes))
+    record = dict(t=np.arange(n) / fs, seed_id=tr.id, sampling_rate=fs,
+                  starttime=str(tr.stats.starttime), units_in=units_in)
+    return y, record, notes
 
 
 def _hz(values) -> str:
@@ -557,10 +625,12 @@ def _detrend_taper(x: np.ndarray) -> np.ndarray:
     return detrend(x, type="linear") * tukey(x.size, 2.0 * TAPER_FRACTION)
 
 
-def _to_displacement(x: np.ndarray, fs: float, k: int, f1: float, f2: float) -> np.ndarray:
-    """x (m, m/s or m/s^2 for k = 0, 1, 2) to displacement: divide by
-    (2 pi i f)^k, cosine ramp from 0 at f1 to 1 at f2 (zero frequency
-    removed).  x is tapered, so its periodic extension is smooth."""
+def _integrate_spectrally(x: np.ndarray, fs: float, p: int, f1: float, f2: float) -> np.ndarray:
+    """x divided by (2 pi i f)^p: integrated p times, or differentiated for
+    p = -1 (SI samples to displacement or velocity), times a cosine ramp from
+    0 at f1 to 1 at f2 (zero frequency removed).  x is tapered, so its
+    periodic extension is smooth and the division is exact at every
+    frequency."""
     from scipy.fft import irfft, rfft, rfftfreq
 
     n = x.size
@@ -569,7 +639,8 @@ def _to_displacement(x: np.ndarray, fs: float, k: int, f1: float, f2: float) -> 
     ramp = 0.5 * (1.0 - np.cos(math.pi * ramp))
     h = np.zeros(f.size, dtype=complex)
     pos = f > 0
-    h[pos] = ramp[pos] / (2j * math.pi * f[pos]) ** k
+    iw = 2j * math.pi * f[pos]
+    h[pos] = ramp[pos] / iw ** p if p >= 0 else ramp[pos] * iw ** -p
     return irfft(rfft(x) * h, n)
 
 
