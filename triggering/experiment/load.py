@@ -23,7 +23,7 @@ from .limits import DEFAULT as DEFAULT_LIMITS
 from .limits import Limits
 from .load_stress import stress_list
 from .spec import (CHUNK_KEYS, DEFAULT_OUTPUTS, LOADING_KEYS, METHODS, MODELS, OUTPUTS, PULSE_KINDS,
-                   ClockAdvance, EventOptions, Experiment, InitialState, LoadingSegment, Pulse,
+                   ClockAdvance, ThresholdSearch, EventOptions, Experiment, InitialState, LoadingSegment, Pulse,
                    RegimeOptions, SolverOptions, WaveformPulse, default_chi_tilde)
 
 __all__ = ["SpecError", "load", "parse", "from_dict", "read_yaml"]
@@ -570,13 +570,47 @@ def _numbers(ctx: _Ctx, d: dict, k: str, key: str, **bounds) -> tuple[float, ...
     return tuple(_number(ctx, {k: x}, k, key, **bounds) for x in items)
 
 
-def _clock_advance(ctx: _Ctx, v: Any) -> ClockAdvance | None:
+def _clock_advance(ctx: _Ctx, v: Any, model: str = "stz") -> ClockAdvance | None:
+    """The clock-advance block: one mechanism, a vibration ``pulse`` (STZ)
+    with its ``rho`` list, or a ``stress`` pulse with its ``amplitude``
+    list; placement is set by the phase."""
     if v is None:
         return None
     key = "clock_advance"
     d = _mapping(ctx, v, key)
-    _check_keys(ctx, d, ("pulse", "cycle", "phase", "rho", "events_after"), key,
-                required=("pulse", "phase"))
+    _check_keys(ctx, d, ("pulse", "stress", "cycle", "phase", "rho", "amplitude", "events_after",
+                         "threshold"), key, required=("phase",))
+    if ("pulse" in d) == ("stress" in d):
+        raise ctx.error(f"{key}.pulse" if "pulse" in d else f"{key}.stress",
+                        "expected one mechanism: a vibration pulse (pulse:) or a stress pulse (stress:), "
+                        + ("got both" if "pulse" in d else "got neither"))
+    if "pulse" in d:
+        if model != "stz":
+            raise ctx.error(f"{key}.pulse", f"vibration acts through the stz model only, not {model}; "
+                            "shake it with a stress pulse (clock_advance.stress)")
+        if "amplitude" in d:
+            raise ctx.error(f"{key}.amplitude", "a vibration pulse's amplitudes are its rho: "
+                            "give them as clock_advance.rho")
+        pulse, amps, unit = _clock_vibration(ctx, d, key), _numbers(ctx, d, "rho", key, lo=0.0, lo_open=True), ""
+    else:
+        if "rho" in d:
+            raise ctx.error(f"{key}.rho", "a stress pulse's amplitudes are in MPa: give them as "
+                            "clock_advance.amplitude")
+        pulse, amps, unit = _clock_stress(ctx, d, key, model), _numbers(ctx, d, "amplitude", key, unit="MPa"), "MPa"
+    n_phase = len(d["phase"]) if isinstance(d["phase"], list) else 1
+    if n_phase * len(amps or (1,)) > ctx.limits.clock_points:
+        raise ctx.error(f"{key}.phase", ctx.limits.exceeded(
+            "clock_points", "perturbed runs (phases x amplitudes)", n_phase * len(amps or (1,))))
+    return ClockAdvance(
+        pulse=pulse,
+        phases=_numbers(ctx, d, "phase", key, lo=0.0, hi=1.0),
+        cycle=_number(ctx, d, "cycle", key, lo=1, integer=True, default=3),
+        amplitudes=amps,
+        events_after=_number(ctx, d, "events_after", key, lo=1, integer=True, default=3),
+        threshold=_threshold(ctx, d.get("threshold"), f"{key}.threshold", unit, n_phase))
+
+
+def _clock_vibration(ctx: _Ctx, d: dict, key: str) -> Pulse:
     pd_ = _mapping(ctx, d["pulse"], f"{key}.pulse")
     kind = pd_.get("kind", "hann")
     if kind not in ("window", "hann", "tukey", "gaussian"):
@@ -587,23 +621,52 @@ def _clock_advance(ctx: _Ctx, v: Any) -> ClockAdvance | None:
         raise ctx.error(f"{key}.pulse.duration", "required key is missing (the pulse length, s); "
                         "the start is set by the phase")
     rhos = _numbers(ctx, d, "rho", key, lo=0.0, lo_open=True)
-    n_phase = len(d["phase"]) if isinstance(d["phase"], list) else 1
-    if n_phase * len(rhos or (1,)) > ctx.limits.clock_points:
-        raise ctx.error(f"{key}.phase", ctx.limits.exceeded(
-            "clock_points", "perturbed runs (phases x rhos)", n_phase * len(rhos or (1,))))
     if pd_.get("rho") is None and rhos is None:
         raise ctx.error(f"{key}.pulse.rho", "required key is missing: the pulse's peak rho, "
                         "or a list of them as clock_advance.rho")
     placed = {"rho": rhos[0] if rhos else None, **{k: x for k, x in pd_.items() if x is not None}}
     placed.update({"kind": kind, "start_time": 0.0} if kind != "gaussian" else {"center_time": 0.0})
     pulse = _pulse(ctx, placed, f"{key}.pulse", kind)
-    pulse = dataclasses.replace(pulse, start_time=None, center_time=None)
-    return ClockAdvance(
-        pulse=pulse,
-        phases=_numbers(ctx, d, "phase", key, lo=0.0, hi=1.0),
-        cycle=_number(ctx, d, "cycle", key, lo=1, integer=True, default=3),
-        rhos=rhos,
-        events_after=_number(ctx, d, "events_after", key, lo=1, integer=True, default=3))
+    return dataclasses.replace(pulse, start_time=None, center_time=None)
+
+
+def _clock_stress(ctx: _Ctx, d: dict, key: str, model: str):
+    from .load_stress import stress_entry
+    sd = _mapping(ctx, d["stress"], f"{key}.stress")
+    kinds = ("step", "window", "hann", "tukey", "gaussian")
+    if sd.get("kind") == "waveform":
+        raise ctx.error(f"{key}.stress.kind", f"expected one of {', '.join(kinds)} (a record is placed "
+                        "by a sweep over its arrival, not by phase), got 'waveform'")
+    for k in ("start_time", "start_strain", "end_time", "end_strain", "center_time", "center_strain", "count", "period"):
+        if k in sd:
+            raise ctx.error(f"{key}.stress.{k}", "the start is set by the phase; give the pulse's shape only")
+    if sd.get("kind") not in ("step", "gaussian") and sd.get("duration") is None and sd.get("kind") in kinds:
+        raise ctx.error(f"{key}.stress.duration", "required key is missing (the pulse length, s); "
+                        "the start is set by the phase")
+    amps = _numbers(ctx, d, "amplitude", key, unit="MPa")
+    if sd.get("amplitude") is None and amps is None:
+        raise ctx.error(f"{key}.stress.amplitude", "required key is missing: the pulse's amplitude "
+                        "(MPa), or a list of them as clock_advance.amplitude")
+    placed = {"amplitude": amps[0] if amps else None, **{k: x for k, x in sd.items() if x is not None}}
+    placed.update({"center_time": 0.0} if sd.get("kind") == "gaussian" else {"start_time": 0.0})
+    pulse = stress_entry(ctx, placed, f"{key}.stress", model)
+    return dataclasses.replace(pulse, start_time=None, center_time=None)
+
+
+def _threshold(ctx: _Ctx, v: Any, key: str, unit: str, n_phase: int) -> ThresholdSearch | None:
+    if v is None:
+        return None
+    d = _mapping(ctx, v, key)
+    _check_keys(ctx, d, ("max", "rtol"), key, required=("max",))
+    rtol = _number(ctx, d, "rtol", key, lo=1e-6, hi=0.5, default=1e-2)
+    # each phase takes about log2(1/rtol) bisection runs
+    trials = n_phase * math.ceil(math.log2(1.0 / rtol) + 1)
+    if trials > ctx.limits.clock_points:
+        raise ctx.error(f"{key}.rtol", ctx.limits.exceeded(
+            "clock_points", "threshold-search runs (phases x log2(1/rtol))", trials))
+    # the maximum in the mechanism's unit: rho (none) or MPa
+    return ThresholdSearch(max=_number(ctx, d, "max", key, unit=unit, lo=0.0, lo_open=True, required=True),
+                           rtol=rtol)
 
 
 def _vibration(ctx: _Ctx, v: Any) -> tuple:
@@ -766,7 +829,7 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         stress=stress_list(ctx, d.get("stress"), model),
         solver=_solver(ctx, d.get("solver")), events=_events(ctx, d.get("events")),
         regime=_regime(ctx, d.get("regime")),
-        clock_advance=_clock_advance(ctx, d.get("clock_advance")),
+        clock_advance=_clock_advance(ctx, d.get("clock_advance"), model),
         outputs=_outputs(ctx, d.get("outputs")), friction=friction, source=source,
         trajectory_every=_trajectory_every(ctx, d.get("trajectory")),
     )

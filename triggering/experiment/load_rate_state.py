@@ -22,7 +22,7 @@ from .load_stress import stress_list
 from .spec import Experiment, RateStateInitial
 
 TOP_KEYS = ("name", "description", "model", "material", "pressure", "spring", "initial", "loading",
-            "stress", "solver", "events", "regime", "trajectory", "outputs")
+            "stress", "solver", "events", "regime", "clock_advance", "trajectory", "outputs")
 MATERIAL_KEYS = ("a", "b", "dc", "v0", "mu0", "state_law", "regularized", "alpha")
 INITIAL_KEYS = ("velocity", "theta")
 SPRING_KEYS = ("stiffness", "radiation_damping")
@@ -96,8 +96,8 @@ def _initial(ctx, v: Any, loading) -> RateStateInitial:
 
 def rate_state_experiment(ctx, d: dict) -> Experiment:
     """The :class:`~.spec.Experiment` of a rate-and-state spec mapping ``d``."""
-    from .load import (_check_keys, _events, _foreign_key, _loading, _name, _number, _outputs,
-                       _regime, _solver, _trajectory_every)
+    from .load import (_check_keys, _clock_advance, _events, _foreign_key, _loading, _name, _number,
+                       _outputs, _regime, _solver, _trajectory_every)
     _foreign_key(ctx, d, "", MODEL, TOP_KEYS)
     _check_keys(ctx, d, TOP_KEYS, "", required=("material", "pressure", "spring", "loading"))
     name = _name(ctx, d)
@@ -117,7 +117,8 @@ def rate_state_experiment(ctx, d: dict) -> Experiment:
         solver=_solver(ctx, d.get("solver")), events=_events(ctx, d.get("events"), MODEL),
         regime=_regime(ctx, d.get("regime"), MODEL, chunk_default=CHUNK_DC * material.dc),
         outputs=_outputs(ctx, d.get("outputs")), friction=False, source=ctx.source,
-        trajectory_every=_trajectory_every(ctx, d.get("trajectory")))
+        trajectory_every=_trajectory_every(ctx, d.get("trajectory")),
+        clock_advance=_clock_advance(ctx, d.get("clock_advance"), MODEL))
     from .load import _check_placement
     _check_placement(ctx, exp)
     return exp

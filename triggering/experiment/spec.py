@@ -224,16 +224,34 @@ class RegimeOptions:
 
 
 @dataclass(frozen=True)
+class ThresholdSearch:
+    """The smallest amplitude that triggers slip during the pulse, at each
+    phase (:func:`triggering.paired.thresholds`): bisection on (0, ``max``]
+    (rho, or MPa for a stress pulse) to a relative width ``rtol``."""
+    max: float
+    rtol: float = 1e-2
+
+
+@dataclass(frozen=True)
 class ClockAdvance:
     """Paired runs (:mod:`triggering.paired`): ``pulse`` (placement fields
     unset) starts at each of ``phases`` of stick-slip cycle ``cycle`` of the
-    baseline, with each peak of ``rhos`` (default: the pulse's own rho);
-    the first ``events_after`` events after it are compared."""
-    pulse: Pulse
+    baseline, with each of ``amplitudes`` (default: the pulse's own; rho
+    for a vibration pulse, MPa for a stress pulse); the first
+    ``events_after`` events after it are compared.  The pulse is one
+    mechanism: a vibration :class:`Pulse` (STZ) or a :class:`StressPulse`
+    (either law).  ``threshold``: also search the triggering threshold."""
+    pulse: Pulse | StressPulse
     phases: tuple[float, ...]
     cycle: int = 3
-    rhos: tuple[float, ...] | None = None
+    amplitudes: tuple[float, ...] | None = None
     events_after: int = 3
+    threshold: ThresholdSearch | None = None
+
+    @property
+    def mechanism(self) -> str:
+        """``vibration``, ``shear stress`` or ``normal stress``."""
+        return "vibration" if isinstance(self.pulse, Pulse) else f"{self.pulse.component} stress"
 
 
 @dataclass(frozen=True)
@@ -304,10 +322,13 @@ def _clock_dict(ca: ClockAdvance) -> dict:
     from dataclasses import asdict
     pulse = _drop_none(asdict(ca.pulse))
     pulse.pop("count", None)
-    d = {"pulse": {"kind": pulse.pop("kind"), **pulse}, "cycle": ca.cycle,
+    vib = isinstance(ca.pulse, Pulse)
+    d = {"pulse" if vib else "stress": {"kind": pulse.pop("kind"), **pulse}, "cycle": ca.cycle,
          "phase": list(ca.phases), "events_after": ca.events_after}
-    if ca.rhos:
-        d["rho"] = list(ca.rhos)
+    if ca.amplitudes:
+        d["rho" if vib else "amplitude"] = list(ca.amplitudes)
+    if ca.threshold:
+        d["threshold"] = asdict(ca.threshold)
     return d
 
 
@@ -356,6 +377,7 @@ def to_dict(exp: Experiment) -> dict:
             **({"stress": _pulse_dicts(exp.stress)} if exp.stress else {}),
             "solver": {**asdict(exp.solver), "atol": exp.solver.atol_value},
             "events": asdict(exp.events), "regime": _regime_dict(exp),
+            **({"clock_advance": _clock_dict(exp.clock_advance)} if exp.clock_advance else {}),
             **({"trajectory": {"every": exp.trajectory_every}} if exp.trajectory_every else {}),
             "outputs": list(exp.outputs),
         }

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import (K_MAX_Y0, K_MIN_Y0, K_T, L_OBS, N_STATS, ROW_START, S_ACCEPTED, S_FUN, S_JAC,
+from .base import (K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, ROW_OFF, ROW_ON, K_T, L_OBS, N_STATS, ROW_START, S_ACCEPTED, S_FUN, S_JAC,
                    S_LU, S_REJECTED, S_ROOT, S_SWITCH, SUCCESS, SolverOutput, log_width, traj_width)
 from .step import _log_row, _traj_row, new_carry
 
@@ -67,6 +67,7 @@ class Integration:
         law = self.law
         if a > 0 and law.jump(self.y, tb.P[a - 1], tb.P[a]):
             self.carry[K_MAX_Y0] = self.carry[K_MIN_Y0] = self.y[0]
+            self._jump_crossing(a)
         args = (self.tab, tb.t_edges[a:stop + 1], tb.F[a:stop], tb.P[a:stop], tb.thresholds[a:stop],
                 tb.tscale[a:stop], self.y, self.ws, self.rtol, self.atol, self.hmax, self.max_steps,
                 self.carry, self.store, self.traj, self.ntraj, self.log, self.nlog, self.stats)
@@ -89,6 +90,24 @@ class Integration:
         self.status = int(self.status)
         self.row = stop if self.status == SUCCESS else int(tb.interval_of(self.t))
         return self.status
+
+    def _jump_crossing(self, a: int) -> None:
+        """:func:`.step.jump_crossing` for a jump at the row a call starts
+        from (the kernel applies those inside a call): an event threshold
+        the observable jumped across, and the state after the jump."""
+        tb = self.table
+        t = float(tb.t_edges[a])
+        g = float(self.law.obs(t, self.y, tb.P[a], tb.F[a]))
+        on, off = tb.thresholds[a, 0], tb.thresholds[a, 1]
+        in_event = self.carry[K_IN_EVENT] != 0.0
+        if not in_event and g >= on:
+            self.carry[K_IN_EVENT] = 1.0
+            self.log, self.nlog = _log_row(self.log, self.nlog, ROW_ON, t, self.y, g, self.carry)
+        elif in_event and g <= off:
+            self.carry[K_IN_EVENT] = 0.0
+            self.log, self.nlog = _log_row(self.log, self.nlog, ROW_OFF, t, self.y, g, self.carry)
+        if self.store:
+            self.traj, self.ntraj = _traj_row(self.traj, self.ntraj, t, self.y, g)
 
     def branch(self) -> "Integration":
         """An independent copy of this integration, state and history."""
