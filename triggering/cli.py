@@ -409,14 +409,29 @@ def _clock_advance(exp, outdir: Path, quiet: bool) -> int:
     written = res.write(outdir)
     if not quiet:
         s, first = res.summary, res.table[res.table.event_after == 1]
-        print(f"{exp.name}: clock advance of {s['n_points']} pulses in cycle {s['cycle']} "
-              f"(cycle {s['cycle_length_s'] * 1e3:.4g} ms; {s['steps_accepted']} steps, "
+        print(f"{exp.name}: clock advance of {s['n_points']} {s['mechanism']} pulses ({s['kind']}) in "
+              f"cycle {s['cycle']} (cycle {_duration(s['cycle_length_s'])}; {s['steps_accepted']} steps, "
               f"{s['wall_time_s'] * 1e3:.1f} ms, branched)")
         print(f"  first event after the pulse: clock advance from {first.clock_advance_norm.min():.3g} "
               f"to {first.clock_advance_norm.max():.3g} mean recurrences, "
               f"{int(first.triggered.sum())} of {len(first)} triggered during the pulse")
+        if res.threshold is not None:
+            th = res.threshold
+            found = th[th.status == "success"]
+            unit = "" if s["amplitude_unit"] == "rho" else " MPa"
+            span = (f"from {found.threshold.abs().min():.4g} to {found.threshold.abs().max():.4g}{unit}"
+                    if len(found) else "not found")
+            print(f"  triggering threshold at {len(found)} of {len(th)} phases: {span} "
+                  f"({s['threshold_runs']} runs)")
         print("  wrote " + ", ".join(str(p) for p in written))
     return 0 if res.ok else 1
+
+
+def _duration(seconds: float) -> str:
+    """A time for a message, in the unit that suits it."""
+    for unit, scale in (("s", 1.0), ("ms", 1e-3), ("us", 1e-6)):
+        if abs(seconds) >= scale or unit == "us":
+            return f"{seconds / scale:.4g} {unit}"
 
 
 def _report(outdir: Path, dpi: int, quiet: bool) -> int:

@@ -899,6 +899,8 @@ def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
         raise ctx.error("vibration" if exp.vibration else "loading", lim.exceeded(
             "breakpoints", "breakpoints of the integrator (segment ends, pulse joints, record "
             "samples, regime checks)", n_bp))
+    if exp.clock_advance is not None:
+        _check_clock_normal(ctx, exp)
     overlap, key = _max_overlap(spans)
     if overlap > lim.overlapping_pulses:
         raise ctx.error(key, lim.exceeded("overlapping_pulses", "hann, tukey or gaussian pulses at "
@@ -926,6 +928,25 @@ def _check_stress(exp: Experiment, tl, spans: list) -> int:
     if "normal" in placed.components:
         build_schedule(exp, timeline=tl)        # raises where sigma could reach 0
     return int(sum(np.size(c) for c in placed.cuts))
+
+
+def _check_clock_normal(ctx: _Ctx, exp: Experiment) -> None:
+    """A normal-stress clock-advance pulse (its amplitudes, and the
+    threshold search's maximum in their direction) must leave the normal
+    stress > 0 wherever it may start."""
+    ca = exp.clock_advance
+    if ca.mechanism != "normal stress":
+        return
+    lowest = min([exp.pressure] + [s.pressure for s in exp.loading if s.pressure is not None])
+    sign = -1.0 if ca.pulse.amplitude < 0 else 1.0
+    checks = [("clock_advance.amplitude" if ca.amplitudes else "clock_advance.stress.amplitude", a)
+              for a in (ca.amplitudes or (ca.pulse.amplitude,))]
+    if ca.threshold is not None:
+        checks.append(("clock_advance.threshold.max", sign * ca.threshold.max))
+    for key, amp in checks:
+        if not lowest + amp > 0:
+            raise ctx.error(key, f"expected a normal stress change that leaves it > 0 (the lowest "
+                            f"normal stress of the loading is {lowest:g} MPa), got {amp:g} MPa")
 
 
 def _max_overlap(spans) -> tuple[int, str]:

@@ -431,7 +431,7 @@ def _stress_rows(exp, tl, bp, F, P, shear, normal, placed) -> np.ndarray:
     if "normal" in placed.components:
         sig_a = _stress_series(a, idx, F)[1]
         P[:, i_sig] = sig_a
-        floor = pressure + np.minimum(sig_a, _stress_series(b, idx, F)[1]) + _negative_normal(F)
+        floor = pressure + _normal_floor(F, b - a)
         k = int(np.argmin(floor))
         if not floor[k] > 0:
             t_bad = float(a[k])
@@ -445,11 +445,13 @@ def _stress_rows(exp, tl, bp, F, P, shear, normal, placed) -> np.ndarray:
 
 
 @njit(cache=True)
-def _negative_normal(F):
-    """Per row: the sum of the negative peaks of its analytic normal-stress
-    pulses beyond what its ends show (a lower bound of their dip)."""
+def _normal_floor(F, length):
+    """Per row: a lower bound of its transient normal stress perturbation,
+    the smaller end of its linear part plus the negative peak of each of
+    its analytic normal-stress pulses."""
     out = np.zeros(F.shape[0])
     for i in range(F.shape[0]):
+        out[i] = min(F[i, FT_SIG], F[i, FT_SIG] + F[i, FT_SIG_SLOPE] * length[i])
         base = FT_PULSE0 + PULSE_STRIDE * int(F[i, FT_NPULSE])
         for k in range(int(F[i, FT_NSTRESS])):
             j = base + k * PULSE_STRIDE
