@@ -13,6 +13,15 @@ compactivity chi, accumulated plastic strain gamma_pl.  Time in seconds.
                    + A0 rho / (tau eps1) [1 - e^{-q^2/rho} chi/chi_tilde]   eq:xdot
     d gamma_pl/dt = gdot_pl                                        eq:v_pl
 
+Stress perturbations (issue 12; the paper holds p and the loading fixed):
+a shear perturbation s_ext(t) adds its rate to eq:sdot, a normal one makes
+the pressure p(t) = p + sigma_ext(t), and with mu = s/p::
+
+    d mu/dt = (G/p)(gdot - gdot_pl) + (d s_ext/dt)/p - mu (dp/dt)/p
+
+with G/p and the inertial time tau = a sqrt(rho_G/p) at the current p
+(:func:`stress_terms`); a step is a jump of the state (:func:`pressure_jump`).
+
 Every function is a pure scalar function compiled with numba; each returns
 its value together with the partial derivatives the analytic Jacobian needs.
 Two numerical precautions run through the module:

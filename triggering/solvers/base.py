@@ -34,7 +34,10 @@ arguments except for the workspace ``ws``)
     :func:`.step.obs_and_switch` builds it from the two).
 ``jump(y, P_old, P_new) -> bool``
     The state map where the parameters change between intervals (a
-    pressure step): maps ``y`` in place, returns whether it changed it.
+    pressure step, a stress step): maps ``y`` in place, returns whether it
+    changed it.  Where the observable jumps across an event threshold
+    with it, the integrator opens or closes the event at the jump's time
+    (:func:`.step.jump_crossing`).
 
 The state's first component ``y[0]`` is the stress ratio (shear stress
 over normal stress): its running extremes are logged between crossings,
