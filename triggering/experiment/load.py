@@ -23,8 +23,9 @@ from .limits import DEFAULT as DEFAULT_LIMITS
 from .limits import Limits
 from .load_stress import stress_list
 from .spec import (CHUNK_KEYS, DEFAULT_OUTPUTS, LOADING_KEYS, METHODS, MODELS, OUTPUTS, PULSE_KINDS,
-                   ClockAdvance, ThresholdSearch, EventOptions, Experiment, InitialState, LoadingSegment, Pulse,
-                   RegimeOptions, SolverOptions, WaveformPulse, default_chi_tilde)
+                   ClockAdvance, EventOptions, Experiment, InitialState, LoadingSegment, Pulse,
+                   RegimeOptions, SolverOptions, StressPulse, ThresholdSearch, WaveformPulse,
+                   default_chi_tilde)
 
 __all__ = ["SpecError", "load", "parse", "from_dict", "read_yaml"]
 
@@ -840,11 +841,13 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
 def _train_total(ctx: _Ctx, exp: Experiment) -> None:
     """All trains together within ``limits.pulses`` (before any is laid out)."""
     total = 0
-    for i, v in enumerate(exp.vibration):
-        if isinstance(v, Pulse):
+    entries = [(f"vibration[{i}]", v) for i, v in enumerate(exp.vibration)]
+    entries += [(f"stress[{i}]", v) for i, v in enumerate(exp.stress)]
+    for key, v in entries:
+        if isinstance(v, (Pulse, StressPulse)):
             total += v.count
             if total > ctx.limits.pulses:
-                raise ctx.error(f"vibration[{i}].count", ctx.limits.exceeded(
+                raise ctx.error(f"{key}.count", ctx.limits.exceeded(
                     "pulses", "pulses in all trains of a run", total))
 
 

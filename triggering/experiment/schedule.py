@@ -437,10 +437,11 @@ def _stress_rows(exp, tl, bp, F, P, shear, normal, placed) -> np.ndarray:
             t_bad = float(a[k])
             key = next((key for key, t0, t1, c in placed.spans if c == "normal" and t0 <= b[k]
                         and t1 >= t_bad), "stress")
+            loading = float(tl.pressure_at(mid[k]))
             raise ScheduleError(f"{key}.amplitude" if key != "stress" else key,
-                                f"the normal stress would fall to {floor[k]:.6g} MPa <= 0 near "
-                                f"t = {t_bad:.9g} s (pressure {pressure[k]:.6g} MPa plus the "
-                                "perturbations); expected it to stay > 0")
+                                f"the normal stress could fall to {floor[k]:.6g} MPa near t = "
+                                f"{t_bad:.9g} s ({loading:.6g} MPa of the loading, "
+                                f"{floor[k] - loading:+.6g} MPa of perturbations); expected it to stay > 0")
     return P
 
 
