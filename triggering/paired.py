@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .analysis.events import event_table
+from .analysis.events import as_frame, event_columns
 from .experiment.schedule import build_schedule
 from .experiment.spec import ClockAdvance, Experiment, Pulse
 from .solvers.base import STATUS_NAMES, SUCCESS
@@ -120,16 +120,20 @@ def _with_pulse(exp: Experiment, pulse) -> Experiment:
     return dataclasses.replace(exp, stress=(*exp.stress, pulse), outputs=("events", "summary"))
 
 
-def _after(ev: pd.DataFrame, t0: float, shared: np.ndarray) -> pd.DataFrame:
-    """Events from the pulse start t0 on: those after it, and one at t0
-    itself that the baseline does not have (triggered at a step)."""
-    on = ev.onset_time_s.to_numpy()
-    return ev[(on > t0) | ((on == t0) & ~np.isin(on, shared))]
+def _after(ev: dict, t0: float, shared: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Onset times and peak stresses of the first ``n`` events from the
+    pulse start t0 on: those after it, and one at t0 itself that the
+    baseline does not have (triggered at a step)."""
+    on = ev["onset_time_s"]
+    keep = (on > t0) | ((on == t0) & ~np.isin(on, shared))
+    return on[keep][:n], ev["peak_stress_MPa"][keep][:n]
 
 
-def _events(integ, schedule, exp) -> pd.DataFrame:
-    return event_table(integ.log[:integ.nlog], exp.law, schedule.strain_at, schedule.pressure_at,
-                       exp.events.min_duration)
+def _events(integ, schedule, exp) -> dict:
+    """The event catalog's numpy columns (a DataFrame for each perturbed
+    run would cost more than integrating it)."""
+    return event_columns(integ.log[:integ.nlog], exp.law, schedule.strain_at, schedule.pressure_at,
+                         exp.events.min_duration)
 
 
 def clock_advance(exp: Experiment, ca: ClockAdvance | None = None, *, branch: bool = True) -> ClockAdvanceResult:
@@ -153,13 +157,13 @@ def clock_advance(exp: Experiment, ca: ClockAdvance | None = None, *, branch: bo
     ev0 = _events(run0, sched0, base)
     k = ca.cycle
     need = k + ca.events_after + 1
-    if len(ev0) < need:
-        raise ValueError(f"clock_advance.cycle: the baseline has {len(ev0)} slip events; cycle {k} "
+    onsets = ev0["onset_time_s"]
+    if len(onsets) < need:
+        raise ValueError(f"clock_advance.cycle: the baseline has {len(onsets)} slip events; cycle {k} "
                          f"with {ca.events_after} events after the pulse needs {need}")
-    onsets = ev0.onset_time_s.to_numpy()
     t_cycle = onsets[k] - onsets[k - 1]
     # recurrences of the cycles: from the third event on (the second's runs from the yield)
-    mean_rec = float(np.nanmean(ev0.recurrence_s.to_numpy()[2:]))
+    mean_rec = float(np.nanmean(ev0["recurrence_s"][2:]))
     starts = {phi: float(onsets[k - 1] + phi * t_cycle) for phi in ca.phases}
     t_stop = min(float(onsets[k - 1 + ca.events_after + 1] + mean_rec), sched0.timeline.t_end)
     amps = ca.amplitudes or (_amplitude(ca.pulse),)
@@ -200,16 +204,16 @@ def clock_advance(exp: Experiment, ca: ClockAdvance | None = None, *, branch: bo
     rows = []
     tl = sched0.timeline
     vib = isinstance(ca.pulse, Pulse)
-    shared = ev_base.onset_time_s.to_numpy()
+    shared = ev_base["onset_time_s"]
     for (phi, amp), (ev_p, status) in perturbed.items():
         t0 = starts[phi]
         t1 = _pulse_end(ca.pulse, t0)
-        b = _after(ev_base, t0, shared).iloc[:ca.events_after]
-        p = _after(ev_p, t0, shared).iloc[:ca.events_after]
-        lag = float(p.onset_time_s.iloc[0] - t0) if len(p) else np.nan
+        b, b_peak = _after(ev_base, t0, shared, ca.events_after)
+        p, p_peak = _after(ev_p, t0, shared, ca.events_after)
+        lag = float(p[0] - t0) if len(p) else np.nan
         for j in range(ca.events_after):
-            tb = float(b.onset_time_s.iloc[j]) if j < len(b) else np.nan
-            tp = float(p.onset_time_s.iloc[j]) if j < len(p) else np.nan
+            tb = float(b[j]) if j < len(b) else np.nan
+            tp = float(p[j]) if j < len(p) else np.nan
             rows.append({
                 "mechanism": ca.mechanism, "kind": ca.pulse.kind, "phase": phi, "amplitude": amp,
                 "rho": amp if vib else np.nan, "cycle": k, "pulse_start_s": t0,
@@ -217,8 +221,8 @@ def clock_advance(exp: Experiment, ca: ClockAdvance | None = None, *, branch: bo
                 "event_after": j + 1, "baseline_onset_s": tb, "perturbed_onset_s": tp,
                 "clock_advance_s": tb - tp, "clock_advance_norm": (tb - tp) / mean_rec,
                 "lag_s": lag, "triggered": bool(np.isfinite(lag) and t0 + lag <= t1),
-                "baseline_peak_stress_MPa": float(b.peak_stress_MPa.iloc[j]) if j < len(b) else np.nan,
-                "perturbed_peak_stress_MPa": float(p.peak_stress_MPa.iloc[j]) if j < len(p) else np.nan,
+                "baseline_peak_stress_MPa": float(b_peak[j]) if j < len(b) else np.nan,
+                "perturbed_peak_stress_MPa": float(p_peak[j]) if j < len(p) else np.nan,
                 "status": STATUS_NAMES[status] if status != SUCCESS or j < len(p) else "too few events",
             })
     table = pd.DataFrame(rows, columns=CLOCK_COLUMNS).sort_values(
@@ -230,7 +234,7 @@ def clock_advance(exp: Experiment, ca: ClockAdvance | None = None, *, branch: bo
                "steps_accepted": int(steps), "wall_time_s": time.perf_counter() - wall}
     if threshold is not None:
         summary["threshold_runs"] = int(threshold.runs.sum())
-    return ClockAdvanceResult(table, ev_base, summary, exp, threshold)
+    return ClockAdvanceResult(table, as_frame(ev_base), summary, exp, threshold)
 
 
 def _triggers(run_b, base: Experiment, ca: ClockAdvance, t0: float, amp: float, cuts,
@@ -246,12 +250,12 @@ def _triggers(run_b, base: Experiment, ca: ClockAdvance, t0: float, amp: float, 
     sched = build_schedule(pexp, extra_times=[*cuts, t_check])
     br = run_b.branch().with_table(sched.table)
     br.advance(sched.row_at(t_check))
-    ev = _after(_events(br, sched, pexp), t0, shared)
-    hit = bool(len(ev) and ev.onset_time_s.iloc[0] <= t1)
+    on, _ = _after(_events(br, sched, pexp), t0, shared, 1)
+    hit = bool(len(on) and on[0] <= t1)
     return hit, int(br.stats[0] - run_b.stats[0]), br.status
 
 
-def thresholds(base: Experiment, ca: ClockAdvance, starts: dict, cuts, ev_base: pd.DataFrame
+def thresholds(base: Experiment, ca: ClockAdvance, starts: dict, cuts, ev_base: dict
                ) -> tuple[pd.DataFrame, int]:
     """The triggering threshold at each phase: the smallest amplitude in
     (0, ``ca.threshold.max``] whose pulse triggers slip while it lasts, by
@@ -264,7 +268,7 @@ def thresholds(base: Experiment, ca: ClockAdvance, starts: dict, cuts, ev_base: 
     th = ca.threshold
     sched_b = build_schedule(base, extra_times=cuts)
     run_b = start(base, sched_b)
-    shared = ev_base.onset_time_s.to_numpy()
+    shared = ev_base["onset_time_s"]
     rows, steps = [], 0
     unit = "rho" if isinstance(ca.pulse, Pulse) else "MPa"
     # searched in the direction of the pulse's own amplitude (unclamping: negative normal stress)
