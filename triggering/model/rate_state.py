@@ -66,8 +66,10 @@ and d psi/dt gains -(alpha/b)(d sigma/dt)/sigma.  alpha is a material
 constant (Linker & Dieterich measured 0.2 on granite; 0, the default, is
 no state response).  A step (:func:`stress_jump`) keeps tau + the shear
 step continuous and jumps theta by (sigma_old/sigma_new)^(alpha/b); V then
-follows from rsf:balance, so it jumps too.  Units: stresses MPa, lengths m, velocities m/s, time s,
-stiffness MPa/m, eta MPa s/m.
+follows from rsf:balance, so it jumps too.
+
+Units: stresses MPa, lengths m, velocities m/s, time s, stiffness MPa/m,
+eta MPa s/m.
 """
 from __future__ import annotations
 
