@@ -148,6 +148,22 @@ HOSTILE = [
     ("record-without-signal", {"s.yaml": lambda tmp: _with(
         f"vibration: [{{kind: waveform, file: {_zero_record(tmp)}, units: acceleration, rho_peak: 5.0e-4}}]\n")},
      ["validate", "{tmp}/s.yaml"], "no signal"),
+    ("stress-unknown-component", {"s.yaml": _with("stress: [{kind: step, component: tensile, amplitude: 1, "
+                                                  "start_time: 1.0e-3}]\n")}, ["run", "{tmp}/s.yaml"],
+     "stress[0].component: expected one of shear, normal"),
+    ("stress-step-with-duration", {"s.yaml": _with("stress: [{kind: step, component: shear, amplitude: 1, "
+                                                   "start_time: 1.0e-3, duration: 1.0e-3}]\n")},
+     ["run", "{tmp}/s.yaml"], "stress[0].duration"),
+    ("stress-normal-step-to-zero", {"s.yaml": _with("stress: [{kind: step, component: normal, amplitude: -60, "
+                                                    "start_time: 1.0e-3}]\n")}, ["run", "{tmp}/s.yaml"],
+     "stress[0].amplitude: the normal stress would fall to 0 MPa"),
+    ("stress-normal-pulse-below-zero", {"s.yaml": _with("stress: [{kind: hann, component: normal, amplitude: "
+                                                        "-61 MPa, start_time: 1.0e-3, duration: 1 ms}]\n")},
+     ["validate", "{tmp}/s.yaml"], "stress[0].amplitude"),
+    ("stress-plane-wave-without-speed", {"s.yaml": _with(
+        f"stress: [{{kind: waveform, component: shear, file: {ROOT / 'data' / 'IU.ULN.00.LH1.2015-07-18.mseed'}, "
+        f"response: {ROOT / 'data' / 'IU.ULN.00.LH1.xml'}, mapping: plane-wave, shear_modulus: 30 GPa}}]\n")},
+     ["run", "{tmp}/s.yaml"], "stress[0].shear_wave_speed: required key is missing"),
     ("report-dpi-0", {}, ["report", "{tmp}", "--dpi", "0"], "--dpi"),
     ("report-dpi-huge", {}, ["report", "{tmp}", "--dpi", "100000"], "from 1 to 2400"),
     ("report-not-a-folder", {"f": "x"}, ["report", "{tmp}/f"], "no such folder"),
