@@ -11,6 +11,8 @@
 * STZ with a shear and a normal stress step.
 * Branched clock-advance runs against independent ones: the same advances,
   fewer steps.
+* The figure of it all (triggering.figures.static_dynamic): thresholds
+  against phase, the PNG, a bad figure spec.
 """
 from __future__ import annotations
 
@@ -341,3 +343,48 @@ def test_f_branched_clock_advance_equals_independent_runs_in_fewer_steps(name, g
     assert diff.max() < 1e-5
     assert (a.triggered.to_numpy() == b.triggered.to_numpy()).all()
     assert sb < si
+
+
+# --- the figure (experiments/triggering/static-dynamic.yaml) ----------------
+
+@pytest.fixture(scope="module")
+def figure_data():
+    from triggering.figures import static_dynamic
+    return static_dynamic.compute(static_dynamic.load_spec(TRIGGERING / "static-dynamic.yaml"))
+
+
+def test_thresholds_fall_with_phase_and_the_figure_draws_them(figure_data, tmp_path):
+    """The threshold searches of the figure: the smallest shear step that
+    starts the slip at the step, and the smallest Gaussian peak that starts
+    it while the pulse lasts, both falling through the cycle (from phase
+    0.2: just after a slip the fault is still decelerating); where the
+    baseline itself slips during the Gaussian, there is none."""
+    from test_report import check_png
+    from triggering.figures import static_dynamic
+    for k in ("static", "dynamic"):
+        th = figure_data[k]["threshold"].set_index("phase")
+        ok = th[th.status == "success"]
+        print(f"{k} thresholds (MPa): " + ", ".join(f"{p}: {v:.3g}" for p, v in ok.threshold.items()))
+        assert len(ok) >= 9 and ((ok.upper - ok.lower) <= 0.011 * ok.upper).all()
+        assert (np.diff(ok.threshold[ok.index >= 0.2].to_numpy()) < 0).all()
+        assert (ok.threshold > 0.05).all()          # the clock-advance amplitude triggers nowhere
+        skipped = th[th.status != "success"]
+        assert (skipped.status == "slips during the pulse without it").all()
+        table = figure_data[k]["table"].set_index("phase").loc[skipped.index]
+        assert (table.pulse_end_s >= table.baseline_onset_s).all()
+    acting = figure_data["dynamic"]["table"].set_index("phase").acting_phase
+    assert acting.loc[0.5] == pytest.approx(0.5 + 16.0 / figure_data["static"]["summary"]["cycle_length_s"])
+    path = static_dynamic.render(None, tmp_path, data=figure_data)
+    assert path.name == "static-dynamic.png"
+    check_png(path)
+
+
+def test_a_bad_figure_spec_is_one_line_and_exit_2(tmp_path, capsys):
+    from triggering.cli import main
+    spec = tmp_path / "f.yaml"
+    spec.write_text(f"figure: static-dynamic\nstatic: {TRIGGERING / 'rsf-dynamic-gaussian.yaml'}\n"
+                    f"dynamic: {TRIGGERING / 'rsf-static-step.yaml'}\n")
+    assert main(["figure", str(spec), "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and ": static: " in err[0], err
+    assert not (tmp_path / "out").exists()

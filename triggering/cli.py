@@ -1,6 +1,7 @@
 """Command line: ``triggering run SPEC.yaml -o OUTDIR``, ``triggering validate SPEC.yaml``,
 ``triggering report OUTDIR``, ``triggering stats OUTDIR... -o FILE``,
-``triggering sweep SPEC.yaml -o OUTDIR``, ``triggering figures -o DIR``.
+``triggering sweep SPEC.yaml -o OUTDIR``, ``triggering figures -o DIR``,
+``triggering figure FIGSPEC.yaml -o DIR``.
 
 Exit codes: 0 success; 1 the integration failed (what was computed is
 still written, and summary.json says where and why; figures: a run of a
@@ -173,6 +174,12 @@ def _figures_parser(sub) -> None:
     f.add_argument("--dpi", type=_int_in(1, MAX_DPI), default=300,
                    help="resolution of the PNG files (default 300)")
     f.add_argument("--specs", help="folder of the figure specs (default: experiments/paper)")
+    g = sub.add_parser("figure", help="static against dynamic triggering: clock advance and threshold "
+                       "against phase (experiments/triggering/static-dynamic.yaml)")
+    g.add_argument("spec", help="figure spec (YAML) with figure: static-dynamic")
+    g.add_argument("-o", "--outdir", required=True, help="folder for NAME.png")
+    g.add_argument("--dpi", type=_int_in(1, MAX_DPI), default=300,
+                   help="resolution of the PNG file (default 300)")
 
 
 def _figures(args) -> int:
@@ -204,6 +211,22 @@ def _figures(args) -> int:
             return 1
         print(f"wrote {path}: Fig. {n}, {mod.TITLE}")
     return status
+
+
+def _figure(args) -> int:
+    from .experiment.load import SpecError
+    from .figures import static_dynamic as mod
+
+    try:
+        path = mod.render(args.spec, args.outdir, dpi=args.dpi)
+    except SpecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except RuntimeError as exc:          # a clock-advance run failed
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(f"wrote {path}: {mod.TITLE}")
+    return 0
 
 
 def _stats(outdirs: list[str], output: str, n_boot: int) -> int:
@@ -271,6 +294,8 @@ def _command(args) -> int:
         return _sweep(args)
     if args.command == "figures":
         return _figures(args)
+    if args.command == "figure":
+        return _figure(args)
     from .experiment.load import SpecError, load
 
     limits = _limits(args)
