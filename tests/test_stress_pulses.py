@@ -95,11 +95,12 @@ def test_a_static_step_advances_the_slip_by_amplitude_over_stressing_rate(gomber
 
 def test_a_transient_of_the_same_peak_advances_the_slip_only_late(gomberg):
     """A Gaussian shear pulse (sigma 2 s) of the same 0.05 MPa peak: tiny
-    early in the cycle (below 1e-3 of the static advance; measured 4e-5 s
-    at phase 0.1, 5e-4 s at 0.3, 0.011 s at 0.5, the noise of rtol 1e-6 on
-    onsets at 629 s being 1e-4 s), growing with phase to a fifth of the
-    static advance at 0.9 (4.5 s), and never more than the step's.  The
-    pulse starts at the phase and peaks 8 sigma = 16 s later."""
+    early in the cycle (below 1e-3 of the static advance; measured -1.1e-4 s
+    at phase 0.05 and -3.9e-5 s at 0.1, small delays that rtol 1e-9 keeps
+    (-1.4e-4, -8.6e-5 s: rtol 1e-6 moves them by 5e-5 s), 4.7e-4 s at 0.3,
+    0.011 s at 0.5), growing with phase to a fifth of the static advance at
+    0.9 (4.5 s), and never more than the step's.  The pulse starts at the
+    phase and peaks 8 sigma = 16 s later."""
     stat = gomberg["rsf-static-step"].table.set_index("phase").clock_advance_s
     dyn = gomberg["rsf-dynamic-gaussian"].table.set_index("phase").clock_advance_s
     print("Gaussian advances: " + ", ".join(f"{p}: {a:.3g} s" for p, a in dyn.items()))
