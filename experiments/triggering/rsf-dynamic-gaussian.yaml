@@ -1,10 +1,11 @@
-# Static triggering on a rate-and-state stick-slip cycle (Gomberg, Beeler,
-# Blanpied & Bodin 1998): a permanent shear-stress step of 0.05 MPa at
-# phases 0.05 ... 0.99 of cycle 2 of rsf-stick-slip (K = K_c/2, stressing
-# rate K V_lp = 2.5e-3 MPa/s, recurrence 310 s, stress drop 0.73 MPa).
-# It advances the next slip by about amplitude / stressing rate (20 s) at
-# any phase but the last few percent of the cycle.  The threshold search
-# finds the smallest step that starts the slip at the step itself.
+# Dynamic triggering on a rate-and-state stick-slip cycle (Gomberg, Beeler,
+# Blanpied & Bodin 1998): a transient shear stress, a Gaussian of sigma 2 s
+# and the 0.05 MPa peak of rsf-static-step.yaml's step, starting at phases
+# 0.05 ... 0.99 of cycle 2 of rsf-stick-slip (it peaks 8 sigma = 16 s after
+# its start).  It advances the next slip only late in the cycle (4.5 s at
+# phase 0.9, against the step's 15 s; a few ms or less before 0.5).  The
+# threshold search finds the smallest peak that starts the slip while the
+# pulse lasts (none where the baseline itself slips within it).
 name: rsf-dynamic-gaussian
 model: rate-and-state
 material: {a: 0.005, b: 0.01, dc: 10 um, v0: 1 um/s, mu0: 0.6, state_law: aging}

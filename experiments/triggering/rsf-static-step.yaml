@@ -2,7 +2,7 @@
 # Blanpied & Bodin 1998): a permanent shear-stress step of 0.05 MPa at
 # phases 0.05 ... 0.99 of cycle 2 of rsf-stick-slip (K = K_c/2, stressing
 # rate K V_lp = 2.5e-3 MPa/s, recurrence 310 s, stress drop 0.73 MPa).
-# It advances the next slip by about amplitude / stressing rate (20 s) at
+# It advances the next slip by about amplitude / stressing rate (20-23 s) at
 # any phase but the last few percent of the cycle.  The threshold search
 # finds the smallest step that starts the slip at the step itself.
 name: rsf-static-step
