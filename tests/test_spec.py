@@ -37,10 +37,16 @@ EXPERIMENTS = sorted(p for p in (ROOT / "experiments").rglob("*.yaml")
 @pytest.mark.parametrize("path", EXPERIMENTS, ids=lambda p: p.stem)
 def test_shipped_experiments_are_valid(path):
     import yaml
-    if "sweep" in (yaml.safe_load(path.read_text()) or {}):
+    data = yaml.safe_load(path.read_text()) or {}
+    if "sweep" in data:
         from triggering.sweeps import load_sweep
         sw = load_sweep(path)
         assert sw.name == path.stem and len(sw.points) > 1
+        return
+    if "figure" in data:            # a figure spec naming experiments (static-dynamic.yaml)
+        from triggering.figures.static_dynamic import load_spec
+        fig = load_spec(path)
+        assert data["figure"] == path.stem and fig.static.clock_advance and fig.dynamic.clock_advance
         return
     exp = load(path)
     assert exp.name == path.stem

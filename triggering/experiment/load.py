@@ -521,7 +521,24 @@ def _record_source(ctx: _Ctx, d: dict, key: str) -> dict:
         bp = (float(bp[0]), float(bp[1]))
     if d.get("start_time") is not None and d.get("start_strain") is not None:
         raise ctx.error(f"{key}.start_strain", "expected one of start_time, start_strain, got both")
-    return dict(file=file, seed_id=seed_id, response=response, bandpass=bp, units=units)
+    start_time = _number(ctx, d, "start_time", key, unit="s", default=None)
+    start_strain = _number(ctx, d, "start_strain", key, lo=0.0)
+    return dict(file=file, seed_id=seed_id, response=response, bandpass=bp, units=units,
+                time_scale=_number(ctx, d, "time_scale", key, lo=0.0, lo_open=True, default=1.0),
+                start_strain=start_strain,
+                # neither given: the record's first sample at t = 0
+                start_time=0.0 if start_time is None and start_strain is None else start_time)
+
+
+def _read_now(ctx: _Ctx, key: str, read, w):
+    """Read the record of ``w`` with ``read`` (memoised: the run reads the
+    same) now, so that a bad trace id or response is a spec error, found
+    before running."""
+    from .waveform import WaveformError
+    try:
+        return read(w.file, w.seed_id, w.response, w.bandpass, w.units)
+    except WaveformError as exc:
+        raise ctx.error(f"{key}.{exc.key}", str(exc.args[0])) from None
 
 
 def _waveform(ctx: _Ctx, d: dict, key: str) -> WaveformPulse:
@@ -531,19 +548,9 @@ def _waveform(ctx: _Ctx, d: dict, key: str) -> WaveformPulse:
     w = WaveformPulse(
         chi_tilde=0.0, **source,
         rho_peak=_number(ctx, d, "rho_peak", key, lo=0.0, lo_open=True),
-        rho_per_m_s2=_number(ctx, d, "rho_per_m_s2", key, unit="", lo=0.0, lo_open=True),
-        time_scale=_number(ctx, d, "time_scale", key, lo=0.0, lo_open=True, default=1.0),
-        start_time=_number(ctx, d, "start_time", key, unit="s", default=None),
-        start_strain=_number(ctx, d, "start_strain", key, lo=0.0))
-    if w.start_time is None and w.start_strain is None:
-        w = dataclasses.replace(w, start_time=0.0)
-    # read it now: a bad trace id or response is a spec error, found before running
+        rho_per_m_s2=_number(ctx, d, "rho_per_m_s2", key, unit="", lo=0.0, lo_open=True))
     from .schedule import read_record
-    from .waveform import WaveformError
-    try:
-        rec = read_record(w.file, w.seed_id, w.response, w.bandpass, w.units)
-    except WaveformError as exc:
-        raise ctx.error(f"{key}.{exc.key}", str(exc.args[0])) from None
+    rec = _read_now(ctx, key, read_record, w)
     import numpy as np
     top = float(np.max(rec.intensity)) if len(rec.intensity) else 0.0
     if not np.all(np.isfinite(rec.intensity)):

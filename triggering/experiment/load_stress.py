@@ -48,15 +48,22 @@ def stress_list(ctx, v: Any, model: str) -> tuple:
     return tuple(out)
 
 
-def _kind_and_keys(ctx, d: dict, key: str, model: str, kinds=STRESS_KINDS) -> str:
-    from .load import _check_keys, _describe
-    kind = d.get("kind")
-    if kind is None:
-        raise ctx.error(f"{key}.kind", f"required key is missing (one of {', '.join(kinds)})")
-    if kind not in kinds:
-        near = difflib.get_close_matches(str(kind), kinds, n=1)
+def _choice(ctx, d: dict, k: str, key: str, names: tuple[str, ...]) -> str:
+    """The required value of ``k``, one of ``names`` (a near miss named)."""
+    from .load import _describe
+    v = d.get(k)
+    if v is None:
+        raise ctx.error(f"{key}.{k}", f"required key is missing (one of {', '.join(names)})")
+    if v not in names:
+        near = difflib.get_close_matches(str(v), names, n=1)
         hint = f"; did you mean {near[0]!r}?" if near else ""
-        raise ctx.error(f"{key}.kind", f"expected one of {', '.join(kinds)}, got {_describe(kind)}{hint}")
+        raise ctx.error(f"{key}.{k}", f"expected one of {', '.join(names)}, got {_describe(v)}{hint}")
+    return v
+
+
+def _kind_and_keys(ctx, d: dict, key: str, model: str) -> str:
+    from .load import _check_keys
+    kind = _choice(ctx, d, "kind", key, STRESS_KINDS)
     if kind == "step":
         for k in ("duration", "end_time", "end_strain"):
             if k in d:
@@ -71,24 +78,11 @@ def _kind_and_keys(ctx, d: dict, key: str, model: str, kinds=STRESS_KINDS) -> st
     return kind
 
 
-def _component(ctx, d: dict, key: str) -> str:
-    from .load import _describe
-    c = d.get("component")
-    if c is None:
-        raise ctx.error(f"{key}.component", f"required key is missing (one of {', '.join(STRESS_COMPONENTS)})")
-    if c not in STRESS_COMPONENTS:
-        near = difflib.get_close_matches(str(c), STRESS_COMPONENTS, n=1)
-        hint = f"; did you mean {near[0]!r}?" if near else ""
-        raise ctx.error(f"{key}.component", f"expected one of {', '.join(STRESS_COMPONENTS)}, "
-                        f"got {_describe(c)}{hint}")
-    return c
-
-
 def stress_entry(ctx, d: dict, key: str, model: str):
     """One entry of ``stress`` (or the pulse of a clock-advance block)."""
     from .load import _number, _placement
     kind = _kind_and_keys(ctx, d, key, model)
-    component = _component(ctx, d, key)
+    component = _choice(ctx, d, "component", key, STRESS_COMPONENTS)
     if kind == "waveform":
         return _stress_waveform(ctx, d, key, component)
     amplitude = _number(ctx, d, "amplitude", key, unit="MPa", required=True)
@@ -97,9 +91,8 @@ def stress_entry(ctx, d: dict, key: str, model: str):
 
 
 def _stress_waveform(ctx, d: dict, key: str, component: str) -> StressWaveform:
-    import dataclasses
-
-    from .load import _describe, _number, _one_of, _record_source
+    from .load import _describe, _number, _one_of, _read_now, _record_source
+    from .stress import read_velocity_record
     source = _record_source(ctx, d, key)
     _one_of(ctx, d, key, ("mapping", "amplitude_peak"), "how the ground velocity becomes stress")
     mapping = d.get("mapping")
@@ -124,17 +117,6 @@ def _stress_waveform(ctx, d: dict, key: str, component: str) -> StressWaveform:
         shear_wave_speed=_number(ctx, d, "shear_wave_speed", key, unit="m/s", lo=0.0, lo_open=True),
         p_wave_speed=_number(ctx, d, "p_wave_speed", key, unit="m/s", lo=0.0, lo_open=True),
         lame_lambda=_number(ctx, d, "lame_lambda", key, unit="MPa", lo=0.0),
-        amplitude_peak=_number(ctx, d, "amplitude_peak", key, unit="MPa"),
-        time_scale=_number(ctx, d, "time_scale", key, lo=0.0, lo_open=True, default=1.0),
-        start_time=_number(ctx, d, "start_time", key, unit="s", default=None),
-        start_strain=_number(ctx, d, "start_strain", key, lo=0.0))
-    if w.start_time is None and w.start_strain is None:
-        w = dataclasses.replace(w, start_time=0.0)
-    # read it now: a bad trace id or response is a spec error, found before running
-    from .stress import read_velocity_record
-    from .waveform import WaveformError
-    try:
-        read_velocity_record(w.file, w.seed_id, w.response, w.bandpass, w.units)
-    except WaveformError as exc:
-        raise ctx.error(f"{key}.{exc.key}", str(exc.args[0])) from None
+        amplitude_peak=_number(ctx, d, "amplitude_peak", key, unit="MPa"))
+    _read_now(ctx, key, read_velocity_record, w)
     return w

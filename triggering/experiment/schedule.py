@@ -462,6 +462,17 @@ def _normal_floor(F, length):
 
 
 @njit(cache=True)
+def _record_pieces(tr, vr, a, b, mid):
+    """The intervals [a, b] a sampled record covers (midpoint inside it),
+    its value at each one's start and its slope there (linear between
+    samples, which are breakpoints)."""
+    on_r = (mid > tr[0]) & (mid < tr[-1])
+    va = np.interp(a[on_r], tr, vr)
+    sl = (np.interp(b[on_r], tr, vr) - va) / (b[on_r] - a[on_r])
+    return np.flatnonzero(on_r), va, sl
+
+
+@njit(cache=True)
 def _assemble(cuts, t_end, seg_t, seg_rate0, seg_slope, seg_ref, P_seg, windows, pulses,
               rec_t, rec_rho, rec_off, rec_inv_ct, on, off, spulses, srec_t, srec_v, srec_off,
               srec_comp):
@@ -524,11 +535,8 @@ def _assemble(cuts, t_end, seg_t, seg_rate0, seg_slope, seg_ref, P_seg, windows,
         thr[i, 2] = gdot_a if seg_slope[k] == 0.0 else 0.0   # stress extrema only at constant rate
     # records: linear between samples (every sample is a breakpoint)
     for r in range(len(rec_inv_ct)):
-        tr, rr = rec_t[rec_off[r]:rec_off[r + 1]], rec_rho[rec_off[r]:rec_off[r + 1]]
-        on_r = (mid > tr[0]) & (mid < tr[-1])
-        ra, rb = np.interp(a[on_r], tr, rr), np.interp(b[on_r], tr, rr)
-        sl = (rb - ra) / (b[on_r] - a[on_r])
-        rows = np.flatnonzero(on_r)
+        rows, ra, sl = _record_pieces(rec_t[rec_off[r]:rec_off[r + 1]], rec_rho[rec_off[r]:rec_off[r + 1]],
+                                      a, b, mid)
         for j in range(len(rows)):
             i = rows[j]
             F[i, FT_RHO] += ra[j]
@@ -547,11 +555,8 @@ def _assemble(cuts, t_end, seg_t, seg_rate0, seg_slope, seg_ref, P_seg, windows,
     # stress records (linear between samples) and analytic stress pulses,
     # the latter after the row's vibration pulses
     for r in range(len(srec_comp)):
-        tr, vr = srec_t[srec_off[r]:srec_off[r + 1]], srec_v[srec_off[r]:srec_off[r + 1]]
-        on_r = (mid > tr[0]) & (mid < tr[-1])
-        va, vb = np.interp(a[on_r], tr, vr), np.interp(b[on_r], tr, vr)
-        sl = (vb - va) / (b[on_r] - a[on_r])
-        rows = np.flatnonzero(on_r)
+        rows, va, sl = _record_pieces(srec_t[srec_off[r]:srec_off[r + 1]], srec_v[srec_off[r]:srec_off[r + 1]],
+                                      a, b, mid)
         for j in range(len(rows)):
             i = rows[j]
             if srec_comp[r] == COMPONENT_SHEAR:
