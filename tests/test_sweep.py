@@ -213,3 +213,18 @@ def test_a_point_that_kills_its_worker_is_isolated_and_recorded(tmp_path):
     assert rows.loc[2, "status"] == "error" and "died" in rows.loc[2, "message"]
     assert (rows.drop(index=2)["status"] == "success").all()
     assert len(pools) == 2          # replaced after the lost batch, and after its lost point
+
+
+def test_a_journal_part_keeps_the_columns_of_every_row(tmp_path):
+    """A batch whose first row is a failed point's (status and message only)
+    still journals the results of the rows after it."""
+    from triggering.sweeps.store import Store
+
+    st = Store(tmp_path)
+    st.write([{"point": 0, "key": "a", "status": "error", "message": "boom"},
+              {"point": 1, "key": "b", "status": "success", "message": "", "n_events": 7,
+               "regime": "stick-slip"}])
+    t = st.table(["a", "b"])
+    assert list(t["key"]) == ["a", "b"] and t["n_events"].iloc[1] == 7
+    assert t["regime"].iloc[1] == "stick-slip" and pd.isna(t["n_events"].iloc[0])
+

@@ -40,7 +40,10 @@ class Store:
         self._n += 1
         name = f"part-{time.time_ns():020d}-{os.getpid()}-{self._n:06d}.parquet"
         tmp = self.parts / (name + ".tmp")
-        pq.write_table(pa.Table.from_pylist(rows), tmp)
+        # every column of any row: from_pylist takes the columns of the first row only, and
+        # a failed point's row (status, message) first would drop the others' results
+        columns = list(dict.fromkeys(k for r in rows for k in r))
+        pq.write_table(pa.Table.from_pylist([{k: r.get(k) for k in columns} for r in rows]), tmp)
         os.replace(tmp, self.parts / name)
         return self.parts / name
 
