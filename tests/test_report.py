@@ -162,6 +162,114 @@ def test_report_leaves_global_matplotlib_state_alone(run_dir):
     assert out.stdout.strip() == "[]", out.stdout
 
 
+# --- clock advance of every mechanism, thresholds --------------------------
+
+def _texts(fig):
+    """Axis labels and legend entries of a drawn figure."""
+    out = []
+    for ax in fig.axes:
+        out += [ax.get_xlabel(), ax.get_ylabel()]
+        leg = ax.get_legend()
+        if leg is not None:
+            out += [t.get_text() for t in leg.get_texts()]
+    return out
+
+
+def _stress_clock_table():
+    """A clock-advance table as paired.py writes it for a shear-stress
+    pulse: two amplitudes (MPa) at three phases, rho NaN."""
+    import pandas as pd
+    rows = []
+    for amp in (0.1, 0.3):
+        for phi, ca in ((0.2, -1e-5), (0.5, 0.003 * amp / 0.1), (0.8, 0.6 * amp)):
+            for j in (1, 2):
+                rows.append({"mechanism": "shear stress", "kind": "hann", "phase": phi,
+                             "amplitude": amp, "rho": np.nan, "event_after": j,
+                             "clock_advance_norm": ca, "triggered": phi == 0.8 and amp == 0.3,
+                             "status": "success"})
+    return pd.DataFrame(rows)
+
+
+def test_clock_advance_of_a_stress_pulse_is_labelled_in_MPa():
+    from triggering.report import _clock_advance, _figure, style
+    import matplotlib
+
+    fig = _figure()
+    with matplotlib.rc_context(style(100)):
+        _clock_advance(fig, _stress_clock_table(), {"mean_recurrence_s": 309.7})
+    texts = _texts(fig)
+    assert len(fig.axes) == 2                              # against phase, against amplitude
+    assert "0.1 MPa" in texts and "0.3 MPa" in texts
+    assert "Peak shear stress perturbation (MPa)" in texts
+    assert not any(r"\rho" in t for t in texts), texts    # no rho anywhere
+    assert any("310 s" in t for t in texts)                # the recurrence in its own unit
+    amp_ax = fig.axes[1]
+    assert amp_ax.get_xscale() == "log"
+    # the amplitude panel: one line per phase, through the two amplitudes
+    lines = [ln for ln in amp_ax.get_lines() if ln.get_label().startswith("$\\phi")]
+    assert len(lines) == 3 and all(list(ln.get_xdata()) == [0.1, 0.3] for ln in lines)
+
+
+def test_an_old_clock_table_without_mechanism_renders_as_vibration(tmp_path, clock_dir):
+    """A clock_advance.csv of before stress pulses (rho, no mechanism,
+    amplitude or kind) still draws, as vibration."""
+    import pandas as pd
+
+    from triggering.report import _inputs, report
+
+    old = tmp_path / "old"
+    old.mkdir()
+    t = pd.read_csv(clock_dir / "clock_advance.csv")
+    assert (t["mechanism"] == "vibration").all() and np.allclose(t["amplitude"], t["rho"])
+    t.drop(columns=["mechanism", "kind", "amplitude"]).to_csv(old / "clock_advance.csv", index=False)
+    read = _inputs(old)["clock"]
+    assert (read["mechanism"] == "vibration").all()
+    assert np.array_equal(read["amplitude"].to_numpy(), t["rho"].to_numpy())
+    written = report(old, dpi=100)
+    assert [p.name for p in written] == ["clock_advance.png"]
+
+
+THRESHOLDS = """mechanism,kind,phase,pulse_start_s,threshold,unit,lower,upper,runs,status
+shear stress,hann,0.2,690.9,,MPa,0.0,,1,not triggered at max
+shear stress,hann,0.5,783.8,0.4297,MPa,0.4219,0.4375,6,success
+shear stress,hann,0.8,876.8,0.2148,MPa,0.2109,0.2188,7,success
+shear stress,hann,0.97,929.4,0.0,MPa,0.0,0.0,0,slips during the pulse without it
+"""
+
+
+def test_threshold_figure_shows_every_status(tmp_path):
+    """threshold.png: the found thresholds with their brackets, an arrow at
+    the search's max (read from spec.yaml) where none triggered, a cross at
+    0 where the baseline slips during the pulse by itself."""
+    import matplotlib
+    import pandas as pd
+
+    from triggering.report import _figure, _inputs, _threshold, report, style
+
+    d = tmp_path / "thr"
+    d.mkdir()
+    (d / "threshold.csv").write_text(THRESHOLDS)
+    (d / "spec.yaml").write_text("clock_advance:\n  threshold: {max: 0.5, rtol: 0.05}\n")
+    data = _inputs(d)
+    assert data["threshold_max"] == 0.5
+    fig = _figure()
+    with matplotlib.rc_context(style(100)):
+        _threshold(fig, data["threshold"], data["threshold_max"])
+    ax = fig.axes[0]
+    texts = _texts(fig)
+    assert "not triggered at max (0.5)" in texts and "slips during the pulse without it" in texts
+    assert "shear stress (hann)" in texts and "Triggering threshold, amplitude (MPa)" in texts
+    pts = {ln.get_marker(): (list(ln.get_xdata()), list(ln.get_ydata())) for ln in ax.get_lines()
+           if ln.get_linestyle() == "None" and len(ln.get_xdata())}
+    assert pts["^"] == ([0.2], [0.5]) and pts["x"] == ([0.97], [0.0])
+    main = next(ln for ln in ax.get_lines() if ln.get_marker() == "o" and len(ln.get_xdata()) == 2)
+    assert list(main.get_xdata()) == [0.5, 0.8] and np.allclose(main.get_ydata(), [0.4297, 0.2148])
+    assert ax.get_ylim()[1] == pytest.approx(0.54)
+    written = report(d, dpi=100)
+    assert [p.name for p in written] == ["threshold.png"]
+    pd.read_csv(d / "threshold.csv")          # untouched
+
+
 # --- the notebook ---------------------------------------------------------
 
 def test_notebook_is_committed_without_outputs():

@@ -10,9 +10,15 @@ Reads whatever a run left in OUTDIR and writes PNG figures into
   against strain -- the layout of the paper's Fig. 3(a, b);
 * ``clock_advance.png`` (from ``clock_advance.parquet`` or ``.csv``): the
   clock advance of the first event after the pulse, in mean recurrences,
-  against the pulse phase, one line per peak rho, triggered points (the
-  event starts while the pulse lasts) filled; and against rho at a few
-  phases;
+  against the pulse phase, one line per mechanism and amplitude (rho, or
+  MPa for a stress pulse), triggered points (the event starts while the
+  pulse lasts) filled; and against the amplitude at a few phases.  A table
+  of before issue 12 (no ``mechanism`` column) is read as vibration;
+* ``threshold.png`` (from ``threshold.parquet`` or ``.csv``): the
+  triggering threshold against phase, per mechanism, with its bisection
+  bracket; phases not triggered at the search's largest amplitude are
+  drawn as arrows at it, phases where the baseline slips during the pulse
+  on its own as crosses at 0;
 * ``events.png`` (from ``events.csv`` with at least 3 events): stress drop
   and recurrence against event number.
 
@@ -29,7 +35,7 @@ import math
 from pathlib import Path
 
 FIGURE_DIR = "figures"
-FIGURES = ("stress_strain.png", "clock_advance.png", "events.png")
+FIGURES = ("stress_strain.png", "clock_advance.png", "threshold.png", "events.png")
 DPI = 300
 MIN_EVENTS = 3
 SINGLE_COLUMN, DOUBLE_COLUMN = 3.4, 7.0      # in (Phys. Rev.)
@@ -55,7 +61,8 @@ def _law_of(outdir: Path):
         except (OSError, yaml.YAMLError, AttributeError):
             pass
     return NAMES.get(model, NAMES["stz"])
-CLOCK_COLUMNS = ("phase", "rho", "event_after", "clock_advance_norm", "triggered")
+CLOCK_COLUMNS = ("phase", "event_after", "clock_advance_norm", "triggered")
+THRESHOLD_COLUMNS = ("mechanism", "phase", "threshold", "lower", "upper", "status")
 
 
 class ReportError(ValueError):
@@ -104,6 +111,8 @@ def report(outdir, *, dpi: int = DPI) -> list[Path]:
                       (data["trajectory"], data["events"], data["law"])))
     if data["clock"] is not None and (data["clock"]["event_after"] == 1).any():
         plots.append(("clock_advance.png", _clock_advance, (data["clock"], data["summary"])))
+    if data["threshold"] is not None and len(data["threshold"]):
+        plots.append(("threshold.png", _threshold, (data["threshold"], data["threshold_max"])))
     if data["events"] is not None and len(data["events"]) >= MIN_EVENTS:
         plots.append(("events.png", _events, (data["events"], data["trajectory"])))
     if not plots:
@@ -146,6 +155,11 @@ def _inputs(outdir: Path) -> dict:
     clock = opt("clock_advance.parquet", CLOCK_COLUMNS, pd.read_parquet)
     if clock is None:
         clock = opt("clock_advance.csv", CLOCK_COLUMNS, pd.read_csv)
+    if clock is not None:
+        clock = _clock_table(clock, outdir)
+    threshold = opt("threshold.parquet", THRESHOLD_COLUMNS, pd.read_parquet)
+    if threshold is None:
+        threshold = opt("threshold.csv", THRESHOLD_COLUMNS, pd.read_csv)
     summary = None
     if (outdir / "summary.json").is_file():
         try:
@@ -156,7 +170,37 @@ def _inputs(outdir: Path) -> dict:
     traj_columns = (law.drive, *TRAJECTORY_COLUMNS, law.report_lower[0])
     return {"trajectory": opt("trajectory.parquet", traj_columns, pd.read_parquet),
             "events": opt("events.csv", (*EVENT_COLUMNS, f"onset_{law.drive}"), pd.read_csv),
-            "clock": clock, "summary": summary, "law": law}
+            "clock": clock, "summary": summary, "law": law, "threshold": threshold,
+            "threshold_max": _threshold_max(outdir)}
+
+
+def _clock_table(clock, outdir: Path):
+    """A clock-advance table with its mechanism and amplitude: one written
+    before stress pulses (rho only, no mechanism) is vibration."""
+    if "amplitude" not in clock.columns:
+        if "rho" not in clock.columns:
+            raise ReportError(f"{outdir / 'clock_advance.csv'}: missing column(s) amplitude (or rho)")
+        clock = clock.assign(amplitude=clock["rho"])
+    if "mechanism" not in clock.columns:
+        clock = clock.assign(mechanism="vibration")
+    if "kind" not in clock.columns:
+        clock = clock.assign(kind="")
+    return clock
+
+
+def _threshold_max(outdir: Path):
+    """The largest amplitude the threshold search tried (spec.yaml's
+    clock_advance.threshold.max), None if unknown."""
+    spec = outdir / "spec.yaml"
+    if not spec.is_file():
+        return None
+    import yaml
+    try:
+        ca = (yaml.safe_load(spec.read_text()) or {}).get("clock_advance") or {}
+        v = (ca.get("threshold") or {}).get("max")
+    except (OSError, yaml.YAMLError, AttributeError):
+        return None
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
 
 
 def _missing(outdir: Path, data: dict) -> str:
@@ -355,6 +399,19 @@ def _rho_label(rho: float, prefix: str = r"\rho = ") -> str:
     return rf"${prefix}{mant} \times 10^{{{e}}}$" if mant != "1" else rf"${prefix}10^{{{e}}}$"
 
 
+def _unit_of(mechanism: str) -> str:
+    """The unit of a mechanism's amplitude: rho (dimensionless) or MPa."""
+    return "rho" if mechanism == "vibration" else "MPa"
+
+
+def _amplitude_label(mechanism: str, amplitude: float, several: bool) -> str:
+    """A line's label: rho = 5e-4; 0.05 MPa (prefixed by the mechanism when
+    the figure holds several)."""
+    if mechanism == "vibration":
+        return ("vibration, " if several else "") + _rho_label(amplitude)
+    return (f"{mechanism}, " if several else "") + f"{amplitude:.3g} MPa"
+
+
 def _pick_phases(phases, k: int = 4) -> list[float]:
     """Up to ``k`` phases spread over the sorted ``phases``."""
     import numpy as np
@@ -367,20 +424,27 @@ def _pick_phases(phases, k: int = 4) -> list[float]:
 
 def _clock_advance(fig, table, summary) -> None:
     """Clock advance of the first event after the pulse against phase (one
-    line per rho) and against rho (one line per phase)."""
+    line per mechanism and amplitude) and against the amplitude (one line
+    per mechanism and phase; a panel per unit, rho or MPa)."""
     import numpy as np
     from matplotlib.lines import Line2D
     from matplotlib.ticker import NullLocator
 
-    first = table[table["event_after"] == 1].sort_values(["rho", "phase"])
-    rhos = sorted(first["rho"].unique())
+    first = table[table["event_after"] == 1].sort_values(["mechanism", "amplitude", "phase"])
+    lines = list(dict.fromkeys(zip(first["mechanism"], first["amplitude"])))
+    mechanisms = list(dict.fromkeys(first["mechanism"]))
+    units = list(dict.fromkeys(_unit_of(m) for m in mechanisms))
     phases = sorted(first["phase"].unique())
-    two = len(rhos) > 1 and len(phases) > 1
-    fig.set_size_inches(DOUBLE_COLUMN if two else SINGLE_COLUMN, 2.6)
-    axes = fig.subplots(1, 2, sharey=True) if two else [fig.subplots()]
+    swept = [u for u in units
+             if first[first["mechanism"].map(_unit_of) == u]["amplitude"].nunique() > 1]
+    by_phase = len(phases) > 1 or not swept
+    n = int(by_phase) + len(swept)
+    fig.set_size_inches(DOUBLE_COLUMN if n > 1 else SINGLE_COLUMN, 2.6)
+    axes = list(np.atleast_1d(fig.subplots(1, n, sharey=True)))
     ylabel = r"Clock advance $\Delta t_1 / \bar{T}$"
     if summary and summary.get("mean_recurrence_s"):
-        ylabel += rf"  ($\bar{{T}}$ = {summary['mean_recurrence_s'] * 1e3:.3g} ms)"
+        f, u = _time_unit([summary["mean_recurrence_s"]])
+        ylabel += rf"  ($\bar{{T}}$ = {summary['mean_recurrence_s'] * f:.3g} {u})"
 
     def draw(ax, x, y, trig, color, marker, label):
         ok = np.isfinite(y)
@@ -390,29 +454,46 @@ def _clock_advance(fig, table, summary) -> None:
                 mew=0.8)
 
     markers = "osD^v<>p"
-    if len(phases) > 1 or len(rhos) == 1:
-        ax = axes[0]
-        for i, rho in enumerate(rhos):
-            g = first[first["rho"] == rho]
+    several = len(mechanisms) > 1
+    k = 0
+    if by_phase:
+        ax = axes[k]
+        k += 1
+        for i, (mech, amp) in enumerate(lines):
+            g = first[(first["mechanism"] == mech) & (first["amplitude"] == amp)]
             draw(ax, g["phase"].to_numpy(float), g["clock_advance_norm"].to_numpy(float),
-                 g["triggered"].to_numpy(bool), COLORS[i % len(COLORS)], markers[i % len(markers)],
-                 _rho_label(rho))
+                 g["triggered"].to_numpy(bool), COLORS[i % len(COLORS)],
+                 markers[mechanisms.index(mech) % len(markers)], _amplitude_label(mech, amp, several))
         ax.set_xlabel(r"Pulse phase $\phi$ in the cycle")
         ax.set_xlim(0.0, 1.0)
-    if len(rhos) > 1:
-        ax = axes[-1]
+    for unit in swept:
+        ax = axes[k]
+        k += 1
+        sub = first[first["mechanism"].map(_unit_of) == unit]
+        amps = np.array(sorted(sub["amplitude"].unique()), dtype=float)
+        # rho spans decades (log axis, ticks at the values); stresses may be signed (linear)
+        log = bool((amps > 0).all())
         sel = _pick_phases(phases)
-        for i, phi in enumerate(sel):
-            g = first[first["phase"] == phi].sort_values("rho")
-            c = COLORS[(i + 2) % len(COLORS)]
-            draw(ax, g["rho"].to_numpy(float), g["clock_advance_norm"].to_numpy(float),
-                 g["triggered"].to_numpy(bool), c, "o", rf"$\phi = {phi:g}$")
-        ax.set_xscale("log")
-        ax.xaxis.set_minor_locator(NullLocator())
-        ax.set_xticks(rhos, [_rho_label(r, "") for r in rhos])
-        ax.set_xlabel(r"Peak vibration intensity $\rho$")
-        lo, hi = min(rhos), max(rhos)
-        ax.set_xlim(lo / 1.5, hi * 1.5)
+        i = 0
+        for mech in dict.fromkeys(sub["mechanism"]):
+            for phi in sel:
+                g = sub[(sub["mechanism"] == mech) & (sub["phase"] == phi)].sort_values("amplitude")
+                label = (f"{mech}, " if several else "") + rf"$\phi = {phi:g}$"
+                draw(ax, g["amplitude"].to_numpy(float), g["clock_advance_norm"].to_numpy(float),
+                     g["triggered"].to_numpy(bool), COLORS[(i + 2) % len(COLORS)],
+                     markers[mechanisms.index(mech) % len(markers)], label)
+                i += 1
+        if log:
+            ax.set_xscale("log")
+            ax.set_xlim(amps.min() / 1.5, amps.max() * 1.5)
+            if unit == "rho":
+                ax.xaxis.set_minor_locator(NullLocator())
+                ax.set_xticks(amps, [_rho_label(r, "") for r in amps])
+        if unit == "rho":
+            ax.set_xlabel(r"Peak vibration intensity $\rho$")
+        else:
+            comps = sorted({m.split()[0] for m in sub["mechanism"]})
+            ax.set_xlabel(f"Peak {' / '.join(comps)} stress perturbation (MPa)")
     for ax in axes:
         ax.axhline(0.0, color="0.5", lw=0.5, ls="--", zorder=0)
     axes[0].set_ylabel(ylabel)
@@ -422,7 +503,75 @@ def _clock_advance(fig, table, summary) -> None:
     for i, ax in enumerate(axes):
         h, l = ax.get_legend_handles_labels()
         extra = key if i == 0 else []
-        ax.legend(h + extra, l + [k.get_label() for k in extra], loc="lower left", fontsize=6.5)
-    if two:
+        ax.legend(h + extra, l + [e.get_label() for e in extra], loc="lower left", fontsize=6.5)
+    if n > 1:
+        for ax, letter in zip(axes, "abcd"):
+            _panel_label(ax, letter)
+
+
+def _threshold(fig, table, t_max) -> None:
+    """The triggering threshold against phase, one line per mechanism (and
+    pulse kind), the bisection bracket as an error bar.  A phase not
+    triggered at the largest amplitude tried is an arrow at it (at the
+    axis top if that is unknown); one where the baseline slips during the
+    pulse without it is a cross at 0.  A panel per unit (rho, MPa)."""
+    import numpy as np
+    from matplotlib.lines import Line2D
+
+    table = table.copy()
+    if "kind" not in table.columns:
+        table["kind"] = ""
+    groups = list(dict.fromkeys(zip(table["mechanism"], table["kind"])))
+    units = list(dict.fromkeys(_unit_of(m) for m, _ in groups))
+    fig.set_size_inches(SINGLE_COLUMN * (1 if len(units) == 1 else 2), 2.6)
+    axes = list(np.atleast_1d(fig.subplots(1, len(units))))
+    markers = "osD^v<>p"
+    notes = set()
+    for j, unit in enumerate(units):
+        ax = axes[j]
+        mine = [g for g in groups if _unit_of(g[0]) == unit]
+        found = table[(table["status"] == "success") & table["mechanism"].map(lambda m: _unit_of(m) == unit)]
+        sign = -1.0 if len(found) and (found["threshold"] < 0).all() else 1.0
+        top = t_max if t_max is not None else (
+            1.3 * float(np.nanmax(np.abs(found["threshold"]))) if len(found) else 1.0)
+        for i, (mech, kind) in enumerate(mine):
+            c, m = COLORS[(i + groups.index((mech, kind))) % len(COLORS)], markers[i % len(markers)]
+            g = table[(table["mechanism"] == mech) & (table["kind"] == kind)].sort_values("phase")
+            ok = g[g["status"] == "success"]
+            y = sign * ok["threshold"].to_numpy(float)
+            lo, hi = sign * ok["lower"].to_numpy(float), sign * ok["upper"].to_numpy(float)
+            yerr = np.vstack([np.abs(y - lo), np.abs(hi - y)])
+            label = mech + (f" ({kind})" if kind else "")
+            ax.errorbar(ok["phase"], y, yerr=yerr, color=c, marker=m, ms=3.6, mfc=c, mec=c, lw=0.9,
+                        elinewidth=0.6, capsize=1.5, label=label)
+            never = g[g["status"] == "not triggered at max"]
+            if len(never):
+                ax.plot(never["phase"], np.full(len(never), top), ls="none", marker="^", ms=4.5,
+                        mfc="white", mec=c, mew=0.8, clip_on=False, zorder=3)
+                notes.add("never")
+            alone = g[g["status"] == "slips during the pulse without it"]
+            if len(alone):
+                ax.plot(alone["phase"], np.zeros(len(alone)), ls="none", marker="x", ms=4.0, color=c,
+                        mew=0.9, clip_on=False, zorder=3)
+                notes.add("alone")
+        ax.set_xlim(0.0, 1.0)
+        ax.set_ylim(0.0, top * 1.08)
+        ax.set_xlabel(r"Pulse phase $\phi$ in the cycle")
+        what = r"peak $\rho$" if unit == "rho" else ("|amplitude| (MPa)" if sign < 0 else "amplitude (MPa)")
+        ax.set_ylabel(f"Triggering threshold, {what}")
+        h, l = ax.get_legend_handles_labels()
+        if j == 0:
+            extra = []
+            if "never" in notes:
+                label = "not triggered at max" + (f" ({t_max:.3g})" if t_max is not None else "")
+                extra.append(Line2D([], [], ls="none", marker="^", mfc="white", mec="0.3", ms=4.5,
+                                    label=label))
+            if "alone" in notes:
+                extra.append(Line2D([], [], ls="none", marker="x", color="0.3", ms=4.0,
+                                    label="slips during the pulse without it"))
+            h, l = h + extra, l + [e.get_label() for e in extra]
+        ax.legend(h, l, loc="best", fontsize=6.5)
+    if len(axes) > 1:
         for ax, letter in zip(axes, "ab"):
             _panel_label(ax, letter)
+
