@@ -228,3 +228,30 @@ def test_a_journal_part_keeps_the_columns_of_every_row(tmp_path):
     assert list(t["key"]) == ["a", "b"] and t["n_events"].iloc[1] == 7
     assert t["regime"].iloc[1] == "stick-slip" and pd.isna(t["n_events"].iloc[0])
 
+
+def test_an_axis_of_mappings_merges_whole_records_into_their_entry():
+    """Each value of a mapping axis updates the entry at its key; null
+    unsets a key (the K-NET record has no response of the other's)."""
+    uln = ROOT / "data" / "IU.ULN.00.LH1.2015-07-18.mseed"
+    akt = ROOT / "data" / "BO.AKT013..EW.1996-08-11.knet"
+    text = BASE.replace("vibration: [{kind: window, rho: 0, start_strain: 0, end_strain: 12}]\n", f"""\
+vibration:
+  - {{kind: window, rho: 1.0e-4, start_strain: 0, end_strain: 12}}
+  - {{kind: waveform, file: {uln}, response: {ROOT / 'data' / 'IU.ULN.00.LH1.xml'},
+     rho_peak: 5.0e-4, start_strain: 1}}
+""") + f"""\
+sweep:
+  vibration.1:
+    - {{time_scale: 1.0e-7}}
+    - {{file: {akt}, response: null, units: acceleration, time_scale: 1.0e-5}}
+  vibration.1.rho_peak: [5.0e-4, 1.0e-3]
+"""
+    sw = parse_sweep(text, "m.yaml")
+    assert len(sw.points) == 4
+    recs = [p.experiment.vibration[1] for p in sw.points]
+    assert [r.file.endswith(".knet") for r in recs] == [False, False, True, True]
+    assert [r.response is None for r in recs] == [False, False, True, True]
+    assert [r.time_scale for r in recs] == [1e-7, 1e-7, 1e-5, 1e-5]
+    assert [r.rho_peak for r in recs] == [5e-4, 1e-3, 5e-4, 1e-3]
+    assert recs[0].start_strain == 1                   # kept from the spec's entry
+    assert "BO.AKT013..EW.1996-08-11.knet" in sw.points[2].experiment.name

@@ -141,10 +141,15 @@ def _sweep(args) -> int:
             client.close()
     failed = res.failed
     if not args.quiet:
-        counts = res.table["regime"].value_counts(dropna=True) if len(res.table) else {}
-        print(f"{sweep.name}: {len(res.table)} of {len(sweep.points)} points ({res.n_run} run now, "
-              f"{res.n_skipped} finished before) in {res.wall_time_s:.1f} s; "
-              + ", ".join(f"{k}: {v}" for k, v in counts.items()))
+        t = res.table
+        counts = t["regime"].value_counts(dropna=True) if "regime" in t else {}
+        tally = ", ".join(f"{k}: {v}" for k, v in counts.items())
+        if "triggered" in t:            # an ensemble of records
+            ok = t[t["status"] == "success"]
+            tally = ", ".join(f"{m}: {int(g['triggered'].sum())} of {len(g)} triggered"
+                              for m, g in ok.groupby("mechanism")) + (f"; {tally}" if tally else "")
+        print(f"{sweep.name}: {len(t)} of {len(sweep.points)} points ({res.n_run} run now, "
+              f"{res.n_skipped} finished before) in {res.wall_time_s:.1f} s; " + tally)
         print(f"  wrote {outdir / 'sweep.parquet'} (journal: {outdir / 'points'})")
     for _, row in failed.head(10).iterrows():
         label = ", ".join(f"{k}={row[k]}" for k in sweep.keys)

@@ -20,7 +20,11 @@ Reads whatever a run left in OUTDIR and writes PNG figures into
   drawn as arrows at it, phases where the baseline slips during the pulse
   on its own as crosses at 0;
 * ``events.png`` (from ``events.csv`` with at least 3 events): stress drop
-  and recurrence against event number.
+  and recurrence against event number;
+* ``ensemble.png`` (from the ``sweep.parquet`` of an ensemble of records,
+  :mod:`triggering.sweeps.ensemble`): the triggering probability (binned,
+  with the counts) and the clock advance against each peak measure of the
+  records (PGV, peak dynamic stress, peak rho), per mechanism.
 
 The figures share one style (column widths of Phys. Rev., serif text,
 ticks inside, 300 dpi), set in a local ``matplotlib.rc_context``: the
@@ -35,7 +39,7 @@ import math
 from pathlib import Path
 
 FIGURE_DIR = "figures"
-FIGURES = ("stress_strain.png", "clock_advance.png", "threshold.png", "events.png")
+FIGURES = ("stress_strain.png", "clock_advance.png", "threshold.png", "events.png", "ensemble.png")
 DPI = 300
 MIN_EVENTS = 3
 SINGLE_COLUMN, DOUBLE_COLUMN = 3.4, 7.0      # in (Phys. Rev.)
@@ -63,6 +67,11 @@ def _law_of(outdir: Path):
     return NAMES.get(model, NAMES["stz"])
 CLOCK_COLUMNS = ("phase", "event_after", "clock_advance_norm", "triggered")
 THRESHOLD_COLUMNS = ("mechanism", "phase", "threshold", "lower", "upper", "status")
+ENSEMBLE_COLUMNS = ("mechanism", "triggered", "clock_advance_norm", "baseline_in_window", "status")
+# the peak measures of an ensemble's records: column, axis label, log axis
+PEAK_MEASURES = (("pgv_m_s", "Peak ground velocity PGV (m/s)"),
+                 ("peak_stress_MPa", "Peak dynamic stress (MPa)"),
+                 ("peak_rho", r"Peak vibration intensity $\rho$"))
 
 
 class ReportError(ValueError):
@@ -115,6 +124,8 @@ def report(outdir, *, dpi: int = DPI) -> list[Path]:
         plots.append(("threshold.png", _threshold, (data["threshold"], data["threshold_max"])))
     if data["events"] is not None and len(data["events"]) >= MIN_EVENTS:
         plots.append(("events.png", _events, (data["events"], data["trajectory"])))
+    if data["ensemble"] is not None and _ensemble_measures(data["ensemble"]):
+        plots.append(("ensemble.png", _ensemble, (data["ensemble"],)))
     if not plots:
         raise ReportError(f"{outdir}: nothing to plot: {_missing(outdir, data)}")
 
@@ -160,6 +171,15 @@ def _inputs(outdir: Path) -> dict:
     threshold = opt("threshold.parquet", THRESHOLD_COLUMNS, pd.read_parquet)
     if threshold is None:
         threshold = opt("threshold.csv", THRESHOLD_COLUMNS, pd.read_csv)
+    ensemble = None
+    sweep = outdir / "sweep.parquet"
+    if sweep.is_file():
+        table = _read(sweep, (), pd.read_parquet)
+        if "triggered" in table.columns:        # an ensemble of records; a plain sweep has no figure
+            missing = [c for c in ENSEMBLE_COLUMNS if c not in table.columns]
+            if missing:
+                raise ReportError(f"{sweep}: missing column(s) {', '.join(missing)}")
+            ensemble = table
     summary = None
     if (outdir / "summary.json").is_file():
         try:
@@ -171,7 +191,7 @@ def _inputs(outdir: Path) -> dict:
     return {"trajectory": opt("trajectory.parquet", traj_columns, pd.read_parquet),
             "events": opt("events.csv", (*EVENT_COLUMNS, f"onset_{law.drive}"), pd.read_csv),
             "clock": clock, "summary": summary, "law": law, "threshold": threshold,
-            "threshold_max": _threshold_max(outdir)}
+            "threshold_max": _threshold_max(outdir), "ensemble": ensemble}
 
 
 def _clock_table(clock, outdir: Path):
@@ -206,7 +226,8 @@ def _threshold_max(outdir: Path):
 def _missing(outdir: Path, data: dict) -> str:
     ev = data["events"]
     why = ("no trajectory.parquet (written by `triggering run` when outputs include trajectory), "
-           "no clock_advance.csv (a spec with clock_advance:), and ")
+           "no clock_advance.csv (a spec with clock_advance:), no sweep.parquet of an ensemble of "
+           "records (a sweep with ensemble:), and ")
     if ev is None:
         why += f"no events.csv (>= {MIN_EVENTS} events give the event figure)"
     else:
@@ -575,3 +596,128 @@ def _threshold(fig, table, t_max) -> None:
         for ax, letter in zip(axes, "ab"):
             _panel_label(ax, letter)
 
+
+def _ensemble_measures(table) -> list[tuple[str, str]]:
+    """The peak measures an ensemble's table has a positive value of."""
+    import numpy as np
+    ok = table[table["status"] == "success"]
+    out = []
+    for col, label in PEAK_MEASURES:
+        if col in ok.columns:
+            v = ok[col].to_numpy(dtype=float)
+            if (np.isfinite(v) & (v > 0)).any():
+                out.append((col, label))
+    return out
+
+
+def _bins(x, n_max: int = 6):
+    """Edges of the bins of the positive ``x``: one per distinct value when
+    there are at most ``n_max`` (a sweep's amplitudes, a few records),
+    else ``n_max`` bins, geometric when x spans more than a factor 3 (of
+    about 3 points or more each).  Returns (edges, log axis)."""
+    import numpy as np
+    x = x[np.isfinite(x) & (x > 0)]
+    u = np.unique(x)
+    log = bool(u[-1] > 3.0 * u[0])
+    if len(u) <= n_max:
+        mids = np.sqrt(u[:-1] * u[1:]) if log else 0.5 * (u[:-1] + u[1:])
+        return np.concatenate([[u[0] * (1 - 1e-9)], mids, [u[-1] * (1 + 1e-9)]]), log
+    n = int(max(1, min(n_max, len(x) // 3)))
+    edges = np.geomspace(u[0], u[-1], n + 1) if log else np.linspace(u[0], u[-1], n + 1)
+    edges[0], edges[-1] = edges[0] * (1 - 1e-9), edges[-1] * (1 + 1e-9)
+    return edges, log
+
+
+def triggering_probability(table, measure: str):
+    """The triggering probability of an ensemble's points (rows of its
+    sweep.parquet with status success) in bins of the peak ``measure``
+    (:func:`_bins`), per mechanism: one row per (mechanism, bin) with the
+    (geometric) mean of the bin's measure ``x``, ``n`` points,
+    ``triggered`` of them, ``probability`` = triggered / n and
+    ``baseline_probability``, the share whose baseline slips in the window
+    on its own.  The numbers ``ensemble.png`` draws."""
+    import numpy as np
+    import pandas as pd
+
+    ok = table[table["status"] == "success"]
+    x_all = ok[measure].to_numpy(dtype=float)
+    if not (np.isfinite(x_all) & (x_all > 0)).any():
+        return pd.DataFrame(columns=["mechanism", "x", "n", "triggered", "probability",
+                                     "baseline_probability"])
+    edges, log = _bins(x_all)
+    rows = []
+    for mech in sorted(ok["mechanism"].unique()):
+        g = ok[ok["mechanism"] == mech]
+        x = g[measure].to_numpy(dtype=float)
+        keep = np.isfinite(x) & (x > 0)
+        x, trig = x[keep], g["triggered"].to_numpy(bool)[keep]
+        alone = g["baseline_in_window"].to_numpy(bool)[keep]
+        k = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(edges) - 2)
+        for b in range(len(edges) - 1):
+            sel = k == b
+            if sel.any():
+                rows.append({"mechanism": mech,
+                             "x": float(np.exp(np.log(x[sel]).mean()) if log else x[sel].mean()),
+                             "n": int(sel.sum()), "triggered": int(trig[sel].sum()),
+                             "probability": float(trig[sel].mean()),
+                             "baseline_probability": float(alone[sel].mean())})
+    out = pd.DataFrame(rows)
+    out.attrs["log"] = log
+    return out
+
+
+def _ensemble(fig, table) -> None:
+    """An ensemble of records: per peak measure (a column each), the
+    triggering probability in bins of the measure with the counts
+    (triggered / points) written at each, and the same for the baseline's
+    own slips in the window (the chance of one without any shaking); below,
+    the clock advance of the first slip after the record begins, each
+    point, triggered ones filled.  One colour per mechanism."""
+    import numpy as np
+    from matplotlib.lines import Line2D
+
+    ok = table[table["status"] == "success"]
+    measures = _ensemble_measures(table)
+    mechanisms = sorted(ok["mechanism"].unique())
+    fig.set_size_inches(min(DOUBLE_COLUMN, 2.5 * len(measures) + 0.6), 4.2)
+    axes = np.asarray(fig.subplots(2, len(measures), sharex="col", squeeze=False))
+    markers = "osD^v<>p"
+    for j, (col, label) in enumerate(measures):
+        ax_p, ax_c = axes[0, j], axes[1, j]
+        prob = triggering_probability(table, col)
+        log = bool(prob.attrs.get("log", False))
+        for i, mech in enumerate(mechanisms):
+            c, m = COLORS[i % len(COLORS)], markers[i % len(markers)]
+            pr = prob[prob["mechanism"] == mech]
+            if len(pr):
+                ax_p.plot(pr["x"], pr["probability"], color=c, marker=m, ms=3.6, lw=0.9, label=mech)
+                ax_p.plot(pr["x"], pr["baseline_probability"], color=c, ls=":", lw=0.8, marker=m,
+                          ms=2.8, mfc="white")
+                for xi, pi, kt, kn in zip(pr["x"], pr["probability"], pr["triggered"], pr["n"]):
+                    ax_p.annotate(f"{kt}/{kn}", (xi, pi), textcoords="offset points", xytext=(0, 4),
+                                  ha="center", fontsize=5.5, color=c)
+            g = ok[ok["mechanism"] == mech]
+            x = g[col].to_numpy(dtype=float)
+            y = g["clock_advance_norm"].to_numpy(dtype=float)
+            trig = g["triggered"].to_numpy(bool)
+            ax_c.plot(x[~trig], y[~trig], ls="none", marker=m, ms=3.2, mfc="white", mec=c, mew=0.7)
+            ax_c.plot(x[trig], y[trig], ls="none", marker=m, ms=3.2, mfc=c, mec=c, mew=0.7)
+        ax_p.set_ylim(-0.04, 1.12)
+        ax_c.axhline(0.0, color="0.5", lw=0.5, ls="--", zorder=0)
+        if log:
+            from matplotlib.ticker import NullFormatter
+            ax_c.set_xscale("log")
+            ax_c.xaxis.set_minor_formatter(NullFormatter())   # a decade or less: no crowded labels
+        ax_c.set_xlabel(label)
+        _panel_label(ax_p, "abcdef"[j])
+        _panel_label(ax_c, "abcdef"[j + len(measures)])
+    axes[0, 0].set_ylabel("Triggering probability")
+    axes[1, 0].set_ylabel(r"Clock advance $\Delta t_1 / \bar{T}$")
+    h, l = axes[0, 0].get_legend_handles_labels()
+    key = [Line2D([], [], color="0.3", ls=":", marker="o", ms=2.8, mfc="white", lw=0.8,
+                  label="baseline slips in the window"),
+           Line2D([], [], ls="none", marker="o", mfc="0.3", mec="0.3", ms=3.2,
+                  label="triggered (during the strong motion)"),
+           Line2D([], [], ls="none", marker="o", mfc="white", mec="0.3", ms=3.2, label="not triggered")]
+    axes[0, 0].legend(h + key[:1], l + [key[0].get_label()], loc="upper left", fontsize=6)
+    axes[1, 0].legend(key[1:], [e.get_label() for e in key[1:]], loc="best", fontsize=6)

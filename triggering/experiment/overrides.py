@@ -54,6 +54,27 @@ def set_key(data: dict, key: str, value: Any) -> None:
         raise OverrideError(key, f"{'.'.join(parts[:-1])} is not a mapping or a list")
 
 
+def merge_key(data: dict, key: str, mapping: dict) -> None:
+    """Update the mapping at the dotted ``key`` of ``data`` with ``mapping``
+    (a sweep value that is a whole record: its file and what goes with
+    it); a None value unsets that key, as an absent key is."""
+    parts = key.split(".")
+    node: Any = data
+    try:
+        for part in parts:
+            node = node[_index(node, part, key)] if isinstance(node, list) else node[part]
+    except (KeyError, TypeError):
+        node = None
+    if not isinstance(node, dict):
+        set_key(data, key, mapping)        # nothing to merge into: the mapping is the value
+        return
+    for k, v in mapping.items():
+        if v is None:
+            node.pop(k, None)
+        else:
+            node[k] = v
+
+
 def with_overrides(data: dict, overrides: dict[str, Any]) -> dict:
     """A deep copy of the spec mapping ``data`` with each dotted key set."""
     out = copy.deepcopy(data)

@@ -48,7 +48,7 @@ def run_point(point: Point) -> dict:
     """One point's row: its summary, or the error it raised."""
     from ..runner import run
 
-    row = {"point": point.index, "key": point.key, **point.values}
+    row = {"point": point.index, "key": point.key, **_cells(point.values)}
     t0 = time.perf_counter()
     try:
         s = run(point.experiment).summary
@@ -69,6 +69,13 @@ def run_point(point: Point) -> dict:
                   if not k.startswith("load_point")},
                steps=s["solver"]["steps_accepted"], wall_time_s=time.perf_counter() - t0)
     return row
+
+
+def _cells(values: dict) -> dict:
+    """Sweep values as table cells: a mapping (a whole record) as JSON."""
+    import json
+    return {k: json.dumps(v, sort_keys=True) if isinstance(v, (dict, list)) else v
+            for k, v in values.items()}
 
 
 def run_batch(points: list[Point]) -> list[dict]:
@@ -102,9 +109,18 @@ def run_sweep(sweep: Sweep, outdir: str | Path, *, workers: int | None = None,
     n_run = len(todo)
     if todo:
         with _Backend(workers, scheduler, dask_local, client) as (submit, n_workers, replace):
-            size = batch or max(1, min(16, len(todo) // (16 * n_workers)))
-            batches = [todo[i:i + size] for i in range(0, len(todo), size)]
-            _drain(batches, submit, replace, store, 4 * n_workers, _progress(n_run, progress))
+            fn = run_batch
+            if sweep.ensemble is not None:
+                # an ensemble's task is the points of one baseline (or a share of them)
+                from functools import partial
+
+                from .ensemble import run_points, tasks
+                fn = partial(run_points, sweep.ensemble)
+                batches = tasks(todo, n_workers, max_points=batch or 64)
+            else:
+                size = batch or max(1, min(16, len(todo) // (16 * n_workers)))
+                batches = [todo[i:i + size] for i in range(0, len(todo), size)]
+            _drain(batches, submit, replace, store, 4 * n_workers, _progress(n_run, progress), fn)
     table = store.table([p.key for p in sweep.points])
     if len(table):
         store.write_table(table)
@@ -112,7 +128,7 @@ def run_sweep(sweep: Sweep, outdir: str | Path, *, workers: int | None = None,
                        time.perf_counter() - t0)
 
 
-def _drain(batches, submit, replace, store: Store, window: int, bar) -> None:
+def _drain(batches, submit, replace, store: Store, window: int, bar, fn=run_batch) -> None:
     """Keep ``window`` batches in flight; journal each as it returns.
 
     A batch whose worker died (a crash, not an exception in a point: those
@@ -125,7 +141,7 @@ def _drain(batches, submit, replace, store: Store, window: int, bar) -> None:
         while queue or pending:
             while queue and len(pending) < window:
                 b, retry = queue.pop()
-                pending[submit(run_batch, b)] = (b, retry)
+                pending[submit(fn, b)] = (b, retry)
             finished, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
             broken = False
             for fut in finished:
@@ -137,7 +153,7 @@ def _drain(batches, submit, replace, store: Store, window: int, bar) -> None:
                     if not retry:
                         queue.extend(([p], True) for p in reversed(b))
                         continue
-                    rows = [{"point": p.index, "key": p.key, **p.values, "status": "error",
+                    rows = [{"point": p.index, "key": p.key, **_cells(p.values), "status": "error",
                              "message": f"the worker running this point died: {type(exc).__name__}: {exc}"}
                             for p in b]
                 store.write(rows)

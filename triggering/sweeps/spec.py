@@ -21,6 +21,14 @@ is reported with the line of its axis before anything runs.
 A sweep writes one row per point (its regime and summary); ``outputs`` may
 hold only ``regime`` and ``summary``, and defaults to both, so a point
 stops as soon as its regime is certain.
+
+An axis value may be a mapping: it is merged into the mapping at the axis'
+key, so that one axis lists whole records with what goes with each file
+(``stress.0: [{file: a.mseed, response: a.xml}, {file: b.knet, response:
+null, units: acceleration}]``; null unsets a key).  A spec with an
+``ensemble:`` block is an ensemble of records (:mod:`.ensemble`): its
+points' records are compared with their baseline, and ``ensemble.phase``
+(or ``ensemble.cycle``) may be an axis.
 """
 from __future__ import annotations
 
@@ -38,8 +46,9 @@ from typing import Any
 from ..experiment.limits import DEFAULT as DEFAULT_LIMITS
 from ..experiment.limits import Limits
 from ..experiment.load import SpecError, from_dict, name_problem, read_spec_file, read_yaml
-from ..experiment.overrides import OverrideError, set_key
+from ..experiment.overrides import OverrideError, merge_key, set_key
 from ..experiment.spec import Experiment
+from .ensemble import Ensemble, check_value, parse_ensemble, records
 
 SWEEP_OUTPUTS = ("regime", "summary")
 
@@ -64,6 +73,7 @@ class Sweep:
     source: str
     axes: tuple[tuple[Axis, ...], ...]     # one product per item of the sweep block
     points: tuple[Point, ...]
+    ensemble: Ensemble | None = None       # an ensemble of records (:mod:`.ensemble`)
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -95,7 +105,14 @@ def sweep_from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | N
     if "sweep" not in data:
         raise SpecError(source, "sweep", "required key is missing: the keys to sweep and their values "
                         "(e.g. sweep: {pressure: {lin: [10, 100], n: 10}})", 1)
-    spec = {k: v for k, v in data.items() if k != "sweep"}
+    spec = {k: v for k, v in data.items() if k not in ("sweep", "ensemble")}
+    ensemble = None
+    if "ensemble" in data:
+        ensemble = parse_ensemble(data["ensemble"], lambda key, msg: SpecError(
+            source, key, msg, lines.get(key, lines.get("ensemble"))))
+        # outputs given: each point runs on to the end and its row has the summary columns too
+        ensemble = dataclasses.replace(ensemble, to_end="outputs" in data)
+        spec.setdefault("outputs", ["summary"])
     outputs = spec.setdefault("outputs", list(SWEEP_OUTPUTS))
     items = [outputs] if isinstance(outputs, str) else outputs
     if isinstance(items, list):
@@ -111,6 +128,11 @@ def sweep_from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | N
         raise SpecError(source, "name", f"the file name {name!r} is not a usable name "
                         f"({name_problem(name)}); give the spec a name:", 1)
     grids = _grids(data["sweep"], source, lines, limits)
+    for i, grid in enumerate(grids):
+        where = "sweep" if not isinstance(data["sweep"], list) else f"sweep[{i}]"
+        for a in grid:
+            if a.key.startswith("ensemble."):
+                _check_ensemble_axis(a, f"{where}.{a.key}", ensemble, source, lines)
     total = 0
     for i, grid in enumerate(grids):
         total += math.prod(len(a.values) for a in grid)
@@ -118,17 +140,33 @@ def sweep_from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | N
             where = "sweep" if not isinstance(data["sweep"], list) else f"sweep[{i}]"
             raise SpecError(source, where, limits.exceeded("sweep_points", "points in a sweep", total),
                             lines.get(where))
+    keyed = spec if ensemble is None else {**spec, "ensemble": data["ensemble"]}
     points, seen = [], set()
-    for grid in grids:
+    for i, grid in enumerate(grids):
+        where = "sweep" if not isinstance(data["sweep"], list) else f"sweep[{i}]"
         for combo in itertools.product(*(a.values for a in grid)):
             values = {a.key: v for a, v in zip(grid, combo)}
-            h = _point_key(spec, values)
+            h = _point_key(keyed, values)
             if h in seen:
                 continue                                # the same point from two products
             seen.add(h)
-            exp = _point_experiment(spec, values, source, lines, base, name, limits)
+            exp = _point_experiment(spec, values, source, lines, base, name, limits, grid, where)
+            if ensemble is not None and not records(exp):
+                raise SpecError(source, "ensemble", "an ensemble compares each point's records with its "
+                                f"baseline, and the point {_label(values)} has none: give it a waveform "
+                                "entry in stress: or vibration:", lines.get("ensemble"))
             points.append(Point(len(points), values, h, exp))
-    return Sweep(name, source, tuple(tuple(g) for g in grids), tuple(points))
+    return Sweep(name, source, tuple(tuple(g) for g in grids), tuple(points), ensemble)
+
+
+def _check_ensemble_axis(axis: Axis, where: str, ensemble, source: str, lines: dict) -> None:
+    if ensemble is None:
+        raise SpecError(source, where, "an ensemble.<key> axis needs an ensemble: block beside the "
+                        "sweep: block (e.g. ensemble: {cycle: 3})", lines.get(where))
+    key = axis.key.split(".", 1)[1]
+    for j, v in enumerate(axis.values):
+        check_value(key, v, lambda m: SpecError(source, where, m, lines.get(f"{where}[{j}]",
+                                                                            lines.get(where))))
 
 
 def _grids(block: Any, source: str, lines: dict, limits: Limits) -> list[list[Axis]]:
@@ -154,8 +192,9 @@ def _axis_values(v: Any, where: str, source: str, lines: dict, limits: Limits) -
         if not v:
             raise err("expected a non-empty list of values")
         for x in v:
-            if isinstance(x, (list, dict)) or x is None:
-                raise err(f"expected scalar values (numbers, strings, booleans), got {x!r}")
+            if isinstance(x, list) or x is None or (isinstance(x, dict) and not x):
+                raise err(f"expected scalar values (numbers, strings, booleans) or mappings (merged "
+                          f"into the mapping at the key), got {x!r}")
         return tuple(v)
     if isinstance(v, dict):
         kinds = [k for k in ("lin", "log") if k in v]
@@ -207,28 +246,46 @@ def _bracketed(dotted: str) -> str:
     return re.sub(r"\.(\d+)(?=\.|$)", r"[\1]", dotted)
 
 
-def _point_experiment(spec, values, source, lines, base, name, limits) -> Experiment:
-    label = ", ".join(f"{k}={_fmt(v)}" for k, v in values.items())
+def _label(values: dict) -> str:
+    return ", ".join(f"{k}={_fmt(v)}" for k, v in values.items())
+
+
+def _point_experiment(spec, values, source, lines, base, name, limits, grid=(),
+                      where_block="sweep") -> Experiment:
+    label = _label(values)
     data = copy.deepcopy(spec)
     for axis, value in values.items():
+        if axis.startswith("ensemble."):
+            continue                        # the ensemble's, not the spec's
         try:
-            set_key(data, axis, value)
+            if isinstance(value, dict):
+                merge_key(data, axis, copy.deepcopy(value))
+            else:
+                set_key(data, axis, value)
         except OverrideError as exc:
-            raise SpecError(source, f"sweep.{axis}", f"no such key in the spec: {exc}",
-                            lines.get(f"sweep.{axis}")) from None
+            raise SpecError(source, f"{where_block}.{axis}", f"no such key in the spec: {exc}",
+                            lines.get(f"{where_block}.{axis}")) from None
     data["name"] = name
     try:
         exp = from_dict(data, f"{source} (point {label})", {}, base, limits)
         # the label may hold a / (a value "240 /s"): it names no folder
         return dataclasses.replace(exp, name=f"{name} [{label}]")
     except SpecError as exc:
-        # name the axis whose value the loader rejected, at the axis' line
-        hit = next((k for k in values if exc.key == _bracketed(k) or exc.key.startswith(_bracketed(k) + ".")),
-                   None)
-        where = f"sweep.{hit}" if hit else exc.key
-        raise SpecError(source, where, f"at the point {label}: {exc.key}: {exc.detail}",
-                        lines.get(where, lines.get("sweep"))) from None
+        # name the axis whose value the loader rejected (the most specific one), at
+        # the line of that value in the axis' list, or of the axis
+        hits = [k for k in values if exc.key == _bracketed(k) or exc.key.startswith(_bracketed(k) + ".")]
+        hit = max(hits, key=len) if hits else None
+        where = f"{where_block}.{hit}" if hit else exc.key
+        line = lines.get(where, lines.get(where_block))
+        axis = next((a for a in grid if a.key == hit), None)
+        if axis is not None and len(axis.values) > 1:
+            j = next(j for j, v in enumerate(axis.values) if v is values[hit])
+            line = lines.get(f"{where}[{j}]", line)
+        raise SpecError(source, where, f"at the point {label}: {exc.key}: {exc.detail}", line) from None
 
 
 def _fmt(v: Any) -> str:
+    if isinstance(v, dict):       # a record: its file names it
+        inner = v.get("file")
+        return Path(inner).name if isinstance(inner, str) else "{" + ", ".join(f"{k}: {_fmt(x)}" for k, x in v.items()) + "}"
     return f"{v:.6g}" if isinstance(v, float) else str(v)
