@@ -122,7 +122,10 @@ def test_an_ensemble_without_records_is_refused():
 @pytest.fixture(scope="module")
 def small(tmp_path_factory):
     out = tmp_path_factory.mktemp("ens")
-    return run_sweep(parse_sweep(SMALL, "small.yaml", ROOT), out, workers=2, progress=False)
+    sw = parse_sweep(SMALL, "small.yaml", ROOT)
+    # bound here, as the command line's compile notice does: the points must still reach the workers
+    assert sw.points[0].experiment.law.name == "rate-and-state"
+    return run_sweep(sw, out, workers=2, progress=False)
 
 
 def _onsets(exp):
@@ -181,6 +184,16 @@ def test_rows_match_independent_runs_and_the_records(small):
         assert not by.loc[(0.03, phase), "triggered"]
         assert abs(by.loc[(0.03, phase), "clock_advance_norm"]) < 1e-3
     assert not t["baseline_in_window"].any()
+
+
+def test_the_command_line_runs_an_ensemble_and_counts_the_triggered(tmp_path, capsys):
+    from triggering.cli import main
+    spec = tmp_path / "cli.yaml"
+    spec.write_text(SMALL.replace("ensemble.phase: [0.2, 0.8]", "ensemble.phase: [0.8]"))
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out"), "-j", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "ens: 2 of 2 points (2 run now, 0 finished before)" in out
+    assert "shear stress: 1 of 2 triggered" in out
 
 
 def test_a_rerun_runs_nothing_and_a_failed_point_keeps_the_others(small, tmp_path):

@@ -106,6 +106,10 @@ def run_sweep(sweep: Sweep, outdir: str | Path, *, workers: int | None = None,
         finished = set(ok["key"])
     todo = [p for p in sweep.points if p.key not in finished]
     random.Random(0).shuffle(todo)           # expensive corners spread over the run and its ETA
+    for p in todo:
+        # a law bound in this process (Experiment.law, cached: compiled functions and lambdas)
+        # does not pickle; each worker binds its own
+        p.experiment.__dict__.pop("law", None)
     n_run = len(todo)
     if todo:
         with _Backend(workers, scheduler, dask_local, client) as (submit, n_workers, replace):
