@@ -284,3 +284,52 @@ def test_probability_bins_of_many_values_count_every_point():
     assert prob["probability"].iloc[0] == 0 and prob["probability"].iloc[-1] == 1
     assert (np.diff(prob["x"]) > 0).all()
 
+
+# --- the notebook ---------------------------------------------------------
+
+NOTEBOOK = ROOT / "notebooks" / "mechanisms.ipynb"
+
+
+def test_mechanisms_notebook_is_committed_without_outputs():
+    import nbformat
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    nbformat.validate(nb)
+    for c in nb.cells:
+        if c.cell_type == "code":
+            assert c.outputs == [] and c.execution_count is None, c.source[:80]
+
+
+def test_mechanisms_notebook_runs(tmp_path):
+    """Executed as a user would, in a copy of the layout it expects
+    (notebooks/ beside data/ and experiments/sweeps/)."""
+    import shutil
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    (tmp_path / "notebooks").mkdir()
+    shutil.copytree(ROOT / "data", tmp_path / "data")
+    shutil.copytree(ROOT / "experiments" / "sweeps", tmp_path / "experiments" / "sweeps")
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    client = NotebookClient(nb, kernel_name="python3", timeout=600,
+                            resources={"metadata": {"path": str(tmp_path / "notebooks")}})
+    client.execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    assert len([o for o in outputs if "image/png" in o.get("data", {})]) == 3
+    text = "".join(o.get("text", "") for o in outputs if o.output_type == "stream")
+    assert "records-rsf: 48 points (48 run now)" in text and "records-stz: 18 points (18 run now)" in text
+    rsf = pd.read_parquet(tmp_path / "results" / "mechanisms" / "records-rsf" / "sweep.parquet")
+    stz = pd.read_parquet(tmp_path / "results" / "mechanisms" / "records-stz" / "sweep.parquet")
+    # the notebook's claims: 1 MPa of shear triggers at every phase, with the rest of the cycle
+    # as clock advance; normal stress of the same peak less often; vibration delays the slip
+    # wherever it does not trigger it
+    big = rsf[(rsf.mechanism == "shear stress") & (rsf["stress.0.amplitude_peak"] == 1.0)]
+    assert big.triggered.all()
+    assert np.allclose(big.clock_advance_norm, 1 - big["ensemble.phase"], atol=0.02)
+    normal = rsf[(rsf.mechanism == "normal stress") & (rsf["stress.0.amplitude_peak"] == 1.0)]
+    assert normal.triggered.sum() < big.triggered.sum()
+    assert (rsf[rsf["stress.0.amplitude_peak"] <= 0.1].clock_advance_norm.abs() < 0.02).all()
+    assert (stz[~stz.triggered].clock_advance_norm < 0).all()
+    assert set(stz[stz.triggered]["vibration.0.rho_peak"]) == {4.0e-3}
+    assert (tmp_path / "results" / "mechanisms" / "records-rsf" / "figures" / "ensemble.png").is_file()
