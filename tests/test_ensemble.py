@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -53,7 +54,7 @@ def test_the_examples_load_with_records_resolved_next_to_the_spec():
         # relative to experiments/sweeps/, not to the working directory
         assert {f.split("/")[-1] for f in files} == {"IU.ULN.00.LH1.2015-07-18.mseed",
                                                      "BO.AKT013..EW.1996-08-11.knet"}
-        assert all(str((ROOT / "data").resolve()) in str(Path_(f).resolve()) for f in files)
+        assert all(Path(f).resolve().parent == (ROOT / "data").resolve() for f in files)
         # a whole record per value: the K-NET one has no response, the ULN one has its own
         for p in sw.points:
             rec = getattr(p.experiment, section)[0]
@@ -61,11 +62,6 @@ def test_the_examples_load_with_records_resolved_next_to_the_spec():
         from triggering.sweeps.ensemble import tasks
         assert len(tasks(sw.points, 1)) == 1           # one baseline: one task on one worker
         assert len(tasks(sw.points, 2)) == 2           # shared out when the workers are more
-
-
-def Path_(s):
-    from pathlib import Path
-    return Path(s)
 
 
 def test_a_bad_file_in_a_list_of_records_is_reported_at_its_line():
@@ -211,6 +207,20 @@ def test_a_rerun_runs_nothing_and_a_failed_point_keeps_the_others(small, tmp_pat
     again = run_sweep(parse_sweep(text, "f.yaml", ROOT), tmp_path / "f", workers=1, progress=False,
                       retry_failed=True)
     assert again.n_run == 1
+
+
+def test_an_interrupted_ensemble_resumes_with_only_the_missing_points(small, tmp_path):
+    """Half the points journaled (as a sweep cut short leaves them): the
+    same sweep again runs only the other half, and gives the same rows."""
+    half = dataclasses.replace(small.sweep, points=small.sweep.points[:2])
+    first = run_sweep(half, tmp_path / "r", workers=1, progress=False)
+    assert first.n_run == 2 and len(first.table) == 2
+    rest = run_sweep(small.sweep, tmp_path / "r", workers=1, progress=False)
+    assert rest.n_run == 2 and rest.n_skipped == 2 and rest.complete
+    a, b = rest.table, small.table
+    assert list(a["key"]) == list(b["key"]) and list(a["triggered"]) == list(b["triggered"])
+    # other tasks pause the baseline at other record starts: the same numbers to the tolerance
+    assert np.allclose(a["clock_advance_norm"], b["clock_advance_norm"], atol=1e-5)
 
 
 def test_outputs_run_each_point_to_the_end_with_its_summary(tmp_path):

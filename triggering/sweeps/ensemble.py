@@ -229,14 +229,20 @@ def placed(exp: Experiment, start: float, f: Forcing) -> Experiment:
 
 # --- tasks -------------------------------------------------------------------
 
+def by_baseline(points) -> dict[str, list]:
+    """The points by the key of their baseline, in their order."""
+    groups: dict[str, list] = {}
+    for p in points:
+        groups.setdefault(baseline_key(baseline_of(p.experiment, "baseline")), []).append(p)
+    return groups
+
+
 def tasks(points, n_workers: int, max_points: int = 64) -> list[list]:
     """The points grouped by baseline, each group cut into tasks: one per
     baseline when there are at least as many baselines as workers (the
     baseline runs once), else as many as keep the workers busy; at most
     ``max_points`` a task (what an interruption may lose)."""
-    groups: dict[str, list] = {}
-    for p in points:
-        groups.setdefault(baseline_key(baseline_of(p.experiment, "baseline")), []).append(p)
+    groups = by_baseline(points)
     out = []
     per_group = max(1, math.ceil(n_workers / len(groups))) if groups else 1
     for g in groups.values():
@@ -249,9 +255,7 @@ def tasks(points, n_workers: int, max_points: int = 64) -> list[list]:
 def run_points(ensemble: Ensemble, points) -> list[dict]:
     """The rows of ``points`` (one baseline or several): a point that raises
     is a row with its error, the others go on."""
-    groups: dict[str, list] = {}
-    for p in points:
-        groups.setdefault(baseline_key(baseline_of(p.experiment, "baseline")), []).append(p)
+    groups = by_baseline(points)
     rows = []
     for key, group in groups.items():
         try:
