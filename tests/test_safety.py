@@ -156,7 +156,7 @@ HOSTILE = [
      ["run", "{tmp}/s.yaml"], "stress[0].duration"),
     ("stress-normal-step-to-zero", {"s.yaml": _with("stress: [{kind: step, component: normal, amplitude: -60, "
                                                     "start_time: 1.0e-3}]\n")}, ["run", "{tmp}/s.yaml"],
-     "stress[0].amplitude: the normal stress would fall to 0 MPa"),
+     "stress[0].amplitude: the normal stress could fall to 0 MPa"),
     ("stress-normal-pulse-below-zero", {"s.yaml": _with("stress: [{kind: hann, component: normal, amplitude: "
                                                         "-61 MPa, start_time: 1.0e-3, duration: 1 ms}]\n")},
      ["validate", "{tmp}/s.yaml"], "stress[0].amplitude"),
