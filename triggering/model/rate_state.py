@@ -48,9 +48,9 @@ slip), slip delta and load-point displacement x_lp (m)::
     d x_lp/dt    = V_lp(t)
 
 V is not a state variable: it is solved from rsf:balance at each
-evaluation (closed form at eta = 0; Newton otherwise), so the balance holds
-exactly at every point and d tau/dt = K (V_lp - V) is the only stiff
-equation.  Units: stresses MPa, lengths m, velocities m/s, time s,
+evaluation (closed form at eta = 0; through Lambert's W otherwise), so the
+balance holds exactly at every point and d tau/dt = K (V_lp - V) is the
+only stiff equation.  Units: stresses MPa, lengths m, velocities m/s, time s,
 stiffness MPa/m, eta MPa s/m.
 """
 from __future__ import annotations
@@ -144,38 +144,91 @@ def friction(material: RateStateMaterial, v: float, theta: float) -> float:
     return material.mu0 + material.a * math.log(v / material.v0) + material.b * psi
 
 
+# e^{-W(z)} = W(z)/z = sum_{n >= 1} (-n)^{n-1}/n! z^{n-1} for Lambert's W
+# (Corless et al. 1996, Adv. Comput. Math. 5, 329, eq. 3.1); cut after z^5,
+# the first term left out is 23.3 z^6: below 2.4e-17 for z <= Z_SERIES.
+Z_SERIES = 1e-3
+S1, S2, S3, S4, S5 = -1.0, 1.5, -8.0 / 3.0, 125.0 / 24.0, -10.8
+# The [4/4] Pade approximant of W at 0 (from the same series), within 1.3e-2
+# of W for z <= Z_PADE; above it the asymptotic series in ln z (Corless et
+# al., eq. 4.19) to its L2/L1^3 term, within 1.8e-2.
+Z_PADE = 4.0
+PA1, PA2, PA3 = 4.0360505385340436, 4.4908179151266111, 1.1733101751338833
+PB1, PB2, PB3, PB4 = 5.0360505385340436, 8.0268684536606547, 4.3127694876601393, 0.49360157659327353
+# Halley's method converges cubically on x + r e^x = s, e_new < e^3/12 (the
+# error constant h''^2/(4 h'^2) - h'''/(6 h') lies in [-1/36, 1/12] there):
+# after a step below HALLEY_EXIT the error left is below 1e-16.
+HALLEY_EXIT = 1e-5
+
+
 @njit(cache=True, error_model="numpy")
-def slip_velocity(mu, psi, P, guess):
-    """V from the balance mu = f(V, theta) + (eta/sigma) V (rsf:balance),
-    with dV/dmu and dV/dpsi.  ``guess``: a previous V (NaN: none), the
-    start of Newton's method where eta > 0.  Returns (V, V_mu, V_psi)."""
+def lambert_w_guess(z, s, r):
+    """W(z) for z > Z_SERIES to about 2e-2 (absolute), the start of
+    :func:`damped_velocity_ratio`: the Pade approximant, or the asymptotic
+    series in L1 = ln z (= s + ln r where z = r e^s overflows)."""
+    if z <= Z_PADE:
+        return (z * (1.0 + z * (PA1 + z * (PA2 + z * PA3)))
+                / (1.0 + z * (PB1 + z * (PB2 + z * (PB3 + z * PB4)))))
+    l1 = math.log(z) if z < math.inf else s + math.log(r)
+    l2 = math.log(l1)
+    i1 = 1.0 / l1
+    return l1 - l2 + l2 * i1 * (1.0 + i1 * (0.5 * (l2 - 2.0) + i1 * (l2 * (l2 / 3.0 - 1.5) + 1.0)))
+
+
+@njit(cache=True, error_model="numpy")
+def damped_velocity_ratio(s, r, w_guess):
+    """V/V0 = e^x from rsf:balance with radiation damping, which in x =
+    ln(V/V0) reads x + r e^x = s, s = (mu - mu0 - b psi)/a, r = eta
+    V0/(sigma a): x = s - W(r e^s), W Lambert's function; W = r e^x = eta
+    V/(sigma a) is the damping term over the direct effect.
+
+    Stick (z = r e^s <= Z_SERIES): e^x = e^s e^{-W} from the series of
+    e^{-W}, no iteration.  Else Halley's method on h(x) = x + r e^x - s
+    (increasing, convex) from x = s - w, w = ``w_guess`` (the last W; NaN
+    or <= Z_SERIES: none) or :func:`lambert_w_guess`.  From x <= s a step
+    stays <= s, where the denominator 2 h'^2 - h h'' is positive; the last
+    e^x is the previous one times the Taylor polynomial of e^dx.  One or
+    two steps from the cold guess (within 2e-2: 5e-7 after one step)."""
+    warm = w_guess > Z_SERIES
+    if warm:
+        w = w_guess
+    else:
+        es = math.exp(s)
+        z = r * es
+        if z <= Z_SERIES:
+            return es * (1.0 + z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * S5)))))
+        w = lambert_w_guess(z, s, r)
+    x = s - w
+    E = math.exp(x)
+    for _ in range(60):
+        W = r * E
+        h = x + W - s
+        if warm and abs(h) > 2.0:
+            # a stale guess (V off by more than e^2): start cold
+            warm = False
+            x = s - lambert_w_guess(r * math.exp(s), s, r)
+            E = math.exp(x)
+            continue
+        hp = 1.0 + W
+        dx = -2.0 * h * hp / (2.0 * hp * hp - h * W)
+        x += dx
+        if abs(dx) <= HALLEY_EXIT or not math.isfinite(dx):
+            E *= 1.0 + dx * (1.0 + dx * (0.5 + dx * (1.0 / 6.0)))
+            break
+        E = math.exp(x)
+    return E
+
+
+@njit(cache=True, error_model="numpy")
+def regularized_slip_velocity(mu, psi, P, guess):
+    """(V, dV/dmu, dV/dpsi) of :func:`slip_velocity` for rsf:regularized:
+    V = (2 V0/E) sinh z with E = exp((mu0 + b psi)/a) and a z + (eta/sigma)
+    V = mu, by Newton's method in z kept inside a bracket."""
     a = P[R_A]
     b = P[R_B]
     v0 = P[R_V0]
     e = P[R_ETA_OVER_SIGMA]
     c0 = P[R_MU0] + b * psi
-    if P[R_REGULARIZED] == 0.0:
-        # unknown x = ln(V/V0): a x + e V0 e^x = mu - c0, increasing and convex
-        c = mu - c0
-        x = c / a
-        if e > 0.0:
-            beta = e * v0
-            if guess > 0.0 and math.isfinite(guess):
-                x = math.log(guess / v0)
-            elif x > 0.0:
-                # from the right of the root (convexity): the smaller of the two bounds
-                x = min(x, math.log(c / beta))
-            for _ in range(100):
-                ex = math.exp(x)
-                g = a * x + beta * ex - c
-                dx = -g / (a + beta * ex)
-                x += dx
-                if abs(dx) <= 1e-13 * max(1.0, abs(x)):
-                    break
-        V = v0 * math.exp(x)
-        D = V / (a + e * V)
-        return V, D, -b * D
-    # regularized: V = (2 V0/E) sinh z with E = exp(c0/a) and a z + e V = mu
     iE2 = 2.0 * v0 * math.exp(-c0 / a)
     z = mu / a
     if e > 0.0:
@@ -204,12 +257,36 @@ def slip_velocity(mu, psi, P, guess):
     return V, Dz / den, -b * V / den
 
 
+# inline: a call passing the array P costs ~10 ns (and its reference count)
+# against the ~20 ns of the whole solve in stick
+@njit(cache=True, error_model="numpy", inline="always")
+def slip_velocity(mu, psi, P, guess):
+    """V from the balance mu = f(V, theta) + (eta/sigma) V (rsf:balance),
+    with dV/dmu and dV/dpsi.  ``guess``: a previous V (NaN: none), the
+    start of the iteration where eta > 0 (:func:`damped_velocity_ratio`).
+    Returns (V, V_mu, V_psi)."""
+    if P[R_REGULARIZED] != 0.0:
+        return regularized_slip_velocity(mu, psi, P, guess)
+    a = P[R_A]
+    b = P[R_B]
+    v0 = P[R_V0]
+    e = P[R_ETA_OVER_SIGMA]
+    # x = ln(V/V0): a x + e V0 e^x = mu - mu0 - b psi
+    s = (mu - (P[R_MU0] + b * psi)) / a
+    if e > 0.0:
+        V = v0 * damped_velocity_ratio(s, e * v0 / a, e * guess / a)
+    else:
+        V = v0 * math.exp(s)
+    D = V / (a + e * V)
+    return V, D, -b * D
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def rate_state_rates(t, y, P, F, ws, f, J, want_jac):
     """The right-hand side of rsf:spring, rsf:aging or rsf:slip, the slip
     and the load-point displacement, and its Jacobian, in the signature of
     :mod:`triggering.solvers.base`.  ``ws[0]`` carries the last V (the
-    start of the balance's Newton iteration where eta > 0)."""
+    start of the balance's iteration where eta > 0)."""
     mu = y[0]
     psi = y[1]
     if not (math.isfinite(mu) and math.isfinite(psi)):
