@@ -113,10 +113,13 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
                 u[i] = acc
             ok = fun(t + TCC[st] * h, u, P, F, ws, fs, J, False) and ok
             for i in range(n):
-                acc = fs[i] + h * TD[st] * ft[i]
-                for j in range(st):
-                    acc += (TC[st, j] / h) * K[j, i]
-                K[st, i] = acc
+                K[st, i] = fs[i] + h * TD[st] * ft[i]
+            # j outside i: one division TC/h per stage coefficient, not per
+            # unknown; the sums are added in the same order as before
+            for j in range(st):
+                c_h = TC[st, j] / h
+                for i in range(n):
+                    K[st, i] += c_h * K[j, i]
             _lu_solve(W, piv, K, st)
         stats[S_FUN] += s - 1
         # the stage calls use want_jac=False and leave J (at the step start) alone
