@@ -14,11 +14,15 @@ Two scenes:
   up in the time table by a boolean mask) -- and the same with a lean
   ``math`` right-hand side (so the ratio does not rest on a slow baseline).
 * **stick-slip** (experiments/rate-and-state/rsf-stick-slip.yaml to t = 1000 s:
-  three slip events below K_c with radiation damping): the error is the
+  four slip events below K_c with radiation damping): the error is the
   largest relative error of the onset times, recurrences and stress drops.
   Baseline: scipy's ``solve_ivp(method="Radau")`` (and BDF, LSODA) with a
   plain Python right-hand side, V from the force balance by Newton's method,
-  events located by solve_ivp.
+  events located by solve_ivp.  Ours and the baselines run on the same rtol
+  grid, half a decade apart from 1e-2 (loose enough that the cheapest run
+  of each at errors 1e-4 and 1e-6 is inside it, not at its loose end); a
+  baseline run under 1 s is timed best of 3, ours best of the round-robin
+  passes.
 
 References: the same plain equations under Radau at rtol 1e-13 (velocity
 step) and 1e-12 (stick-slip); they share no code with the package.
@@ -28,7 +32,7 @@ catalog, regime, summary), best of several round-robin passes; the pandas
 DataFrames of ``RunResult.events`` and ``.trajectory`` are built later, on
 first access (as in ``work_precision.py``).
 
-    python benchmarks/bench_rate_state.py            # about 3 minutes
+    python benchmarks/bench_rate_state.py            # about 5 minutes
     python benchmarks/bench_rate_state.py --quick    # fewer tolerances
 
 writes ``benchmarks/results/bench_rate_state.md`` and ``.png``.
@@ -234,6 +238,8 @@ def stick_slip(rtols, methods, baselines, base_rtols, repeats, skip_over_s) -> d
     for bm in baselines:
         for r in base_rtols:
             wall, (on, drop, sol) = _best(lambda: slider.solve(bm, r), 1)
+            if wall < 1.0:          # the same footing as ours: best of several
+                wall = min(wall, _best(lambda: slider.solve(bm, r), 2)[0])
             rows.append(dict(who=bm, rtol=r, ms=wall * 1e3, error=_rel_error(on, drop, ref_on, ref_drop),
                              steps=len(sol.t) - 1, baseline=True))
             if wall > skip_over_s:
@@ -269,7 +275,7 @@ def _table(rows) -> list[str]:
     out = ["| who | rtol | ms | steps | error |", "|---|---:|---:|---:|---:|"]
     for r in sorted(rows, key=lambda r: (not r["baseline"], r["who"], -r["rtol"])):
         steps = "" if r["steps"] is None else str(r["steps"])
-        out.append(f"| {r['who']} | {r['rtol']:.0e} | {r['ms']:.3f} | {steps} | {r['error']:.2e} |")
+        out.append(f"| {r['who']} | {r['rtol']:.1e} | {r['ms']:.3f} | {steps} | {r['error']:.2e} |")
     return out
 
 
@@ -289,7 +295,7 @@ def report(vs, ss, levels_ss) -> tuple[list[str], list[bool]]:
         if target:
             passes.append(ok)
         lines.append(f"- against {b['who']} ({b['ms']:.1f} ms, error {b['error']:.1e}): ours "
-                     f"{ours['who']} rtol {ours['rtol']:.0e}, {ours['ms']:.3f} ms, error {ours['error']:.1e}: "
+                     f"{ours['who']} rtol {ours['rtol']:.1e}, {ours['ms']:.3f} ms, error {ours['error']:.1e}: "
                      f"**{ratio:.0f}x**" + (f" (target >= {target:.0f}x: {'PASS' if ok else 'FAIL'})"
                                             if target else ""))
     lines += ["", f"## Stick-slip below K_c with radiation damping ({ss['n_events']} events)", "",
@@ -308,8 +314,8 @@ def report(vs, ss, levels_ss) -> tuple[list[str], list[bool]]:
             ok = ratio >= 300.0 if bm == "Radau" else True
             if bm == "Radau":
                 passes.append(ok)
-            lines.append(f"- error {level:.0e}: {bm} rtol {b['rtol']:.0e} ({b['ms']:.1f} ms) / ours "
-                         f"{ours['who']} rtol {ours['rtol']:.0e} ({ours['ms']:.3f} ms) = **{ratio:.0f}x**"
+            lines.append(f"- error {level:.0e}: {bm} rtol {b['rtol']:.1e} ({b['ms']:.1f} ms) / ours "
+                         f"{ours['who']} rtol {ours['rtol']:.1e} ({ours['ms']:.3f} ms) = **{ratio:.0f}x**"
                          + (f" (target >= 300x: {'PASS' if ok else 'FAIL'})" if bm == "Radau" else ""))
     return lines, passes
 
@@ -349,9 +355,11 @@ def main(argv=None) -> int:
         rtols, repeats = [10.0 ** -k for k in range(5, 13)] + [3e-11], 20
     t0 = time.perf_counter()
     vs = velocity_step(rtols, ["dop853", "rodas5p", "rodas", "radau5"], repeats)
-    ss_rtols = [10.0 ** -k for k in range(4, 11)] if not args.quick else [1e-5, 1e-7]
+    # one grid for ours and the baselines (the baselines stop at 1e-9 or 30 s a run)
+    grid = [10.0 ** (-k / 2) for k in range(4, 21)]
+    ss_rtols = grid if not args.quick else [1e-3, 1e-5, 1e-7]
     ss = stick_slip(ss_rtols, ["rodas", "rodas5p", "radau5"], ["Radau", "BDF", "LSODA"],
-                    [10.0 ** -k for k in range(4, 10)] if not args.quick else [1e-5, 1e-7],
+                    [r for r in grid if r >= 1e-9] if not args.quick else [1e-3, 1e-5, 1e-7],
                     max(3, repeats // 4), 30.0)
     lines, passes = report(vs, ss, [1e-4, 1e-6])
     import platform
