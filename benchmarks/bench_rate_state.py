@@ -21,7 +21,7 @@ Two scenes:
   events located by solve_ivp.  Ours and the baselines run on the same rtol
   grid, half a decade apart from 1e-2 (loose enough that the cheapest run
   of each at errors 1e-4 and 1e-6 is inside it, not at its loose end); a
-  baseline run under 1 s is timed best of 3, ours best of the round-robin
+  baseline run under 5 s is timed best of 3, ours best of the round-robin
   passes.
 
 References: the same plain equations under Radau at rtol 1e-13 (velocity
@@ -237,8 +237,12 @@ def stick_slip(rtols, methods, baselines, base_rtols, repeats, skip_over_s) -> d
     rows = []
     for bm in baselines:
         for r in base_rtols:
-            wall, (on, drop, sol) = _best(lambda: slider.solve(bm, r), 1)
-            if wall < 1.0:          # the same footing as ours: best of several
+            try:
+                wall, (on, drop, sol) = _best(lambda: slider.solve(bm, r), 1)
+            except ValueError:      # loose rtol: a step took theta <= 0 (log of it)
+                rows.append(dict(who=bm, rtol=r, ms=math.nan, error=math.inf, steps=None, baseline=True))
+                continue
+            if wall < 5.0:          # the same footing as ours: best of several
                 wall = min(wall, _best(lambda: slider.solve(bm, r), 2)[0])
             rows.append(dict(who=bm, rtol=r, ms=wall * 1e3, error=_rel_error(on, drop, ref_on, ref_drop),
                              steps=len(sol.t) - 1, baseline=True))
