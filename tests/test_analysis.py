@@ -59,6 +59,26 @@ def test_an_event_open_at_the_end_has_no_end():
     assert len(ev) == 1 and np.isnan(ev.end_time_s[0]) and ev.min_stress_MPa[0] == 0.4
 
 
+def test_the_compiled_means_and_spreads_are_numpys_and_pythons():
+    """The regime statistics (analysis/scan.py) sum as np.add.reduce does
+    (pairwise) and as Python's sum does (in order), to the bit: the
+    summary's means and the regime's numbers do not depend on where they
+    are computed."""
+    import math
+
+    from triggering.analysis.scan import _finite_mean, _spread, _sum
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 7, 8, 9, 15, 16, 17, 127, 128, 129, 255, 256, 1000, 4099):
+        x = rng.standard_normal(n) * 10.0 ** rng.uniform(-4, 4, n)
+        assert _sum(x) == np.add.reduce(x)
+        x[n // 2] = np.nan
+        v = x[np.isfinite(x)]
+        assert _finite_mean(x) == (np.add.reduce(v) / len(v) if len(v) else math.nan) or n == 1
+        if len(v) >= 2:
+            m = sum(v.tolist()) / len(v)
+            assert _spread(x) == math.sqrt(sum((a - m) * (a - m) for a in v.tolist()) / len(v)) / abs(m)
+
+
 def _regime(p, rate=100, vib=False, friction=True, until=30):
     d = {"pressure": p, "friction": friction, "loading": [{"shear_rate": rate, "until_strain": until}],
          "outputs": ["regime"]}

@@ -1,15 +1,16 @@
 """Run one experiment: schedule, integrate, tabulate."""
 from __future__ import annotations
 
+import functools
 import math
 import time
 from pathlib import Path
 
 import numpy as np
 
-from .analysis.events import catalog, sampled
-from .analysis.regime import (Regime, RegimeCriteria, classify, classify_final, finite_mean,
-                              may_decide)
+from .analysis.events import sampled, tally
+from .analysis.regime import Regime, RegimeCriteria, classify, classify_final, may_decide
+from .analysis.scan import ST_MEAN_DROP, ST_MEAN_RECURRENCE
 from .experiment.load import load
 from .experiment.schedule import build_schedule, build_timeline
 from .experiment.spec import Experiment
@@ -126,31 +127,37 @@ def _advance_through(integ, exp, schedule, stops) -> Regime | None:
     return None
 
 
+@functools.lru_cache(maxsize=64)
+def _criteria(r) -> RegimeCriteria:
+    """The regime test's criteria of a spec's ``regime`` options."""
+    return RegimeCriteria(r.cycles, r.spread, r.settle)
+
+
 def _regime_inputs(exp, schedule, t, y, in_event) -> dict:
     """What the regime test needs of the state at time t besides the log:
     how far the slip rate is from the drive rate, how fast the stress still
     moves (d ln mu per unit drive), whether a slip is under way."""
     t = float(t)
-    k = int(schedule.table.interval_of(t))
-    P = schedule.table.P[k]
+    tb = schedule.table
+    k = tb.interval_of(t)
+    P = tb.P[k]
     law = exp.law
-    gdot = float(schedule.timeline.rate_at(t, ends=True))
-    ratio = law.obs(t, y, P, schedule.table.F[k]) / gdot if gdot > 0 else math.inf
-    r = exp.regime
+    gdot = schedule.timeline.rate_at(t, ends=True)
+    ratio = law.obs(t, y, P, tb.F[k]) / gdot if gdot > 0 else math.inf
     # Python floats: comparisons of numpy scalars cost a microsecond each
     return dict(rate_ratio=ratio, in_event=bool(in_event),
                 stress_rate=float(P[law.elastic_index]) * abs(1.0 - ratio) / max(abs(float(y[0])), 1e-300),
-                criteria=RegimeCriteria(r.cycles, r.spread, r.settle))
+                criteria=_criteria(exp.regime))
 
 
-def _regime_at(events, extrema, kw, *, forcing_constant, final=False):
-    """The regime test on the events and stress extrema of a log
-    (:func:`~triggering.analysis.events.catalog`) and the state ``kw``
+def _regime_at(events, extrema, stats, kw, *, forcing_constant, final=False):
+    """The regime test on the events, stress extrema and statistics of a log
+    (:func:`~triggering.analysis.events.tally`) and the state ``kw``
     (:func:`_regime_inputs`).  ``final``: a best guess if no test holds
     (the end of a run)."""
-    regime = classify(events, extrema, forcing_constant=forcing_constant, **kw)
+    regime = classify(events, extrema, forcing_constant=forcing_constant, stats=stats, **kw)
     if regime is None and final:
-        regime = classify_final(events, extrema, undecided=True, **kw)
+        regime = classify_final(events, extrema, undecided=True, stats=stats, **kw)
     return regime
 
 
@@ -168,15 +175,14 @@ def classify_now(integ, exp, schedule, forcing_constant: bool) -> Regime | None:
     kw = _regime_inputs(exp, schedule, integ.t, integ.y, integ.carry[K_IN_EVENT] != 0.0)
     if not _may_decide(log, kw):
         return None
-    events, extrema = catalog(log, exp.law, schedule.strain_at, schedule.pressure_at,
-                              exp.events.min_duration)
-    return _regime_at(events, extrema, kw, forcing_constant=forcing_constant)
+    return _regime_at(*tally(log, exp.law, schedule.timeline, exp.events.min_duration, kw["criteria"]),
+                      kw, forcing_constant=forcing_constant)
 
 
 def _result(exp, schedule, out, wall, regime) -> RunResult:
     law = exp.law
-    events, extrema = catalog(out.log, law, schedule.strain_at, schedule.pressure_at,
-                              exp.events.min_duration)
+    events, extrema, stats = tally(out.log, law, schedule.timeline, exp.events.min_duration,
+                                   _criteria(exp.regime))
     trajectory = None
     if out.trajectory is not None:
         tr = out.trajectory
@@ -185,10 +191,12 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
     final_strain = float(schedule.strain_at(out.t_reached))
     drive = law.drive.replace("_", " ").removesuffix(" m")
     if regime is None:
-        in_event = len(events["end_time_s"]) > 0 and not np.isfinite(events["end_time_s"][-1])
+        end = events["end_time_s"]
+        in_event = len(end) > 0 and not math.isfinite(end[-1])
         # a run that reached its end is judged like a chunk end with nothing left to change
         kw = _regime_inputs(exp, schedule, out.t_reached, out.y_reached, in_event)
-        regime = _regime_at(events, extrema, kw, forcing_constant=out.status == SUCCESS, final=True)
+        regime = _regime_at(events, extrema, stats, kw, forcing_constant=out.status == SUCCESS,
+                            final=True)
         stopped_early = False
     else:
         stopped_early = out.status == SUCCESS and final_strain < schedule.timeline.final_strain
@@ -210,8 +218,8 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
         "final_time_s": out.t_reached,
         f"final_{law.drive}": final_strain,
         "final_state": law.final_state(out.y_reached, exp),
-        "mean_recurrence_s": _mean(events["recurrence_s"]),
-        "mean_stress_drop_MPa": _mean(events["stress_drop_MPa"]),
+        "mean_recurrence_s": _none_if_nan(stats[ST_MEAN_RECURRENCE]),
+        "mean_stress_drop_MPa": _none_if_nan(stats[ST_MEAN_DROP]),
         "solver": {"method": exp.solver.method, "rtol": exp.solver.rtol,
                    "atol": exp.solver.atol_value, **out.stats, "wall_time_s": wall,
                    "status": STATUS_NAMES[out.status], "message": message},
@@ -220,10 +228,9 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
                      summary=summary)
 
 
-def _mean(x: np.ndarray) -> float | None:
-    """:func:`~triggering.analysis.regime.finite_mean`, None for no value (JSON null)."""
-    m = finite_mean(x)
-    return None if math.isnan(m) else m
+def _none_if_nan(x: float) -> float | None:
+    """A mean of no value as None (JSON null)."""
+    return None if math.isnan(x) else x
 
 
 def _as_experiment(spec) -> Experiment:

@@ -37,6 +37,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .scan import (ST_BIG_SWINGS, ST_DROP_MEAN, ST_DROP_SPREAD, ST_FINAL_DROP_MEAN,
+                   ST_FINAL_REC_MEAN, ST_LAST_DROP, ST_LAST_SMALL, ST_REC_MEAN, ST_REC_SPREAD,
+                   ST_SHRINKING, ST_SWING_DT_SPREAD, ST_SWING_MEAN, ST_SWING_PERIOD, ST_SWING_REL,
+                   ST_SWING_SPREAD, ST_SWINGS, regime_statistics)
+
 REGIMES = ("stick-slip", "irregular", "steady sliding", "decaying oscillation")
 
 
@@ -63,40 +68,16 @@ class Regime:
                 "cycle_amplitude_MPa": self.amplitude_MPa, "cycle_period_s": period}
 
 
-def finite_mean(x: np.ndarray) -> float:
-    """Mean of the finite values of x (NaN if there is none); the
-    arithmetic of np.mean without its wrapper."""
-    if len(x) == 1:
-        return float(x[0]) if math.isfinite(x[0]) else math.nan
-    x = x[np.isfinite(x)]
-    return float(np.add.reduce(x) / len(x)) if len(x) else math.nan
-
-
-def _spread(x: np.ndarray) -> float:
-    """std/|mean| of the finite values (inf for fewer than two or a zero
-    mean).  In Python floats: the arrays are a few cycles long, where each
-    numpy call costs more than the arithmetic."""
-    v = [a for a in x.tolist() if math.isfinite(a)]
-    n = len(v)
-    if n < 2:
-        return math.inf
-    m = sum(v) / n
-    if m == 0:
-        return math.inf
-    return math.sqrt(sum((a - m) * (a - m) for a in v) / n) / abs(m)
-
-
-def _swings(events: dict, extrema: dict) -> dict:
-    """Stress swings between successive located extrema, after the first
-    event's stress minimum (the transient of first loading is not one)."""
-    t, s = extrema["time_s"], extrema["stress_MPa"]
-    end = events["end_time_s"]
-    if len(end) and math.isfinite(end[0]):
-        # the extrema are in time order: those after the end, less the first
-        k = int(t.searchsorted(end[0], side="right")) + 1
-        t, s = t[k:], s[k:]
-    return {"amplitude": np.abs(s[1:] - s[:-1]), "duration": t[1:] - t[:-1],
-            "level": np.maximum(np.abs(0.5 * (s[1:] + s[:-1])), 1e-300)}
+def statistics(events, extrema, criteria: RegimeCriteria = RegimeCriteria()) -> list[float]:
+    """:func:`regime_statistics` of an event catalog (a DataFrame or a dict of
+    its columns) and the stress extrema of
+    :func:`triggering.analysis.events.catalog`, as Python floats."""
+    col = lambda d, k: np.ascontiguousarray(d[k], dtype=float)    # noqa: E731
+    end = col(events, "end_time_s")
+    return regime_statistics(col(events, "recurrence_s"), col(events, "stress_drop_MPa"),
+                             float(end[0]) if len(end) else math.nan, col(extrema, "time_s"),
+                             col(extrema, "stress_MPa"), int(criteria.cycles),
+                             float(criteria.settle)).tolist()
 
 
 def _settled_now(rate_ratio: float, stress_rate: float, in_event: bool, c: RegimeCriteria) -> bool:
@@ -116,7 +97,8 @@ def may_decide(n_onsets: int, n_extrema: int, *, rate_ratio: float, stress_rate:
 
 
 def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event: bool,
-             forcing_constant: bool, criteria: RegimeCriteria = RegimeCriteria()) -> Regime | None:
+             forcing_constant: bool, criteria: RegimeCriteria = RegimeCriteria(),
+             stats: list[float] | None = None) -> Regime | None:
     """The regime, or None if none of the tests holds yet.
 
     ``events``: the event catalog (a DataFrame or a dict of its columns);
@@ -124,45 +106,37 @@ def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event
     ``rate_ratio``: plastic over imposed strain rate now; ``stress_rate``:
     relative stress change per unit strain now; ``in_event``: a slip is
     under way; ``forcing_constant``: nothing changes in the loading or
-    vibration from now on.
+    vibration from now on; ``stats``: their :func:`statistics` under
+    ``criteria``, if already at hand (:func:`triggering.analysis.events.tally`).
     """
     c = criteria
+    st = statistics(events, extrema, c) if stats is None else stats
     n_all = len(events["onset_time_s"])
     n = max(n_all - 1, 0)
-    rec = np.asarray(events["recurrence_s"], dtype=float)[1:]
-    drop = np.asarray(events["stress_drop_MPa"], dtype=float)[1:]
     if n >= c.cycles:
-        s_rec, s_drop = _spread(rec[-c.cycles:]), _spread(drop[-c.cycles:])
+        s_rec, s_drop = st[ST_REC_SPREAD], st[ST_DROP_SPREAD]
         if s_rec < c.spread and s_drop < c.spread:
             return Regime("stick-slip", forcing_constant,
                           f"the last {c.cycles} events repeat: spread of recurrence {s_rec:.1e}, "
-                          f"of stress drop {s_drop:.1e}", n_all,
-                          finite_mean(drop[-c.cycles:]), finite_mean(rec[-c.cycles:]))
+                          f"of stress drop {s_drop:.1e}", n_all, st[ST_DROP_MEAN], st[ST_REC_MEAN])
         if n >= 4 * c.cycles:
             return Regime("irregular", forcing_constant,
                           f"{n} events after the first without a limit cycle: spread of the last "
                           f"{c.cycles} recurrences {s_rec:.1e}, stress drops {s_drop:.1e}", n_all,
-                          finite_mean(drop[-c.cycles:]), finite_mean(rec[-c.cycles:]))
-    sw = _swings(events, extrema)
-    if len(sw["amplitude"]) >= 2 * c.cycles:
-        m = 2 * c.cycles
-        amp, dur, level = sw["amplitude"][-m:], sw["duration"][-m:], sw["level"][-m:]
-        # rises and drops take different times: compare alike
-        s_amp, s_dt = _spread(amp), max(_spread(dur[0::2]), _spread(dur[1::2]))
-        rel = float(np.add.reduce(amp / level) / m)
+                          st[ST_DROP_MEAN], st[ST_REC_MEAN])
+    m = 2 * c.cycles
+    if st[ST_SWINGS] >= m:
+        s_amp, s_dt, rel = st[ST_SWING_SPREAD], st[ST_SWING_DT_SPREAD], st[ST_SWING_REL]
         if s_amp < c.spread and s_dt < c.spread and rel > c.settle:
             return Regime("stick-slip", forcing_constant,
                           f"the last {m} stress swings repeat ({rel:.1e} of the stress, "
                           f"spread {s_amp:.1e} in size, {s_dt:.1e} in duration); "
-                          f"{n} events after the first", n_all,
-                          finite_mean(amp), finite_mean(dur[0::2]) + finite_mean(dur[1::2]))
+                          f"{n} events after the first", n_all, st[ST_SWING_MEAN], st[ST_SWING_PERIOD])
     # At every stress extremum gdot_pl = gdot and the stress stands still for
     # an instant: an oscillation only counts as settled once its last swing
     # has died out too.
-    last_small = len(sw["amplitude"]) == 0 or sw["amplitude"][-1] < c.settle * sw["level"][-1]
-    settled = _settled_now(rate_ratio, stress_rate, in_event, c) and last_small
-    if settled:
-        big = int(np.count_nonzero(sw["amplitude"] > c.settle * sw["level"]))
+    if _settled_now(rate_ratio, stress_rate, in_event, c) and st[ST_LAST_SMALL]:
+        big = int(st[ST_BIG_SWINGS])
         if n == 0 and big == 0:
             how = ("one slip on first loading, then a monotone approach" if n_all else
                    "no slip event (the first yield is gentler than the event threshold), a monotone "
@@ -175,26 +149,25 @@ def classify(events, extrema, *, rate_ratio: float, stress_rate: float, in_event
 
 
 def classify_final(events, extrema, *, rate_ratio: float, stress_rate: float, in_event: bool,
-                   criteria: RegimeCriteria = RegimeCriteria(), undecided: bool = False) -> Regime:
+                   criteria: RegimeCriteria = RegimeCriteria(), undecided: bool = False,
+                   stats: list[float] | None = None) -> Regime:
     """Best guess at the end of a run that no test decided (not certain);
-    ``undecided``: :func:`classify` already found no regime here."""
+    ``undecided``: :func:`classify` already found no regime here; ``stats``
+    as for :func:`classify`."""
+    st = statistics(events, extrema, criteria) if stats is None else stats
     r = None if undecided else classify(events, extrema, rate_ratio=rate_ratio,
                                         stress_rate=stress_rate, in_event=in_event,
-                                        forcing_constant=False, criteria=criteria)
+                                        forcing_constant=False, criteria=criteria, stats=st)
     if r is not None:
         return r
     n_all = len(events["onset_time_s"])
     n = n_all - 1
     if n >= 2:
-        drops = np.asarray(events["stress_drop_MPa"], dtype=float)[1:]
-        if len(drops) >= 3 and np.all(np.diff(drops[-3:]) < 0):
+        if st[ST_SHRINKING]:
             return Regime("decaying oscillation", False,
-                          "stress drops still shrinking when the run ended", n_all,
-                          float(drops[-1]))
-        k = min(n, criteria.cycles)
+                          "stress drops still shrinking when the run ended", n_all, st[ST_LAST_DROP])
         return Regime("stick-slip", False,
                       f"{n} events after the first; the limit-cycle test did not converge before "
-                      "the run ended", n_all, finite_mean(drops[-k:]),
-                      finite_mean(np.asarray(events["recurrence_s"], dtype=float)[1:][-k:]))
+                      "the run ended", n_all, st[ST_FINAL_DROP_MEAN], st[ST_FINAL_REC_MEAN])
     return Regime("steady sliding" if n <= 0 else "decaying oscillation", False,
                   "not yet settled when the run ended", n_all)
