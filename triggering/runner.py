@@ -44,8 +44,8 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
     if early:
         strains = np.arange(exp.regime.chunk, tl.final_strain, exp.regime.chunk)
         chunks = tl.times_at(strains)
-    schedule = build_schedule(exp, extra_times=chunks if samples is None else np.r_[chunks, samples],
-                              timeline=tl)
+    # samples come with a trajectory, chunks only without (the run stops early)
+    schedule = build_schedule(exp, extra_times=chunks if samples is None else samples, timeline=tl)
     if m.compiled:
         warm_up(exp.law, m)
     wall = time.perf_counter()
@@ -54,12 +54,13 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
         regime = None
     else:
         integ = start(exp, schedule)
-        regime = _advance(integ, exp, schedule, schedule.rows_at(chunks), progress)
+        regime = _advance(integ, exp, schedule, schedule.rows_at(chunks) if early else [], progress)
         out = integ.output()
     wall = time.perf_counter() - wall
     if samples is not None:
-        import dataclasses
-        out = dataclasses.replace(out, trajectory=sampled(out.log, samples[samples <= out.t_reached]))
+        if out.t_reached < samples[-1]:          # stopped short: the samples it reached
+            samples = samples[samples <= out.t_reached]
+        out.trajectory = sampled(out.log, samples)
     return _result(exp, schedule, out, wall, regime)
 
 

@@ -50,6 +50,7 @@ class Timeline:
     slope: np.ndarray
     pressure: np.ndarray
     ref_rate: np.ndarray      # the rate event thresholds refer to, per segment
+    one_pressure: bool        # the same pressure in every segment
 
     @property
     def t_end(self) -> float:
@@ -60,15 +61,19 @@ class Timeline:
         return float(self.strain[-1])
 
     def segment_of(self, t, ends: bool = True):
-        if len(self.rate0) == 1:     # one loading segment: no search
+        n = len(self.rate0)
+        if isinstance(t, float):       # a scalar: Python ints, not numpy's ufuncs
+            return 0 if n == 1 else min(max(int(self.t.searchsorted(
+                t, side="left" if ends else "right")) - 1, 0), n - 1)
+        if n == 1:     # one loading segment: no search
             return np.zeros(np.shape(t), dtype=np.intp) if np.ndim(t) else 0
         k = self.t.searchsorted(t, side="left" if ends else "right") - 1
         # np.minimum/np.maximum: np.clip's Python wrapper costs more than the search
-        return np.minimum(np.maximum(k, 0), len(self.rate0) - 1)
+        return np.minimum(np.maximum(k, 0), n - 1)
 
     def strain_at(self, t):
         if isinstance(t, float):       # a scalar: the same arithmetic on Python floats
-            k = 0 if len(self.rate0) == 1 else int(self.segment_of(t))
+            k = self.segment_of(t)
             tau = t - float(self.t[k])
             return (float(self.strain[k]) + float(self.rate0[k]) * tau
                     + 0.5 * float(self.slope[k]) * tau * tau)
@@ -79,10 +84,15 @@ class Timeline:
         return self.strain[k] + self.rate0[k] * tau + 0.5 * self.slope[k] * tau * tau
 
     def rate_at(self, t, ends: bool = False):
+        if isinstance(t, float):       # a scalar: the same arithmetic on Python floats
+            k = self.segment_of(t, ends)
+            return float(self.rate0[k]) + float(self.slope[k]) * (t - float(self.t[k]))
         k = 0 if len(self.rate0) == 1 else self.segment_of(t, ends)
         return self.rate0[k] + self.slope[k] * (np.asarray(t) - self.t[k])
 
     def pressure_at(self, t, ends: bool = True):
+        if self.one_pressure and np.ndim(t):     # no search for what is the same everywhere
+            return np.full(np.shape(t), self.pressure[0])
         return self.pressure[self.segment_of(t, ends)]
 
     def times_at(self, strains) -> np.ndarray:
@@ -105,11 +115,7 @@ class Timeline:
 def build_timeline(exp: Experiment) -> Timeline:
     t, strain, rate0, slope, pressure = [0.0], [0.0], [], [], []
     p = exp.pressure
-    until = exp.loading_keys[2]
-    drive = "strain" if exp.model == "stz" else "load-point displacement"
-    rate_name = "shear rate" if exp.model == "stz" else "load-point velocity"
     for i, seg in enumerate(exp.loading):
-        key = f"loading[{i}]"
         r0 = seg.rate
         r1 = seg.rate_end if seg.rate_end is not None else r0
         if seg.pressure is not None:
@@ -117,17 +123,19 @@ def build_timeline(exp: Experiment) -> Timeline:
         if seg.until_drive is not None:
             d = seg.until_drive - strain[-1]
             if not d > 0:
-                raise ScheduleError(f"{key}.{until}", f"expected a {drive} beyond the {strain[-1]:.6g} "
+                raise ScheduleError(f"loading[{i}].{exp.loading_keys[2]}",
+                                    f"expected a {_drive_name(exp)} beyond the {strain[-1]:.6g} "
                                     f"reached before this segment, got {seg.until_drive:g}")
             if r0 + r1 <= 0:
-                raise ScheduleError(f"{key}.{until}", f"a hold ({rate_name} 0) never reaches a {drive}: "
+                raise ScheduleError(f"loading[{i}].{exp.loading_keys[2]}",
+                                    f"a hold ({_rate_name(exp)} 0) never reaches a {_drive_name(exp)}: "
                                     "end it with until_time or duration")
             T = 2.0 * d / (r0 + r1)
         elif seg.until_time is not None:
             T = seg.until_time - t[-1]
             if not T > 0:
-                raise ScheduleError(f"{key}.until_time", f"expected a time after this segment's start "
-                                    f"({t[-1]:.9g} s), got {seg.until_time:g}")
+                raise ScheduleError(f"loading[{i}].until_time", f"expected a time after this segment's "
+                                    f"start ({t[-1]:.9g} s), got {seg.until_time:g}")
         else:
             T = seg.duration
         rate0.append(r0)
@@ -139,14 +147,24 @@ def build_timeline(exp: Experiment) -> Timeline:
     ref = [max(a, a + b * (t1 - t0)) for a, b, t0, t1 in zip(rate0, slope, t[:-1], t[1:])]
     moving = [k for k, r in enumerate(ref) if r > 0]
     if not moving:
-        raise ScheduleError("loading", f"expected at least one segment with a {rate_name} > 0")
+        raise ScheduleError("loading", f"expected at least one segment with a {_rate_name(exp)} > 0")
     # holds take the event thresholds of the last moving segment (or the first, if they lead)
     for k in range(len(ref)):
         if ref[k] == 0:
             before = [j for j in moving if j < k]
             ref[k] = ref[before[-1]] if before else ref[moving[0]]
-    return Timeline(np.array(t), np.array(strain), np.array(rate0), np.array(slope),
-                    np.array(pressure), np.array(ref))
+    # two arrays, their rows the fields (a run builds one timeline: each array costs)
+    ends, segs = np.array((t, strain)), np.array((rate0, slope, pressure, ref))
+    return Timeline(ends[0], ends[1], segs[0], segs[1], segs[2], segs[3],
+                    pressure.count(pressure[0]) == len(pressure))
+
+
+def _drive_name(exp: Experiment) -> str:
+    return "strain" if exp.model == "stz" else "load-point displacement"
+
+
+def _rate_name(exp: Experiment) -> str:
+    return "shear rate" if exp.model == "stz" else "load-point velocity"
 
 
 # --- pulses -------------------------------------------------------------
@@ -293,22 +311,33 @@ def build_schedule(exp: Experiment, extra_times=(), timeline: Timeline | None = 
                 pulses.append((KIND_TUKEY, a, b, v.rho, taper, inv_ct, half if half > 0 else b - a))
                 cuts.append(np.array([a, a + half, b - half, b]))
     # one parameter row per loading segment (pack once per distinct pressure)
-    Prow: dict = {}
     law = exp.law
-    for pr in tl.pressure.tolist():
-        if pr not in Prow:
-            Prow[pr] = law.pack(exp, pr)
-    P_seg = np.array([Prow[pr] for pr in tl.pressure.tolist()])
-    rec_off = np.array([0, *itertools.accumulate(len(r) for r in rec_t)], dtype=np.int64)
+    pressures = tl.pressure.tolist()
+    rows = {pr: law.pack(exp, pr) for pr in dict.fromkeys(pressures)}
+    P_seg = np.array([rows[pr] for pr in pressures])
     bp, F, P, thr, tscale = _assemble(
         np.concatenate(cuts), t_end, tl.t, tl.rate0, tl.slope, tl.ref_rate, P_seg,
-        np.array(windows, dtype=float).reshape(-1, 4), np.array(pulses, dtype=float).reshape(-1, 7),
+        np.array(windows, dtype=float).reshape(-1, 4) if windows else _NO_WINDOWS,
+        np.array(pulses, dtype=float).reshape(-1, 7) if pulses else _NO_PULSES,
         np.concatenate(rec_t) if rec_t else _NONE, np.concatenate(rec_rho) if rec_rho else _NONE,
-        rec_off, np.array(rec_inv_ct, dtype=float), float(exp.events.on), float(exp.events.off))
-    return Schedule(tl, IntervalTable(bp, F, P, thr, tscale))
+        np.array([0, *itertools.accumulate(len(r) for r in rec_t)], dtype=np.int64) if rec_t else _NO_RECORDS,
+        np.array(rec_inv_ct, dtype=float) if rec_t else _NONE, float(exp.events.on), float(exp.events.off))
+    return Schedule(tl, AssembledTable(bp, F, P, thr, tscale))
 
 
+class AssembledTable(IntervalTable):
+    """An :class:`~triggering.solvers.base.IntervalTable` as
+    :func:`_assemble` makes it: increasing breakpoints and one row per
+    interval by construction, so not checked again (every run builds one)."""
+
+    def _check(self):
+        pass
+
+
+# no vibration: the empty arrays _assemble is given (made once, not per run)
 _NONE = np.zeros(0)
+_NO_WINDOWS, _NO_PULSES = np.zeros((0, 4)), np.zeros((0, 7))
+_NO_RECORDS = np.zeros(1, dtype=np.int64)      # the offsets of no record
 
 
 @njit(cache=True)

@@ -8,6 +8,7 @@ import numpy as np
 
 from .base import (K_MAX_Y0, K_MIN_Y0, K_T, L_OBS, N_STATS, ROW_START, S_ACCEPTED, S_FUN, S_JAC,
                    S_LU, S_REJECTED, S_ROOT, S_SWITCH, SUCCESS, SolverOutput, log_width, traj_width)
+from .bound import kernel
 from .step import _log_row, _traj_row, new_carry
 
 
@@ -25,8 +26,6 @@ class Integration:
 
     def __init__(self, law, method, y0, table, *, rtol, atol, max_steps, max_step=None,
                  first_step=None, store=True, workspace=None, compiled=True):
-        from .bound import kernel
-
         if not method.resumable or not method.compiled:
             raise ValueError(f"method {method.name!r} is not a compiled, resumable integrator")
         self.law, self.method = law, method
@@ -67,8 +66,12 @@ class Integration:
         law = self.law
         if a > 0 and law.jump(self.y, tb.P[a - 1], tb.P[a]):
             self.carry[K_MAX_Y0] = self.carry[K_MIN_Y0] = self.y[0]
-        args = (self.tab, tb.t_edges[a:stop + 1], tb.F[a:stop], tb.P[a:stop], tb.thresholds[a:stop],
-                tb.tscale[a:stop], self.y, self.ws, self.rtol, self.atol, self.hmax, self.max_steps,
+        if a == 0 and stop == len(tb):       # the whole table (a run in one go): no views to make
+            rows = (tb.t_edges, tb.F, tb.P, tb.thresholds, tb.tscale)
+        else:
+            rows = (tb.t_edges[a:stop + 1], tb.F[a:stop], tb.P[a:stop], tb.thresholds[a:stop],
+                    tb.tscale[a:stop])
+        args = (self.tab, *rows, self.y, self.ws, self.rtol, self.atol, self.hmax, self.max_steps,
                 self.carry, self.store, self.traj, self.ntraj, self.log, self.nlog, self.stats)
         if self.kernel is not None:
             try:
@@ -106,15 +109,15 @@ class Integration:
         return self
 
     def output(self) -> SolverOutput:
-        st = self.stats
+        st = self.stats.tolist()       # Python ints at once, not one numpy scalar each
         return SolverOutput(
             log=self.log[:self.nlog].copy(),
             trajectory=self.traj[:self.ntraj].copy() if self.store else None,
             status=self.status, t_reached=float(self.t), y_reached=self.y.copy(),
-            stats={"steps_accepted": int(st[S_ACCEPTED]), "steps_rejected": int(st[S_REJECTED]),
-                   "rhs_evaluations": int(st[S_FUN]), "jacobian_evaluations": int(st[S_JAC]),
-                   "lu_decompositions": int(st[S_LU]), "event_root_evaluations": int(st[S_ROOT]),
-                   "branch_switches": int(st[S_SWITCH])})
+            stats={"steps_accepted": st[S_ACCEPTED], "steps_rejected": st[S_REJECTED],
+                   "rhs_evaluations": st[S_FUN], "jacobian_evaluations": st[S_JAC],
+                   "lu_decompositions": st[S_LU], "event_root_evaluations": st[S_ROOT],
+                   "branch_switches": st[S_SWITCH]})
 
 
 def solve(law, method, y0, table, **options) -> SolverOutput:
