@@ -11,7 +11,19 @@ mu = 1e-4, chi = 0.18; Lieou, Elbanna, Langer & Carlson, PRE 92, 022209
 3. ``record`` -- ``experiments/seismic/knet-akt013-50MPa.yaml`` as shipped
    (the K-NET record BO.AKT013..EW as rho(t), 5,900 samples from strain 6);
 4. ``steady`` -- frictionless grains (``friction: false``), 60 MPa, 100/s,
-   strain 0..10: one event (the first yield), then steady sliding.
+   strain 0..10: one event (the first yield), then steady sliding;
+
+and the two rate-and-state scenes of ``bench_rate_state.py`` (``--scenes
+rate-and-state``), run, scored and reported by its functions (its
+baselines and references; see its docstring), as two more panels and a
+section of their own:
+
+5. the velocity step of rsfmodel's test (error: max |mu - mu_ref| at t =
+   0..40 s; baselines LSODA as rsfmodel runs it, and with a lean
+   right-hand side);
+6. stick-slip below K_c with radiation damping (``rsf-stick-slip.yaml`` to
+   t = 1000 s; error: max relative error of onsets, recurrences and stress
+   drops; baselines Radau, BDF, LSODA).
 
 Methods, every rtol from 1e-3 to 1e-10 (one a decade; ``--quick``: 1e-4,
 1e-6, 1e-8), atol = 1e-3 rtol, all measured in the same run:
@@ -89,6 +101,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+import bench_rate_state
 import triggering
 from triggering.experiment.load import from_dict, load
 from triggering.experiment.schedule import build_schedule
@@ -110,6 +123,10 @@ REFERENCE = SolverOptions(method="scipy-radau", rtol=1e-12)
 PROJECT_METHODS = ["rodas", "rodas5p", "radau5"]
 BASELINE_METHODS = ["Radau", "BDF", "LSODA"]
 LEVELS = [1e-4, 1e-8]
+RATE_STATE = "rate-and-state"          # the --scenes key of the two rate-and-state scenes
+VS_METHODS = ["dop853", "rodas5p", "rodas", "radau5"]     # the velocity step is smooth: dop853 too
+SS_METHODS = ["rodas", "rodas5p", "radau5"]
+SS_LEVELS = [1e-4, 1e-6]
 TARGETS = {"Radau": 300.0, "LSODA": 20.0}      # issue 6: at equal error, ours >= N x faster
 ONLY_EVENTS = ("events", "summary")
 # (b) of the skip measurements: a window this weak is zero in effect but takes
@@ -603,36 +620,69 @@ def scene_section(scene: Scene, ref: Reference, points: list[Point], lrs: list[L
     ] + [verdict_line(lr) for lr in lrs]) + "\n"
 
 
-def diagram(results: list[tuple[Scene, list[Point]]], path: Path) -> None:
+@dataclass
+class Panel:
+    """A panel of the diagram: ``curves`` of (label, [(error, wall ms)],
+    dotted), tight to loose; ``levels``: the error levels it is scored at."""
+    title: str
+    xlabel: str
+    curves: list
+    levels: tuple = tuple(LEVELS)
+
+
+STYLES = {"rodas": ("C0", "o"), "rodas5p": ("C1", "s"), "radau5": ("C5", "P"), "dop853": ("C6", "X"),
+          "Radau": ("C2", "^"), "BDF": ("C3", "v"), "LSODA": ("C4", "D"),
+          "LSODA, rsfmodel's right-hand side": ("C4", "D"), "LSODA, lean math right-hand side": ("C7", "d")}
+
+
+def scene_panel(scene: Scene, points: list[Point]) -> Panel:
+    """An STZ scene's panel: onset error (and, dotted, the final-state error
+    of the steady scene); runs with a wrong event count left out."""
+    curves = []
+    for m in STYLES:
+        ps = sorted((p for p in points if p.method == m and p.done and math.isfinite(p.onset_err)
+                     and p.onset_err > 0), key=lambda p: p.rtol, reverse=True)
+        if ps:
+            curves.append((m, [(p.onset_err, 1e3 * p.wall_s) for p in ps], False))
+        if scene.steady:
+            fs = sorted((p for p in points if p.method == m and p.done and p.final_err > 0),
+                        key=lambda p: p.rtol, reverse=True)
+            if fs:
+                curves.append((m, [(p.final_err, 1e3 * p.wall_s) for p in fs], True))
+    return Panel(scene.title, "max rel. error of slip onset times"
+                 + (" (dotted: final state)" if scene.steady else ""), curves)
+
+
+def rate_state_panel(title: str, xlabel: str, rows: list[dict], levels=()) -> Panel:
+    """A panel of rows of :mod:`bench_rate_state` (who, rtol, ms, error)."""
+    curves = []
+    for who in dict.fromkeys(r["who"] for r in rows):
+        pts = sorted((r for r in rows if r["who"] == who and math.isfinite(r["error"]) and r["error"] > 0),
+                     key=lambda r: r["rtol"], reverse=True)
+        if pts:
+            curves.append((who, [(r["error"], r["ms"]) for r in pts], False))
+    return Panel(title, xlabel, curves, tuple(levels))
+
+
+def diagram(panels: list[Panel], path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ncol = 2 if len(results) > 1 else 1
-    nrow = math.ceil(len(results) / ncol)
+    ncol = 2 if len(panels) > 1 else 1
+    nrow = math.ceil(len(panels) / ncol)
     fig, axes = plt.subplots(nrow, ncol, figsize=(6.0 * ncol, 4.6 * nrow), squeeze=False)
-    for ax in axes.flat[len(results):]:
+    for ax in axes.flat[len(panels):]:
         ax.set_visible(False)
-    styles = {"rodas": ("C0", "o"), "rodas5p": ("C1", "s"), "radau5": ("C5", "P"), "Radau": ("C2", "^"),
-              "BDF": ("C3", "v"), "LSODA": ("C4", "D")}
-    for ax, (scene, points) in zip(axes.flat, results):
-        for m, (color, marker) in styles.items():
-            ps = sorted((p for p in points if p.method == m and p.done and math.isfinite(p.onset_err)
-                         and p.onset_err > 0), key=lambda p: p.rtol, reverse=True)
-            if ps:
-                ax.loglog([p.onset_err for p in ps], [1e3 * p.wall_s for p in ps], marker=marker,
-                          color=color, label=m)
-            if scene.steady:
-                fs = [p for p in points if p.method == m and p.done and p.final_err > 0]
-                fs.sort(key=lambda p: p.rtol, reverse=True)
-                if fs:
-                    ax.loglog([p.final_err for p in fs], [1e3 * p.wall_s for p in fs], marker=marker,
-                              color=color, linestyle=":", markerfacecolor="none")
-        for level in LEVELS:
+    for ax, panel in zip(axes.flat, panels):
+        for label, pts, dotted in panel.curves:
+            color, marker = STYLES.get(label, ("0.5", "."))
+            ax.loglog([e for e, _ in pts], [ms for _, ms in pts], marker=marker, color=color,
+                      **(dict(linestyle=":", markerfacecolor="none") if dotted else dict(label=label)))
+        for level in panel.levels:
             ax.axvline(level, color="0.8", linewidth=0.8, zorder=0)
-        ax.set_title(scene.title, fontsize=8)
-        ax.set_xlabel("max rel. error of slip onset times"
-                      + (" (dotted: final state)" if scene.steady else ""))
+        ax.set_title(panel.title, fontsize=8)
+        ax.set_xlabel(panel.xlabel)
         ax.set_ylabel("wall time (ms)")
         ax.grid(True, which="major", alpha=0.3)
         ax.legend(fontsize=7)
@@ -641,6 +691,28 @@ def diagram(results: list[tuple[Scene, list[Point]]], path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def rate_state(plan: Plan) -> tuple[list[str], list[Panel]]:
+    """The two rate-and-state scenes by :mod:`bench_rate_state`'s functions:
+    the report's lines (tables, ratios, its targets) and the two panels."""
+    progress("rate and state: velocity step (rsfmodel's test)")
+    vs = bench_rate_state.velocity_step(plan.vs_rtols, VS_METHODS, plan.vs_repeats)
+    progress("rate and state: stick-slip below K_c with radiation damping")
+    ss = bench_rate_state.stick_slip(plan.ss_rtols, SS_METHODS, plan.baseline_methods, plan.ss_base_rtols,
+                                     plan.ss_repeats, plan.skip_over_s)
+    lines, passes = bench_rate_state.report(vs, ss, SS_LEVELS)
+    lines = [line.replace("## ", "### ", 1) if line.startswith("## ") else line for line in lines]
+    lines.append("")
+    lines.append(f"Rate-and-state targets (bench_rate_state.py's, not counted above): {sum(passes)} of "
+                 f"{len(passes)} pass.")
+    # the velocity step is scored at each baseline's own error (its points)
+    panels = [rate_state_panel("rate and state: velocity step (rsfmodel's test), LSODA as rsfmodel runs it",
+                               "max |mu - mu_ref| at t = 0..40 s", vs["rows"]),
+              rate_state_panel(f"rate and state: stick-slip below K_c, radiation damping "
+                               f"({ss['n_events']} events to 1000 s)",
+                               "max rel. error of onsets, recurrences, stress drops", ss["rows"], SS_LEVELS)]
+    return lines, panels
 
 
 # ---------------------------------------------------------------------------
@@ -656,17 +728,26 @@ class Plan:
     skip_rtols: list[float] = field(default_factory=lambda: [1e-6, 1e-8])
     skip_repeats: int = 7
     baseline_methods: list[str] = field(default_factory=lambda: list(BASELINE_METHODS))
+    # rate and state (bench_rate_state.py's full and --quick choices)
+    vs_rtols: list[float] = field(default_factory=lambda: [10.0 ** -k for k in range(5, 13)] + [3e-11])
+    vs_repeats: int = 20
+    ss_rtols: list[float] = field(default_factory=lambda: [10.0 ** -k for k in range(4, 11)])
+    ss_base_rtols: list[float] = field(default_factory=lambda: [10.0 ** -k for k in range(4, 10)])
+    ss_repeats: int = 5
 
 
 FULL = Plan(rtols=[10.0 ** -k for k in range(3, 11)], project_repeats=5, baseline_best_of=2)
 QUICK = Plan(rtols=[1e-4, 1e-6, 1e-8], project_repeats=3, baseline_best_of=1, skip_over_s=20.0,
-             skip_rtols=[1e-6], skip_repeats=5, baseline_methods=["Radau", "LSODA"])
+             skip_rtols=[1e-6], skip_repeats=5, baseline_methods=["Radau", "LSODA"],
+             vs_rtols=[1e-8, 1e-10, 1e-11], vs_repeats=5, ss_rtols=[1e-5, 1e-7], ss_base_rtols=[1e-5, 1e-7],
+             ss_repeats=3)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="3 tolerances, best of 1 for the baselines (~2 min)")
-    ap.add_argument("--scenes", nargs="*", help="only these scenes (fig3 fig6 record steady)")
+    ap.add_argument("--scenes", nargs="*",
+                    help=f"only these scenes (fig3 fig6 record steady {RATE_STATE})")
     args = ap.parse_args(argv)
     plan = QUICK if args.quick else FULL
     t_start = time.perf_counter()
@@ -692,7 +773,8 @@ def main(argv=None) -> int:
     if fig3 is not None:
         progress("skip what a scene does not need (fig3)")
         skip_lines = skip_savings(fig3, plan.skip_rtols, plan.skip_repeats)
-    diagram(results, RESULTS_PNG)
+    rs_lines, rs_panels = rate_state(plan) if not args.scenes or RATE_STATE in args.scenes else ([], [])
+    diagram([scene_panel(scene, points) for scene, points in results] + rs_panels, RESULTS_PNG)
     total = time.perf_counter() - t_start
 
     text = "\n".join([
@@ -723,6 +805,13 @@ def main(argv=None) -> int:
         "## Skip what a scene does not need (Fig. 3 scene, rodas; (d) on the Fig. 6 pair)",
         "",
     ] + (skip_lines or ["(fig3 not run)"]) + [
+        "",
+        "## Rate and state (the scenes, baselines and references of bench_rate_state.py)",
+        "",
+        "Ours: `triggering.run` of the spec, whole call, best of round-robin passes (velocity step: "
+        f"{plan.vs_repeats}, stick-slip: {plan.ss_repeats}); baselines in the same run.",
+        "",
+    ] + (rs_lines or [f"({RATE_STATE} not run)"]) + [
         "",
         f"Diagram: {RESULTS_PNG.relative_to(REPO)}.",
         "",
