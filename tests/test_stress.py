@@ -344,6 +344,9 @@ def check_run(spec: dict, r, wall: float, metrics: dict | None = None,
 
     t, strain, _, mu, chi, g, gpl, rho = arr.T      # TRAJ_COLUMNS, non-finite cells zeroed
     p = tl.pressure_at(t)
+    # a state jump is two rows at one time, the second after it (Schedule.pressure_at)
+    after = np.r_[False, t[1:] == t[:-1]]
+    p = np.where(after, tl.pressure_at(t, ends=False), p)
     tau = inertial_time(p)
 
     # 4. chi > 0
