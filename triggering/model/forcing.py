@@ -123,7 +123,9 @@ def forcing_at(t, F):
     return gdot, max(rho, 0.0), max(w, 0.0)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+# not inlined: the laws call it only on rows that have stress transients,
+# and one copy of it in a kernel (not one per call site) keeps compiling cheap
+@njit(cache=True, error_model="numpy")
 def stress_perturbation(t, F):
     """The transient stress perturbations at time t: (tau_ext, d tau_ext/dt,
     sigma_ext, d sigma_ext/dt) in MPa and MPa/s; zeros where
