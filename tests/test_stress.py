@@ -455,7 +455,11 @@ def run_case(spec: dict):
 
 
 def _warm():
-    triggering.run(dict(pressure=60, loading=[dict(shear_rate=100, until_strain=1e-3)]))
+    """Compile (or load) every kernel the box uses before its time budget is
+    checked: run alone, the first case of a method would pay its compilation."""
+    for method in ("rodas", "rodas5p", "radau5"):
+        triggering.run(dict(pressure=60, loading=[dict(shear_rate=100, until_strain=1e-3)],
+                            solver=dict(method=method)))
 
 
 # --- the property tests --------------------------------------------------
