@@ -209,6 +209,18 @@ def pulse_times(p: Pulse, tl: Timeline, key: str) -> list[tuple[float, float]]:
     return [(a + k * period, b + k * period) for k in range(p.count)]
 
 
+def pulse_shape(p, a: float, b: float) -> tuple[float, float, float, np.ndarray]:
+    """An analytic pulse (Hann, Tukey or Gaussian, vibration or stress) on
+    [a, b] as a forcing row holds it: its kind code, shape parameter (taper
+    or sigma) and time scale, and the breakpoints where it is not smooth
+    (the ends, the taper joints or the Gaussian's centre)."""
+    if p.kind == "gaussian":
+        return KIND_GAUSSIAN, p.sigma, p.sigma, np.array([a, 0.5 * (a + b), b])
+    taper = 1.0 if p.kind == "hann" else p.taper
+    half = 0.5 * taper * (b - a)
+    return KIND_TUKEY, taper, half if half > 0 else b - a, np.array([a, a + half, b - half, b])
+
+
 @functools.lru_cache(maxsize=32)
 def read_record(file: str, seed_id, response, bandpass, units):
     """Memoised :func:`.waveform.read_intensity` (validation and the run read
@@ -376,14 +388,10 @@ def build_schedule(exp: Experiment, extra_times=(), timeline: Timeline | None = 
             if v.kind == "window":
                 windows.append((a, b, v.rho, inv_ct))
                 cuts.append(np.array([a, b]))
-            elif v.kind == "gaussian":
-                pulses.append((KIND_GAUSSIAN, a, b, v.rho, v.sigma, inv_ct, v.sigma))
-                cuts.append(np.array([a, 0.5 * (a + b), b]))
             else:
-                taper = 1.0 if v.kind == "hann" else v.taper
-                half = 0.5 * taper * (b - a)
-                pulses.append((KIND_TUKEY, a, b, v.rho, taper, inv_ct, half if half > 0 else b - a))
-                cuts.append(np.array([a, a + half, b - half, b]))
+                kind, shape, scale, joints = pulse_shape(v, a, b)
+                pulses.append((kind, a, b, v.rho, shape, inv_ct, scale))
+                cuts.append(joints)
     # one parameter row per loading segment (pack once per distinct pressure)
     law = exp.law
     pressures = tl.pressure.tolist()

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.forcing import COMPONENT_NORMAL, COMPONENT_SHEAR, KIND_GAUSSIAN, KIND_TUKEY
+from ..model.forcing import COMPONENT_NORMAL, COMPONENT_SHEAR
 from .spec import StressWaveform
 
 COMPONENT_CODE = {"shear": COMPONENT_SHEAR, "normal": COMPONENT_NORMAL}
@@ -107,7 +107,7 @@ def place_stress(stress, tl, t_end: float) -> StressPlacement:
     """Place every entry of ``stress`` (the experiment's list) on the
     timeline ``tl``; errors are :class:`.schedule.ScheduleError` with the
     entry's key."""
-    from .schedule import _start, pulse_times
+    from .schedule import _start, pulse_shape, pulse_times
 
     out = StressPlacement()
     for i, p in enumerate(stress):
@@ -132,12 +132,8 @@ def place_stress(stress, tl, t_end: float) -> StressPlacement:
             if p.kind == "window" or (p.kind == "tukey" and p.taper == 0.0):
                 out.steps += [(a, code, p.amplitude)] + ([(b, code, -p.amplitude)] if b < t_end else [])
                 out.cuts.append(np.array([a, b]))
-            elif p.kind == "gaussian":
-                out.pulses.append((KIND_GAUSSIAN, a, b, p.amplitude, p.sigma, code, p.sigma))
-                out.cuts.append(np.array([a, 0.5 * (a + b), b]))
             else:
-                taper = 1.0 if p.kind == "hann" else p.taper
-                half = 0.5 * taper * (b - a)
-                out.pulses.append((KIND_TUKEY, a, b, p.amplitude, taper, code, half))
-                out.cuts.append(np.array([a, a + half, b - half, b]))
+                kind, shape, scale, joints = pulse_shape(p, a, b)
+                out.pulses.append((kind, a, b, p.amplitude, shape, code, scale))
+                out.cuts.append(joints)
     return out
