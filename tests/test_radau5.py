@@ -158,7 +158,7 @@ def test_kernels_load_from_the_cache_in_a_new_process():
     code = ("import triggering\nfrom triggering.solvers import bound, methods\n"
             "from triggering.model.laws import STZ\n"
             f"for m in ('rodas', 'radau5'): triggering.run(dict({spec!r}, solver={{'method': m}}))\n"
-            "for m in ('rodas', 'radau5'):\n    k = bound.kernel(STZ, methods.METHODS[m])\n"
+            "for m in ('rodas', 'radau5'):\n    k = bound.kernel(methods.METHODS[m])\n"
             "    print(sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values()))")
     out = subprocess.run([sys.executable, "-c", code], cwd=Path(__file__).resolve().parents[1],
                          capture_output=True, text=True, timeout=300, check=True).stdout.split()

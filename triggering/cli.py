@@ -388,7 +388,7 @@ def _compile_notice_if_cold(exp) -> None:
     from .solvers.methods import method
 
     m = method(exp.solver.method)
-    if m.compiled and is_cached(kernel(exp.law, m)) is False:
+    if m.compiled and is_cached(kernel(m)) is False:
         compile_notice(f"the {m.integrator} integrator for the {exp.law.name} model")
 
 

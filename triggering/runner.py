@@ -19,6 +19,7 @@ from .solvers import radau
 from .solvers.base import (INTERRUPTED, K_IN_EVENT, K_N_ON, L_KIND, ROW_EXT_DOWN, ROW_EXT_UP,
                            ROW_ON, STATUS_NAMES, STATUS_WHY, SUCCESS, T_Y0)
 from .solvers.bound import warm_up
+from .solvers.calls import FN_OBS, observe
 from .solvers.integration import Integration
 from .solvers.methods import method
 
@@ -144,7 +145,7 @@ def _regime_inputs(exp, schedule, t, y, in_event) -> dict:
     P = tb.P[k]
     law = exp.law
     gdot = schedule.timeline.rate_at(t, ends=True)
-    ratio = law.obs(t, y, P, tb.F[k]) / gdot if gdot > 0 else math.inf
+    ratio = observe(law.callbacks.addresses[FN_OBS], t, y, P, tb.F[k]) / gdot if gdot > 0 else math.inf
     # Python floats: comparisons of numpy scalars cost a microsecond each
     return dict(rate_ratio=ratio, in_event=bool(in_event),
                 stress_rate=float(P[law.elastic_index]) * abs(1.0 - ratio) / max(abs(float(y[0])), 1e-300),

@@ -23,6 +23,32 @@ from ..solvers.base import (L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L
 
 
 @njit(cache=True)
+def bisect_left(a, x):
+    """np.searchsorted(a, x) (side "left") of a sorted array and a scalar."""
+    lo, hi = 0, a.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if a[mid] < x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True)
+def bisect_right(a, x):
+    """np.searchsorted(a, x, side="right") of a sorted array and a scalar."""
+    lo, hi = 0, a.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if x < a[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+@njit(cache=True)
 def scan(log, p, drive, seg_t, seg_drive, seg_rate0, seg_slope, seg_p, min_duration, cycles, settle):
     """The crossing log, row by row, to the event catalog, the stress
     extrema and the regime statistics.  Events: one column per event, rows
@@ -44,7 +70,7 @@ def scan(log, p, drive, seg_t, seg_drive, seg_rate0, seg_slope, seg_p, min_durat
         for r in range(n):
             t = log[r, L_T]
             # the segment a time on a breakpoint ends (searchsorted "left")
-            g = min(max(np.searchsorted(seg_t, t) - 1, 0), nseg - 1)
+            g = min(max(bisect_left(seg_t, t) - 1, 0), nseg - 1)
             tau = t - seg_t[g]
             drive[r] = seg_drive[g] + seg_rate0[g] * tau + 0.5 * seg_slope[g] * tau * tau
             p[r] = seg_p[g]
@@ -86,11 +112,14 @@ def scan(log, p, drive, seg_t, seg_drive, seg_rate0, seg_slope, seg_p, min_durat
             peak_run = log[r, L_Y0] * p[r]
     if m > 0:
         E[m - 1, 3] = min_run
-    keep = np.empty(m, dtype=np.bool_)
+    # drop the short events, in place (a loop: boolean indexing costs
+    # seconds of compilation for microseconds of run time)
+    k = 0
     for i in range(m):
-        keep[i] = not (E[i, 1] - E[i, 0] < min_duration)
-    E = E[:m][keep]
-    k = E.shape[0]
+        if not (E[i, 1] - E[i, 0] < min_duration):
+            for j in range(E.shape[1]):
+                E[k, j] = E[i, j]
+            k += 1
     C = np.empty((N_SCALAR_ROWS + 2 * ny, k))
     for i in range(k):
         C[EV_ONSET, i] = E[i, 0]
@@ -106,10 +135,8 @@ def scan(log, p, drive, seg_t, seg_drive, seg_rate0, seg_slope, seg_p, min_durat
         C[EV_END_DRIVE, i] = E[i, 7]
         for j in range(2 * ny):
             C[N_SCALAR_ROWS + j, i] = E[i, 8 + j]
-    # cycle phase: recurrence over the median recurrence
-    median = np.median(C[EV_RECURRENCE, 1:]) if k > 1 else np.nan
-    for i in range(k):
-        C[EV_PHASE, i] = C[EV_RECURRENCE, i] / median
+    # cycle phase (recurrence over the median recurrence): by the caller,
+    # numpy's median (a compiled one costs seconds of compilation)
     n_ext = 0
     for r in range(n):
         if log[r, L_KIND] == ROW_EXT_UP or log[r, L_KIND] == ROW_EXT_DOWN:
@@ -262,7 +289,7 @@ def regime_statistics(recurrence, stress_drop, first_end, ext_time, ext_stress, 
     t, s = ext_time, ext_stress
     if np.isfinite(first_end):
         # the extrema after the end, less the first
-        k = np.searchsorted(t, first_end, side="right") + 1
+        k = bisect_right(t, first_end) + 1
         t, s = t[k:], s[k:]
     m = max(s.shape[0] - 1, 0)
     amp, dur, level = np.empty(m), np.empty(m), np.empty(m)

@@ -404,7 +404,7 @@ def build_schedule(exp: Experiment, extra_times=(), timeline: Timeline | None = 
         cuts += placed.cuts
     srec = placed.records if placed else []
     bp, F, P, thr, tscale = _assemble(
-        np.concatenate(cuts), t_end, tl.t, tl.rate0, tl.slope, tl.ref_rate, P_seg,
+        np.sort(np.concatenate(cuts)), t_end, tl.t, tl.rate0, tl.slope, tl.ref_rate, P_seg,
         np.array(windows, dtype=float).reshape(-1, 4) if windows else _NO_WINDOWS,
         np.array(pulses, dtype=float).reshape(-1, 7) if pulses else _NO_PULSES,
         *_records(rec_t, rec_rho, rec_inv_ct), float(exp.events.on), float(exp.events.off),
@@ -523,14 +523,20 @@ def _assemble(cuts, t_end, seg_t, seg_rate0, seg_slope, seg_ref, P_seg, windows,
     stress records (times, MPa, split at ``srec_off``, component codes
     ``srec_comp``).  Compiled: it is
     most of the fixed cost of a short run, in many small array steps."""
-    bp = np.sort(cuts)
-    bp = bp[(bp >= 0.0) & (bp <= t_end)]
-    # drop repeated breakpoints, and those closer than round-off to a neighbour
-    keep = np.empty(len(bp), dtype=np.bool_)
-    keep[0] = True
-    for i in range(1, len(bp)):
-        keep[i] = bp[i] - bp[i - 1] > _EPS4 * max(1.0, bp[i])
-    bp = bp[keep]
+    # the candidates in [0, t_end], without repeats and those closer than
+    # round-off to a neighbour (loops: numpy's sort and boolean indexing
+    # cost seconds of compilation here; the caller sorts)
+    bp = np.empty(len(cuts))
+    nb = 0
+    prev = np.nan               # the previous candidate in range, kept or not
+    for i in range(len(cuts)):
+        c = cuts[i]
+        if 0.0 <= c <= t_end:
+            if nb == 0 or c - prev > _EPS4 * max(1.0, c):
+                bp[nb] = c
+                nb += 1
+            prev = c
+    bp = bp[:nb]
     bp[-1] = t_end
     n = len(bp) - 1
     a, b = bp[:-1], bp[1:]
@@ -539,7 +545,12 @@ def _assemble(cuts, t_end, seg_t, seg_rate0, seg_slope, seg_ref, P_seg, windows,
     nseg = len(seg_rate0)
     seg = np.zeros(n, dtype=np.int64)
     if nseg > 1:
-        seg = np.minimum(np.maximum(np.searchsorted(seg_t, mid) - 1, 0), nseg - 1)
+        # searchsorted(seg_t, mid) - 1, clipped: mid increases, so one sweep
+        g = 0
+        for i in range(n):
+            while g < nseg and seg_t[g] < mid[i]:
+                g += 1
+            seg[i] = min(max(g - 1, 0), nseg - 1)
 
     count = 0
     if len(pulses) or len(spulses):
@@ -566,7 +577,8 @@ def _assemble(cuts, t_end, seg_t, seg_rate0, seg_slope, seg_ref, P_seg, windows,
             if windows[j, 0] < mid[i] and mid[i] < windows[j, 1]:
                 F[i, FT_RHO] += windows[j, 2]
                 F[i, FT_W] += windows[j, 2] * windows[j, 3]
-        P[i] = P_seg[k]
+        for j in range(P.shape[1]):
+            P[i, j] = P_seg[k, j]
         thr[i, 0] = on * seg_ref[k]
         thr[i, 1] = off * seg_ref[k]
         thr[i, 2] = gdot_a if seg_slope[k] == 0.0 else 0.0   # stress extrema only at constant rate

@@ -98,6 +98,20 @@ class Law:
     def n(self) -> int:
         return len(self.state_names)
 
+    @property
+    def callbacks(self):
+        """The law's compiled functions as the C callbacks the integrators
+        call (:mod:`triggering.solvers.calls`), made on first use."""
+        cb = self.__dict__.get("_callbacks")
+        if cb is None:
+            from ..solvers.calls import Callbacks
+
+            y, P, _ = self.example()
+            cb = Callbacks(self.name, self.rates, self.obs, self.switch, self.obsw, self.jump,
+                           n=len(y), n_params=len(P), n_ws=len(self.new_workspace()))
+            object.__setattr__(self, "_callbacks", cb)
+        return cb
+
     def describe_state(self, y, exp) -> str:
         """The state as ``name = value, ...`` for messages."""
         return ", ".join(f"{k} = {v:.6g}" for k, v in self.final_state(np.asarray(y), exp).items())

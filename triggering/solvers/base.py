@@ -11,6 +11,9 @@ methods; a new law (:mod:`triggering.model`) or a new method follows it.
 What a model provides (compiled with numba, pure functions of their
 arguments except for the workspace ``ws``)
 -------------------------------------------------------------------------
+Each is wrapped once per law as a C callback (:mod:`.calls`), which is
+what the integrators call: they take the law as the array of its five
+callbacks' addresses, never its functions.
 ``fun(t, y, P, F, ws, f, J, want_jac) -> bool``
     The right-hand side: fills ``f = dy/dt`` and, if ``want_jac``, the
     analytic Jacobian ``J[i, j] = d f_i / d y_j``; returns False (with NaN
@@ -30,8 +33,7 @@ arguments except for the workspace ``ws``)
     :func:`.step.finish_step`).  NaN where the field is smooth;
     :func:`.step.no_switch` for a smooth model.
 ``obsw(t, y, P, F) -> (obs, sw)``
-    Both at one point (a model may share their work;
-    :func:`.step.obs_and_switch` builds it from the two).
+    Both at one point (a model may share their work).
 ``jump(y, P_old, P_new) -> bool``
     The state map where the parameters change between intervals (a
     pressure step, a stress step): maps ``y`` in place, returns whether it
@@ -78,15 +80,17 @@ reached and the log so far are returned.
 
 What a method provides
 ----------------------
-An interval integrator ``integrate(fun, obs, sw, obsw, tab, t0, t1, y, P,
+An interval integrator (``fun``, ``obs``, ``sw``, ``obsw``: the addresses
+of the law's callbacks, called through :mod:`.calls`)
+``integrate(fun, obs, sw, obsw, tab, t0, t1, y, P,
 F, tscale, ws, rtol, atol, hmax, max_steps, thr_on, thr_off, thr_ext,
 carry, store, traj, ntraj, log, nlog, stats, scratch) -> (status, t, traj,
 ntraj, log, nlog)`` that advances ``y`` in place and hands every accepted
 step, with its dense output, to :func:`.step.finish_step`; its scratch
 allocator ``new_scratch(n, tab)``; its coefficients ``tab`` (a tuple).
 :func:`.step.table_integrator` turns it into the table integrator that
-:mod:`.bound` compiles, once per model, and :mod:`.methods` registers the
-three together.
+:mod:`.bound` compiles, once for every law, and :mod:`.methods` registers
+the three together.
 """
 from __future__ import annotations
 

@@ -1,14 +1,18 @@
-"""The integrators bound to a law: one cached kernel per (law, integrator).
+"""The compiled kernels: one per integration method, for every law.
 
-numba cannot cache a function that receives jitted functions as arguments
-(they become dynamic globals), so the generic table integrator of
-:mod:`.step` is declared ``inline="always"``: called here with the law's
-functions as module globals, its body is inlined into a kernel whose
-arguments are plain arrays and scalars, and the whole kernel caches.
+A kernel is the generic table integrator of :mod:`.step` (``inline``: its
+body is compiled into the kernel) taking the law as the array of its
+callbacks' addresses (:mod:`.calls`), so its arguments are plain arrays
+and scalars and numba caches it.  numba checks only the stamp of the file
+that defines a cached function, not of what it compiles in; each kernel
+carries in its closure (which numba's cache index hashes) a digest of the
+files it actually compiles (:func:`.calls.compiled_sources`): an edit of
+an integrator recompiles the kernels that use it, and an edit of a law
+none (its callbacks are cached on their own).
 
-Kernels are compiled on first use, one per law and integrator that a
-process actually runs (a Rodas run never compiles Radau5), and loaded from
-numba's cache in later processes.
+Kernels are compiled on first use, one per method a process runs (a Rodas
+run never compiles Radau5), and loaded from numba's cache in later
+processes.
 """
 from __future__ import annotations
 
@@ -16,41 +20,28 @@ import types
 
 from numba import njit
 
-
-def _sources_digest() -> str:
-    """Digest of the sources the kernels compile in.  numba's cache checks
-    only the stamp of the file that defines a function (this one), not of
-    the functions it inlines; keying each kernel on this digest (through its
-    closure, which numba's cache index hashes) recompiles it whenever a
-    law, the forcing or an integrator change."""
-    import hashlib
-    from pathlib import Path
-
-    here = Path(__file__).resolve().parent
-    h = hashlib.sha256()
-    for f in sorted([*here.glob("*.py"), *(here.parent / "model").glob("*.py")]):
-        h.update(f.read_bytes())
-    return h.hexdigest()[:16]
+from .calls import FN_JUMP, FN_OBS, FN_OBSW, FN_RATES, FN_SW, compiled_sources, sources_digest
 
 
-def _make_kernel(digest: str, name: str, table_integrator, law):
-    """The binding of ``table_integrator`` (e.g. :data:`.rodas.integrate_table`)
-    to ``law``'s compiled functions, compiled as ``name``, the sources
-    digest in its closure.  The integrator and the law's functions go in
-    through the function's globals, not its closure: numba's cache key
-    pickles the closure, and a pickled dispatcher carries a per-process id,
-    so the kernel would be compiled anew in every process."""
+TABLE_INTEGRATOR = None      # bound per method in _make_kernel (a placeholder, never compiled)
 
-    def kernel(tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax, max_steps, carry,
+
+def _make_kernel(digest: str, name: str, table_integrator):
+    """``table_integrator`` (e.g. :data:`.rodas.integrate_table`) compiled
+    as ``name``, the law's callbacks ``fn`` its first argument."""
+
+    def kernel(fn, tab, t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax, max_steps, carry,
                store, traj, ntraj, log, nlog, stats):
         if len(digest) == 0 or len(name) == 0:     # never true: puts both in the cache key
             stats[0] = -1
-        return TABLE_INTEGRATOR(RATES, OBS, JUMP, SWITCH, OBSW, tab, t_edges, Fs, Ps, thr, tscale, y,
-                                ws, rtol, atol, hmax, max_steps, carry, store, traj, ntraj, log, nlog,
-                                stats)
+        return TABLE_INTEGRATOR(fn[FN_RATES], fn[FN_OBS], fn[FN_JUMP], fn[FN_SW], fn[FN_OBSW], tab,
+                                t_edges, Fs, Ps, thr, tscale, y, ws, rtol, atol, hmax, max_steps,
+                                carry, store, traj, ntraj, log, nlog, stats)
 
-    scope = dict(globals(), TABLE_INTEGRATOR=table_integrator, RATES=law.rates, OBS=law.obs,
-                 JUMP=law.jump, SWITCH=law.switch, OBSW=law.obsw)
+    # the integrator goes in through the globals, not the closure: numba's
+    # cache key pickles the closure, and a pickled dispatcher carries a
+    # per-process id, so the kernel would be compiled anew in every process
+    scope = dict(globals(), TABLE_INTEGRATOR=table_integrator)
     fn = types.FunctionType(kernel.__code__, scope, name, None, kernel.__closure__)
     fn.__qualname__ = name
     # error_model="numpy": a division by zero anywhere in the kernel gives
@@ -63,35 +54,33 @@ class KernelCache:
     """The compiled kernels of one process, made on first request."""
 
     def __init__(self):
-        self._digest = None
         self._kernels: dict = {}
         self.warm: set = set()          # (law, integrator) already called in this process
 
-    def kernel(self, law, method):
-        """The cached kernel of ``law`` (a :class:`triggering.model.base.Law`)
-        and ``method`` (a :class:`.methods.Method` with a compiled
-        integrator)."""
-        key = (law.name, method.integrator)
+    def kernel(self, method):
+        """The cached kernel of ``method`` (a :class:`.methods.Method` with
+        a compiled integrator)."""
+        key = method.integrator
         if key not in self._kernels:
-            if self._digest is None:
-                self._digest = _sources_digest()
-            name = f"integrate_{law.name.replace('-', '_')}_{method.integrator}"
-            self._kernels[key] = _make_kernel(self._digest, name, method.table_integrator, law)
+            digest = sources_digest(compiled_sources(method.table_integrator))
+            self._kernels[key] = _make_kernel(digest, f"integrate_{method.integrator}",
+                                              method.table_integrator)
         return self._kernels[key]
 
 
 KERNELS = KernelCache()
 
 
-def kernel(law, method):
+def kernel(method):
     """:meth:`KernelCache.kernel` of this process's cache."""
-    return KERNELS.kernel(law, method)
+    return KERNELS.kernel(method)
 
 
 def warm_up(law=None, method=None) -> None:
-    """Load (or compile) the kernel of ``law`` and ``method`` (default: STZ,
-    Rodas), once per process and outside any timing, so that a run's
-    reported wall time is integration only; with and without trajectory."""
+    """Load (or compile) the kernel of ``method`` and the callbacks of
+    ``law`` (default: STZ, Rodas), once per process and outside any timing,
+    so that a run's reported wall time is integration only; with and
+    without trajectory."""
     if law is not None and method is not None and (law.name, method.integrator) in KERNELS.warm:
         return
     import numpy as np
@@ -103,7 +92,8 @@ def warm_up(law=None, method=None) -> None:
     law = law or STZ
     method = method or METHODS["rodas"]
     KERNELS.warm.add((law.name, method.integrator))
-    if kernel(law, method).signatures:
+    law.callbacks.addresses                     # compile or load the law's callbacks
+    if kernel(method).signatures:
         return
     from .base import IntervalTable
 
@@ -115,4 +105,3 @@ def warm_up(law=None, method=None) -> None:
                           np.array([[10.0 * rate, 2.0 * rate, rate]]))
     for store in (True, False):
         Integration(law, method, y0, table, rtol=1e-6, atol=1e-9, max_steps=10, store=store).advance()
-

@@ -32,6 +32,7 @@ import numpy as np
 from numba import njit
 
 from .base import DOMAIN_ERROR, K_H, S_ACCEPTED, S_FUN, S_REJECTED, SUCCESS
+from .calls import rates_at, scalar_at
 from .step import _borrow, _initial_step, finish_step, interval_start, outside, step_guard, \
     table_integrator
 
@@ -101,7 +102,7 @@ def _stage(fun, TA, TC, K, st, t, h, y, u, fk, P, F, ws, J):
         for j in range(st):
             acc += TA[st, j] * K[j, i]
         u[i] = y[i] + h * acc
-    ok = fun(t + TC[st] * h, u, P, F, ws, fk, J, False)
+    ok = rates_at(fun, t + TC[st] * h, u, P, F, ws, fk, J, False)
     for i in range(n):
         K[st, i] = fk[i]
     return ok
@@ -112,7 +113,7 @@ def _straddles(a, b, thr):
     return (a - thr) * (b - thr) <= 0.0
 
 
-@njit(inline="always")
+@njit(error_model="numpy")
 def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
               thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, scratch):
     """Advance ``y`` (in place) from t0 to t1 with constant forcing ``F``:
@@ -129,7 +130,7 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
     ok, g_prev = interval_start(fun, obs, sw, t, y, P, F, ws, f0, J, stats)
     if not ok:
         return DOMAIN_ERROR, t, traj, ntraj, log, nlog
-    s_prev = sw(t, y, P, F)
+    s_prev = scalar_at(sw, t, y, P, F)
     h = carry[K_H]
     if not h > 0.0:
         h = _initial_step(t0, t1, y, f0, rtol, atol)
@@ -157,7 +158,7 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
                 acc += TB[j] * K[j, i]
             ynew[i] = y[i] + h * acc
         # the last evaluation: f at the step's end (the next step's first stage)
-        ok = fun(t + h, ynew, P, F, ws, f1, J, False) and ok
+        ok = rates_at(fun, t + h, ynew, P, F, ws, f1, J, False) and ok
         stats[S_FUN] += s
         for i in range(n):
             K[s, i] = f1[i]
@@ -214,14 +215,14 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
             reject = False
             if cut:
                 # the step ended inside: f at the new point
-                ok = fun(t, y, P, F, ws, f0, J, False)
+                ok = rates_at(fun, t, y, P, F, ws, f0, J, False)
                 stats[S_FUN] += 1
                 if not ok:
                     return DOMAIN_ERROR, t, traj, ntraj, log, nlog
             else:
                 for i in range(n):
                     f0[i] = f1[i]
-            s_prev = sw(t, y, P, F)
+            s_prev = scalar_at(sw, t, y, P, F)
         else:
             stats[S_REJECTED] += 1
             reject = True

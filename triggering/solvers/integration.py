@@ -10,6 +10,7 @@ from .base import (K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, K_T, L_OBS, N_STATS, ROW_OFF,
                    S_ACCEPTED, S_FUN, S_JAC, S_LU, S_REJECTED, S_ROOT, S_SWITCH, SUCCESS, SolverOutput,
                    log_width, traj_width)
 from .bound import kernel
+from .calls import FN_JUMP, FN_OBS, FN_OBSW, FN_RATES, FN_SW, jump_state, observe
 from .step import _log_row, _traj_row, new_carry
 
 
@@ -30,7 +31,8 @@ class Integration:
         if not method.resumable or not method.compiled:
             raise ValueError(f"method {method.name!r} is not a compiled, resumable integrator")
         self.law, self.method = law, method
-        self.kernel = kernel(law, method) if compiled else None
+        self.kernel = kernel(method) if compiled else None
+        self.fn = law.callbacks.addresses
         self.table = table
         self.tab = method.tableau.as_tuple()
         self.y = np.array(y0, dtype=float)
@@ -49,7 +51,8 @@ class Integration:
         self.t = float(table.t_edges[0])
         self.ntraj = 0
         self.log, self.nlog = _log_row(self.log, 0, ROW_START, self.t, self.y,
-                                       law.obs(self.t, self.y, table.P[0], table.F[0]), self.carry)
+                                       observe(self.fn[FN_OBS], self.t, self.y, table.P[0], table.F[0]),
+                                       self.carry)
         if store:
             self.traj, self.ntraj = _traj_row(self.traj, 0, self.t, self.y, self.log[0, L_OBS])
 
@@ -64,8 +67,7 @@ class Integration:
         if self.done or stop <= self.row:
             return self.status
         a = self.row
-        law = self.law
-        if a > 0 and law.jump(self.y, tb.P[a - 1], tb.P[a]):
+        if a > 0 and jump_state(self.fn[FN_JUMP], self.y, tb.P[a - 1], tb.P[a]):
             self.carry[K_MAX_Y0] = self.carry[K_MIN_Y0] = self.y[0]
             self._jump_crossing(a)
         if a == 0 and stop == len(tb):       # the whole table (a run in one go): no views to make
@@ -73,7 +75,7 @@ class Integration:
         else:
             rows = (tb.t_edges[a:stop + 1], tb.F[a:stop], tb.P[a:stop], tb.thresholds[a:stop],
                     tb.tscale[a:stop])
-        args = (self.tab, *rows, self.y, self.ws, self.rtol, self.atol, self.hmax, self.max_steps,
+        args = (self.fn, self.tab, *rows, self.y, self.ws, self.rtol, self.atol, self.hmax, self.max_steps,
                 self.carry, self.store, self.traj, self.ntraj, self.log, self.nlog, self.stats)
         if self.kernel is not None:
             try:
@@ -89,7 +91,9 @@ class Integration:
                     raise KeyboardInterrupt from None
                 raise
         else:
-            out = self.method.table_integrator(law.rates, law.obs, law.jump, law.switch, law.obsw, *args)
+            fn = self.fn
+            out = self.method.table_integrator(fn[FN_RATES], fn[FN_OBS], fn[FN_JUMP], fn[FN_SW], fn[FN_OBSW],
+                                               *args[1:])
         self.status, self.t, self.traj, self.ntraj, self.log, self.nlog = out
         self.status = int(self.status)
         self.row = stop if self.status == SUCCESS else int(tb.interval_of(self.t))
@@ -101,7 +105,7 @@ class Integration:
         the observable jumped across, and the state after the jump."""
         tb = self.table
         t = float(tb.t_edges[a])
-        g = float(self.law.obs(t, self.y, tb.P[a], tb.F[a]))
+        g = float(observe(self.fn[FN_OBS], t, self.y, tb.P[a], tb.F[a]))
         on, off = tb.thresholds[a, 0], tb.thresholds[a, 1]
         in_event = self.carry[K_IN_EVENT] != 0.0
         if not in_event and g >= on:

@@ -66,6 +66,7 @@ import numpy as np
 from numba import njit
 
 from .base import DOMAIN_ERROR, K_H, S_ACCEPTED, S_FUN, S_LU, S_REJECTED, SUCCESS
+from .calls import rates_at
 from .step import (EPS, _borrow, _initial_step, _lu, _lu_solve, dense_eval, err_norm, finish_step,
                    gustafsson, interval_branch, jacobian_at, outside, step_guard, table_integrator)
 
@@ -136,7 +137,7 @@ def _scratch(n, tab):
             np.empty((2, n)), np.empty((1, n)), np.empty((1, n), dtype=np.complex128))
 
 
-@njit(inline="always")
+@njit(error_model="numpy")
 def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
               thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, scratch):
     """Advance ``y`` (in place) from t0 to t1 with constant forcing ``F``:
@@ -231,7 +232,7 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
             for k in range(3):
                 for i in range(n):
                     u[i] = y[i] + Z[k, i]
-                ok = fun(t + TC[k] * h, u, P, F, ws, fs[k], J, False) and ok
+                ok = rates_at(fun, t + TC[k] * h, u, P, F, ws, fs[k], J, False) and ok
             stats[S_FUN] += 3
             newt += 1
             if not ok:
@@ -297,7 +298,7 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
         if ok and err >= 1.0 and (first or reject):
             for i in range(n):
                 u[i] = y[i] + br[i]
-            if fun(t, u, P, F, ws, fs[0], J, False):
+            if rates_at(fun, t, u, P, F, ws, fs[0], J, False):
                 for i in range(n):
                     br[i] = fs[0, i] + ev[i]
                 _lu_solve(Mr, pr, Br, 0)

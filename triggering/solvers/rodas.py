@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit
 
 from .base import DOMAIN_ERROR, K_H, S_ACCEPTED, S_FUN, S_LU, S_REJECTED, SUCCESS
+from .calls import rates_at
 from .step import (_borrow, _dfdt, _initial_step, _lu, _lu_solve, err_norm, finish_step, gustafsson,
                    interval_branch, jacobian_at, outside, step_guard, table_integrator)
 
@@ -39,7 +40,7 @@ def _scratch(n, tab):
             np.empty(n, dtype=np.int64), np.empty((s, n)), np.empty((m, n)))
 
 
-@njit(inline="always")
+@njit(error_model="numpy")
 def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
               thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, scratch):
     """Advance ``y`` (in place) from t0 to t1 with constant forcing ``F``.
@@ -111,7 +112,7 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
                 for j in range(st):
                     acc += TA[st, j] * K[j, i]
                 u[i] = acc
-            ok = fun(t + TCC[st] * h, u, P, F, ws, fs, J, False) and ok
+            ok = rates_at(fun, t + TCC[st] * h, u, P, F, ws, fs, J, False) and ok
             for i in range(n):
                 K[st, i] = fs[i] + h * TD[st] * ft[i]
             # j outside i: one division TC/h per stage coefficient, not per

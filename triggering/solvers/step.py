@@ -33,9 +33,12 @@ Where the forcing varies inside an interval (its ``tscale`` > 0) the
 stages need df/dt too: :func:`_dfdt`, a central difference in t with step
 1e-5 tscale (truncation and round-off near 1e-10 relative).
 
-numba cannot cache functions that take compiled functions as arguments, so
-the generic functions here are ``inline="always"`` and get bound to a
-model in :mod:`.bound`.
+The law comes in as the addresses of its callbacks (``fun``, ``obs``,
+``sw``, ``obsw``, ``jump``: int64 values, :mod:`.calls`), so these
+functions are ordinary compiled functions, each compiled once for every
+law and every method that uses it; only the arithmetic kernels of a step
+(LU, dense output, norms, the controller's pieces) are ``inline``, where
+a call would cost more than their work.
 """
 from __future__ import annotations
 
@@ -50,6 +53,7 @@ from .base import (DOMAIN_ERROR, INTERRUPTED, K_H, K_IN_EVENT, K_MAX_OBS, K_MAX_
                    K_T, L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, MAX_STEPS, N_CARRY,
                    ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF, ROW_ON, ROW_SEGMENT_END, S_ACCEPTED, S_FUN, S_JAC,
                    S_REJECTED, S_ROOT, S_STOP, S_SWITCH, STEP_UNDERFLOW, SUCCESS, T_T, T_Y0, WS_BRANCH)
+from .calls import jump_at, obsw_at, rates_at, scalar_at
 
 EPS = 2.220446049250313e-16       # the float64 machine epsilon
 
@@ -132,11 +136,13 @@ def dense_eval(theta, y0, y1, cd, out):
 @njit(cache=True)
 def _grow(a, n_used):
     b = np.empty((2 * a.shape[0] + 16, a.shape[1]))
-    b[:n_used] = a[:n_used]
+    for i in range(n_used):         # a loop: a slice copy compiles numba's shape checks
+        for j in range(a.shape[1]):
+            b[i, j] = a[i, j]
     return b
 
 
-@njit(inline="always")
+@njit(error_model="numpy")
 def _bracket(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats, b_end):
     """Illinois (modified regula falsi) for obs(y(theta)) = thr on
     [0, b_end], ga and gb being obs - thr at the ends, of opposite signs.
@@ -154,7 +160,7 @@ def _bracket(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats, b_end):
         if not (a < c < b):
             c = 0.5 * (a + b)
         dense_eval(c, y0, y1, cd, ytmp)
-        fc = obs(t + c * h, ytmp, P, F) - thr
+        fc = scalar_at(obs, t + c * h, ytmp, P, F) - thr
         stats[S_ROOT] += 1
         if fc == 0.0 or not math.isfinite(fc):
             break
@@ -176,7 +182,7 @@ def _bracket(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats, b_end):
     return a, c
 
 
-@njit(inline="always")
+@njit(error_model="numpy")
 def _locate(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats, b_end):
     """The first point past the threshold of :func:`_bracket`."""
     return _bracket(obs, P, F, thr, ga, gb, y0, y1, cd, t, h, ytmp, stats, b_end)[1]
@@ -214,7 +220,7 @@ def _traj_row(traj, ntraj, t, y, g):
     return traj, ntraj + 1
 
 
-@njit(inline="always")
+@njit(error_model="numpy")
 def _dfdt(fun, t, y, P, F, ws, tscale, fp, fm, J, ft, stats):
     """df/dt by a central difference (J is only read, never written, with
     want_jac=False)."""
@@ -222,7 +228,7 @@ def _dfdt(fun, t, y, P, F, ws, tscale, fp, fm, J, ft, stats):
     dt = max(1e-5 * tscale, 64.0 * EPS * abs(t), 1e-300)
     # one call site in a loop: each site would inline the whole right-hand side
     for k in range(2):
-        fun(t + dt if k == 0 else t - dt, y, P, F, ws, fp if k == 0 else fm, J, False)
+        rates_at(fun, t + dt if k == 0 else t - dt, y, P, F, ws, fp if k == 0 else fm, J, False)
     stats[S_FUN] += 2
     for i in range(y.shape[0]):
         ft[i] = (fp[i] - fm[i]) / (2.0 * dt)
@@ -293,28 +299,28 @@ def step_guard(stats, max_steps, t, t1, h, n_domain):
     return SUCCESS, h, False
 
 
-@njit(inline="always")
+@njit(error_model="numpy")
 def jacobian_at(fun, t, y, P, F, ws, f0, J, stats):
     """f and its Jacobian at (t, y); False outside the domain."""
-    ok = fun(t, y, P, F, ws, f0, J, True)
+    ok = rates_at(fun, t, y, P, F, ws, f0, J, True)
     stats[S_FUN] += 1
     stats[S_JAC] += 1
     return ok
 
 
-@njit(inline="always")
+@njit(error_model="numpy")
 def interval_branch(obs, sw, t, y, P, F, ws):
     """At the start of an interval: the branch ws[WS_BRANCH] (the sign of
     ``sw``, 0 where it is NaN).  Returns obs there."""
-    s_now = sw(t, y, P, F)
+    s_now = scalar_at(sw, t, y, P, F)
     if math.isnan(s_now):
         ws[WS_BRANCH] = 0.0
     else:
         ws[WS_BRANCH] = 1.0 if s_now >= 0.0 else -1.0
-    return obs(t, y, P, F)
+    return scalar_at(obs, t, y, P, F)
 
 
-@njit(inline="always")
+@njit(error_model="numpy")
 def interval_start(fun, obs, sw, t, y, P, F, ws, f0, J, stats):
     """:func:`interval_branch`, then f and its Jacobian.  Returns (ok,
     obs), ok False outside the domain."""
@@ -333,14 +339,14 @@ def err_norm(e, y, ynew, atol, rtol):
     return math.sqrt(err / n)
 
 
-@njit(inline="always")
+@njit(error_model="numpy")
 def outside(obsw, t, h, ynew, P, F, err, ok, n_domain, stats):
     """obs at the step's end, which doubles as the domain check of the new
     point (NaN outside), and whether the step left the domain (``ok``
     False: in some stage).  Returns (gs_new, out, h, n_domain), gs_new =
     (obs, sw) there from one call of ``obsw``: a step that left the domain
     is rejected, to be retried with h / 4."""
-    gs_new = obsw(t + h, ynew, P, F)
+    gs_new = obsw_at(obsw, t + h, ynew, P, F)
     if ok and math.isfinite(err) and math.isfinite(gs_new[0]):
         return gs_new, False, h, 0
     stats[S_REJECTED] += 1
@@ -355,7 +361,7 @@ def gustafsson(quot, h, h_acc, err, err_acc, expo, safe, q_lo, q_hi):
     return max(quot, max(q_lo, min(q_hi, facgus)))
 
 
-@njit(inline="always")
+@njit(error_model="numpy")
 def _enters(fun, sw, tc, yc, P, F, ws, side, f, z, J, stats):
     """Whether the field of branch ``side`` (+1: sw >= 0, -1: sw < 0) at
     the point ``yc`` on the surface sw = 0 (time ``tc``) leads into that
@@ -368,7 +374,7 @@ def _enters(fun, sw, tc, yc, P, F, ws, side, f, z, J, stats):
     ``f`` and ``z``: scratch vectors; ``ws[WS_BRANCH]`` is left as it was."""
     branch = ws[WS_BRANCH]
     ws[WS_BRANCH] = side
-    ok = fun(tc, yc, P, F, ws, f, J, False)
+    ok = rates_at(fun, tc, yc, P, F, ws, f, J, False)
     ws[WS_BRANCH] = branch
     stats[S_FUN] += 1
     if not ok:
@@ -384,16 +390,16 @@ def _enters(fun, sw, tc, yc, P, F, ws, side, f, z, J, stats):
     dt = 1e-6 * ymax / fmax
     for i in range(n):
         z[i] = yc[i] + dt * f[i]
-    s_up = sw(tc, z, P, F)
+    s_up = scalar_at(sw, tc, z, P, F)
     for i in range(n):
         z[i] = yc[i] - dt * f[i]
-    d = s_up - sw(tc, z, P, F)
+    d = s_up - scalar_at(sw, tc, z, P, F)
     if not (abs(d) > 1e-12):
         return True
     return (d > 0.0) == (side > 0.0)
 
 
-@njit(inline="always")
+@njit(error_model="numpy")
 def finish_step(fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new, ws, thr, carry,
                 store, traj, ntraj, log, nlog, stats, work, J, n_switch, n_accepted_here, hnew, reject,
                 hmax):
@@ -425,7 +431,7 @@ def finish_step(fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new,
     switched = False
     if ws[WS_BRANCH] != 0.0:
         if (not math.isnan(s_new)) and ((s_new >= 0.0) != (ws[WS_BRANCH] > 0.0)):
-            s_old = sw(t, y, P, F)
+            s_old = scalar_at(sw, t, y, P, F)
             th_stay = 0.0
             if math.isnan(s_old) or (s_old >= 0.0) == (s_new >= 0.0):
                 th_end = 0.0    # on the surface already at the start
@@ -449,7 +455,7 @@ def finish_step(fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new,
                 th_end = th_stay
                 dense_eval(th_end, y, ynew, cd, yend)
             if th_end < 1.0:
-                g_new = obs(t + th_end * h, yend, P, F)
+                g_new = scalar_at(obs, t + th_end * h, yend, P, F)
                 last = False
 
     # threshold crossings inside the step, in time order
@@ -491,7 +497,7 @@ def finish_step(fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new,
             th_dn = 2.0
         dense_eval(th, y, ynew, cd, ystar)
         ts = min(t + th * h, t1)     # t + h rounds to t1 at an interval's end
-        g_star = obs(ts, ystar, P, F)
+        g_star = scalar_at(obs, ts, ystar, P, F)
         log, nlog = _log_row(log, nlog, kind, ts, ystar, g_star, carry)
         if store:
             traj, ntraj = _traj_row(traj, ntraj, ts, ystar, g_star)
@@ -524,14 +530,14 @@ def finish_step(fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new,
     carry[K_T] = t                   # for a thread watching the kernel
     return t, min(hnew, hmax), g_new, cut, n_switch, traj, ntraj, log, nlog
 
-@njit(inline="always")
+@njit(error_model="numpy")
 def jump_crossing(obs, t, y, P, F, thr_on, thr_off, carry, store, traj, ntraj, log, nlog):
     """After a state jump at a breakpoint (a stress step): the observable
     may have jumped across an event threshold, where no step sees it cross
     (a step looks for g_prev < on <= g_new).  Opens (or closes) the event
     at the jump's time, and stores the state after the jump in the
     trajectory (the row before it ended the previous interval)."""
-    g = obs(t, y, P, F)
+    g = scalar_at(obs, t, y, P, F)
     if carry[K_IN_EVENT] == 0.0 and g >= thr_on:
         carry[K_IN_EVENT] = 1.0
         log, nlog = _log_row(log, nlog, ROW_ON, t, y, g, carry)
@@ -560,7 +566,7 @@ def table_integrator(integrate, new_scratch):
         t = t_edges[0]
         scratch = new_scratch(y.shape[0], tab)
         for i in range(Fs.shape[0]):
-            if i > 0 and jump(y, Ps[i - 1], Ps[i]):
+            if i > 0 and jump_at(jump, y, Ps[i - 1], Ps[i]):
                 carry[K_MAX_Y0] = y[0]
                 carry[K_MIN_Y0] = y[0]
                 log, nlog, traj, ntraj = jump_crossing(obs, t, y, Ps[i], Fs[i], thr[i, 0], thr[i, 1],
@@ -569,7 +575,8 @@ def table_integrator(integrate, new_scratch):
                 fun, obs, sw, obsw, tab, t_edges[i], t_edges[i + 1], y, Ps[i], Fs[i], tscale[i], ws,
                 rtol, atol, hmax, max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, store, traj,
                 ntraj, log, nlog, stats, scratch)
-            log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, obs(t, y, Ps[i], Fs[i]), carry)
+            log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, scalar_at(obs, t, y, Ps[i], Fs[i]),
+                                 carry)
             if status != SUCCESS:
                 break
         return status, t, traj, ntraj, log, nlog
@@ -582,18 +589,3 @@ def table_integrator(integrate, new_scratch):
 def no_switch(t, y, P, F):
     """The switching function of a smooth problem."""
     return math.nan
-
-
-_OBSW = {}
-
-
-def obs_and_switch(obs, sw):
-    """``obsw`` for :func:`integrate` from separate ``obs`` and ``sw``."""
-    key = (obs, sw)
-    if key not in _OBSW:
-        @njit
-        def obsw(t, y, P, F):
-            return obs(t, y, P, F), sw(t, y, P, F)
-        _OBSW[key] = obsw
-    return _OBSW[key]
-
