@@ -323,12 +323,15 @@ def _command(args) -> int:
                 status = 2
                 continue
             print(header)
-            print(yaml.safe_dump(to_dict(exp), sort_keys=False), end="")
+            spec = exp.to_dict() if exp.model == "seismicity-rate" else to_dict(exp)
+            print(yaml.safe_dump(spec, sort_keys=False), end="")
         return status
 
     exp = load(args.spec, limits)
     outdir = Path(args.outdir) if args.outdir else Path("results") / exp.name
     from .outdir import check_writable
+    if exp.model == "seismicity-rate":
+        return _seismicity_rate(exp, outdir, args.quiet)
     if exp.clock_advance is not None:
         from .paired import ClockAdvanceResult
         check_writable(outdir, ClockAdvanceResult.OUTPUT_NAMES)     # before the runs
@@ -366,6 +369,36 @@ def _command(args) -> int:
                   f"MPa (all events, the first loading included)")
         print("  wrote " + ", ".join(str(p) for p in written))
     return 0 if result.ok else 1
+
+
+def _seismicity_rate(exp, outdir: Path, quiet: bool) -> int:
+    from .outdir import check_writable
+    from .seismicity.run import output_names, run_seismicity_rate
+
+    check_writable(outdir, output_names(exp))
+    result = run_seismicity_rate(exp)
+    written = result.write(outdir)
+    s = result.summary
+    if not result.ok:
+        print(f"error: {exp.source}: {s['message']}", file=sys.stderr)
+        return 1
+    if not quiet:
+        print(f"{exp.name}: {s['status']}, expected count {s['expected_count']:.6g} by t = "
+              f"{_span(s['final_time_s'])} (background alone {s['background_count']:.6g}); "
+              f"rate ratio at the end {s['final_rate_ratio']:.4g}, peak {s['peak_sampled_rate_ratio']:.4g} "
+              f"at t = {_span(s['peak_sampled_rate_ratio_time_s'])} (t_a = "
+              f"{_span(s['aftershock_duration_s'])}; {s['integration']['pieces']} pieces, "
+              f"{s['wall_time_s'] * 1e3:.1f} ms)")
+        print("  wrote " + ", ".join(str(p) for p in written))
+    return 0
+
+
+def _span(seconds: float) -> str:
+    """A time of hours to millennia for a message: in s, h, days or years."""
+    for unit, scale in (("yr", 365.25 * 86400.0), ("d", 86400.0), ("h", 3600.0)):
+        if abs(seconds) >= scale:
+            return f"{seconds / scale:.4g} {unit}"
+    return f"{seconds:.4g} s"
 
 
 # measured by benchmarks/first_run.py (benchmarks/results/first_run.md): the

@@ -36,6 +36,9 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
     runs (from a second thread) and at the end; a Ctrl-C then stops the
     kernel at its next step (KeyboardInterrupt)."""
     exp = _as_experiment(spec)
+    if exp.model == "seismicity-rate":        # a rate from the stress history: nothing to integrate
+        from .seismicity.run import run_seismicity_rate
+        return run_seismicity_rate(exp)
     m = method(exp.solver.method)
     early = exp.stops_when_classified and m.resumable
     chunks = ()

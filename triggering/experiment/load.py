@@ -797,6 +797,9 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
     ctx = _Ctx(source, lines or {}, base, limits)
     d = _mapping(ctx, data, "")
     model = d.get("model", "stz")
+    if model == "seismicity-rate":            # no law to integrate: its own schema
+        from ..seismicity.spec import seismicity_experiment
+        return seismicity_experiment(ctx, d)
     if model not in MODELS:
         near = difflib.get_close_matches(str(model), MODELS, n=1)
         hint = f"; did you mean {near[0]!r}?" if near else ""

@@ -617,3 +617,25 @@ def _assemble(cuts, t_end, seg_t, seg_rate0, seg_slope, seg_ref, P_seg, windows,
                 and F[i, FT_NSTRESS] == 0.0 and F[i, FT_SIG_SLOPE] == 0.0):
             tscale[i] = 0.0      # constant forcing: df/dt = 0
     return bp, F, P, thr, tscale
+
+
+def stress_schedule(stress, t_end: float, extra_times=()) -> Schedule:
+    """The schedule of a stress history alone, on [0, t_end], for a model
+    with no law to integrate (``model: seismicity-rate``): the ``stress:``
+    entries placed and assembled as :func:`build_schedule` does (no loading,
+    no vibration; entries placed by time), so that its
+    :meth:`Schedule.stress_perturbation_at` is the history a single-fault
+    run with the same entries applies and reports.  ``extra_times``: more
+    breakpoints (the trajectory samples)."""
+    from .stress import place_stress
+    tl = Timeline(np.array([0.0, t_end]), np.zeros(2), np.zeros(1), np.zeros(1), np.zeros(1),
+                  np.ones(1), True)
+    placed = place_stress(stress, tl, t_end)
+    cuts = [tl.t, np.asarray(extra_times, dtype=float), *placed.cuts]
+    srec = placed.records
+    bp, F, P, thr, tscale = _assemble(
+        np.concatenate(cuts), t_end, tl.t, tl.rate0, tl.slope, tl.ref_rate, np.zeros((1, 1)),
+        _NO_WINDOWS, _NO_PULSES, *_records([], [], []), 10.0, 2.0, placed.pulse_array(),
+        *_records([r[0] for r in srec], [r[1] for r in srec], [r[2] for r in srec]))
+    return Schedule(tl, AssembledTable(bp, F, P, thr, tscale), placed.step_arrays("shear"),
+                    placed.step_arrays("normal"), frozenset(placed.components))
