@@ -152,6 +152,34 @@ def test_hann_pulse_and_window_against_scipy_quad():
     np.testing.assert_allclose(tr.expected_count[1:], count[1:], rtol=1e-9)
 
 
+def test_record_against_scipy_quad_of_its_samples():
+    """A record (the shipped IU.ULN teleseism) through ``kind: waveform``:
+    against scipy's quad of K on the test's own linear interpolation of the
+    record's stress samples, piece by piece between them."""
+    from scipy.integrate import quad
+
+    from triggering.experiment.load import load
+    from triggering.experiment.stress import record_stress
+    exp = load("experiments/seismicity/uln-record.yaml")
+    res = triggering.run(exp)
+    tr = res.trajectory
+    t = tr.time_s.to_numpy()
+    ts, ss = record_stress(exp.stress[0], exp.stress[0].start_time)
+    a_sigma, t_a = exp.seismicity.a_sigma, res.summary["aftershock_duration_s"]
+
+    def dS(s):
+        return float(np.interp(s, ts, ss)) if ts[0] < s < ts[-1] else 0.0
+
+    grid = np.unique(np.concatenate([[0.0], ts[(ts > 0) & (ts < t[-1])], t]))
+    pieces = [quad(lambda s: math.exp(s / t_a + dS(s) / a_sigma), p, q, epsabs=0, epsrel=1e-12)[0]
+              for p, q in zip(grid[:-1], grid[1:])]
+    I = np.concatenate([[0.0], np.cumsum(pieces)])[np.searchsorted(grid, t)] / t_a
+    K = np.exp(t / t_a + np.array([dS(s) for s in t]) / a_sigma)
+    np.testing.assert_allclose(tr.seismicity_rate_ratio, K / (1 + I), rtol=1e-9)
+    np.testing.assert_allclose(tr.expected_count[1:], (R * t_a * np.log1p(I))[1:], rtol=1e-9)
+    assert tr.seismicity_rate_ratio.max() > 10      # the waves do raise the rate
+
+
 def test_log_exprel_without_cancellation_or_overflow():
     """ln((e^z - 1)/z) to 1e-14 relative, from z = -800 to 800 (the
     reference: mpmath at 40 digits)."""

@@ -34,9 +34,13 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
     ``progress``, if given, is called as ``progress(time_s=, end_time_s=,
     strain=, n_events=)`` before integrating, every 0.2 s while the kernel
     runs (from a second thread) and at the end; a Ctrl-C then stops the
-    kernel at its next step (KeyboardInterrupt)."""
-    exp = _as_experiment(spec)
-    if exp.model == "seismicity-rate":        # a rate from the stress history: nothing to integrate
+    kernel at its next step (KeyboardInterrupt).
+
+    A ``model: seismicity-rate`` spec integrates no law: its result is a
+    :class:`~triggering.seismicity.run.SeismicityRateResult`."""
+    from .seismicity.spec import SeismicityExperiment
+    exp = spec if isinstance(spec, SeismicityExperiment) else _as_experiment(spec)
+    if isinstance(exp, SeismicityExperiment):     # a rate from the stress history: nothing to integrate
         from .seismicity.run import run_seismicity_rate
         return run_seismicity_rate(exp)
     m = method(exp.solver.method)
