@@ -65,12 +65,28 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("--dpi", type=_int_in(1, MAX_DPI), default=300,
                     help="resolution of the PNG files (default 300)")
     rp.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
-    st = sub.add_parser("stats", help="stick-slip statistics of a catalog of run folders")
-    st.add_argument("outdirs", nargs="+", help="output folders of `triggering run` (events.csv)")
-    st.add_argument("-o", "--output", default="catalog_statistics",
-                    help="table to write, as .parquet and .csv (default: catalog_statistics)")
+    st = sub.add_parser("stats", help="stick-slip statistics of a catalog of run folders; with "
+                        "--catalog, earthquake-catalog statistics (rate change, Omori-Utsu, b-value)")
+    st.add_argument("outdirs", nargs="*", help="output folders of `triggering run` (events.csv)")
+    st.add_argument("-o", "--output", help="table to write, as .parquet and .csv (default: "
+                    "catalog_statistics; not with --catalog, which prints)")
     st.add_argument("--n-boot", type=_int_in(1, MAX_N_BOOT), default=2000,
                     help="bootstrap resamples (default 2000)")
+    st.add_argument("--catalog", metavar="FILE", help="a catalog: CSV (onset_time_s, or time and "
+                    "magnitude) or QuakeML (through ObsPy), or a run's events.csv")
+    st.add_argument("--origin", metavar="TIME", help="ISO time that is t = 0 of an absolute catalog "
+                    "(default: its first event)")
+    st.add_argument("--split", metavar="T", help="time of the main shock or step (s after the "
+                    "origin, or with units: '10 h'): the rate before against after, and Omori's t = 0")
+    st.add_argument("--omori", action="store_true", help="fit Omori-Utsu to the events after --split")
+    st.add_argument("--omori-start", metavar="T", default="0",
+                    help="start of the fit, after --split (default 0)")
+    st.add_argument("--omori-end", metavar="T", help="end of the fit, after --split (default: the "
+                    "last event)")
+    st.add_argument("--completeness", type=float, metavar="M",
+                    help="magnitude of completeness: the b-value of the magnitudes >= M")
+    st.add_argument("--bin-width", type=float, default=0.0, metavar="DM",
+                    help="magnitude binning of the catalog (Utsu's correction; default 0)")
     sw = sub.add_parser("sweep", help="run every point of a spec's sweep: block (resumable)")
     sw.add_argument("spec", help="experiment spec with a sweep: block (YAML)")
     sw.add_argument("-o", "--outdir", help="output folder (default: results/<name>); a rerun into "
@@ -269,6 +285,60 @@ def _stats(outdirs: list[str], output: str, n_boot: int) -> int:
     return 0
 
 
+def _seconds(text: str | None, option: str) -> float | None:
+    """A time option: seconds, or a quantity with units ('10 h')."""
+    if text is None:
+        return None
+    from .experiment.units import to_canonical
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    try:
+        return to_canonical(text, "s")
+    except ValueError as exc:
+        raise ValueError(f"{option}: expected a time in s or with units, got {exc}") from None
+
+
+def _catalog_stats(args) -> int:
+    """``triggering stats --catalog FILE``: print the rate change at
+    --split, the Omori-Utsu fit after it and the b-value."""
+    from .analysis.catalog import CatalogError, b_value, omori_fit, rate_change, read_catalog
+    if args.outdirs or args.output:
+        return _error("stats --catalog prints the statistics of one catalog: no run folders or -o")
+    try:
+        split = _seconds(args.split, "--split")
+        o_start, o_end = _seconds(args.omori_start, "--omori-start"), _seconds(args.omori_end, "--omori-end")
+        cat = read_catalog(args.catalog, origin=args.origin)
+        t = cat["onset_time_s"].to_numpy(dtype=float)
+        if not len(t):
+            return _error(f"{args.catalog}: no events")
+        print(f"{args.catalog}: {len(t)} events from t = {t[0]:.6g} s to {t[-1]:.6g} s")
+        if split is not None:
+            rc = rate_change(t, split, t_start=min(0.0, float(t[0])))
+            print(f"  rate change at t = {split:.6g} s: {rc.n_before} events before "
+                  f"({rc.rate_before_per_s * 86400:.4g} /day), {rc.n_after} after "
+                  f"({rc.rate_after_per_s * 86400:.4g} /day), ratio {rc.rate_ratio:.4g}; beta = "
+                  f"{rc.beta:.3f} (Matthews & Reasenberg 1988), p = {rc.p_value:.3g} two-sided, "
+                  f"{rc.p_increase:.3g} for an increase (exact Poisson)")
+        if args.omori:
+            after = t - (split or 0.0)
+            end = o_end if o_end is not None else float(after[-1])
+            f = omori_fit(after, o_start, end)
+            print(f"  Omori-Utsu over [{o_start:.6g}, {end:.6g}] s after t = {split or 0.0:.6g} s, "
+                  f"{f.n} events (Ogata 1983): p = {f.p:.4g} +- {f.p_se:.2g}, c = {f.c:.4g} +- "
+                  f"{f.c_se:.2g} s, k = {f.k:.4g} +- {f.k_se:.2g} (events/s, t in s)")
+        if args.completeness is not None:
+            if "magnitude" not in cat.columns:
+                return _error(f"{args.catalog}: no magnitude column for the b-value")
+            b = b_value(cat["magnitude"], args.completeness, args.bin_width)
+            print(f"  b-value of the {b.n} events with M >= {b.completeness:g}: {b.b:.4g} +- "
+                  f"{b.b_se:.2g} (Aki 1965, Utsu 1966 binning {b.bin_width:g}; Shi & Bolt 1982 error)")
+    except (CatalogError, ValueError) as exc:
+        return _error(exc)
+    return 0
+
+
 def _first_line(exc) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
@@ -294,7 +364,11 @@ def _command(args) -> int:
     if args.command == "report":
         return _report(Path(args.outdir), args.dpi, args.quiet)
     if args.command == "stats":
-        return _stats(args.outdirs, args.output, args.n_boot)
+        if args.catalog is not None:
+            return _catalog_stats(args)
+        if not args.outdirs:
+            return _error("stats: give run folders (OUTDIR ...) or --catalog FILE")
+        return _stats(args.outdirs, args.output or "catalog_statistics", args.n_boot)
     if args.command == "sweep":
         return _sweep(args)
     if args.command == "figures":
