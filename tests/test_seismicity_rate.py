@@ -160,7 +160,7 @@ def test_record_against_scipy_quad_of_its_samples():
 
     from triggering.experiment.load import load
     from triggering.experiment.stress import record_stress
-    exp = load("experiments/seismicity/uln-record.yaml")
+    exp = load("experiments/seismicity/seismicity-uln.yaml")
     res = triggering.run(exp)
     tr = res.trajectory
     t = tr.time_s.to_numpy()
@@ -218,12 +218,12 @@ def test_cli_run_and_validate(tmp_path, capsys):
     from triggering.cli import main
     from triggering.experiment.load import load
     import pandas as pd
-    assert main(["run", "experiments/seismicity/gaussian.yaml", "-o", str(tmp_path / "g")]) == 0
+    assert main(["run", "experiments/seismicity/seismicity-gaussian.yaml", "-o", str(tmp_path / "g")]) == 0
     out = capsys.readouterr().out
     assert "seismicity-gaussian: success, expected count" in out
     tr = pd.read_parquet(tmp_path / "g" / "trajectory.parquet")
     assert list(tr.columns) == ["time_s", "seismicity_rate_ratio", "expected_count", "stress_change_MPa"]
-    assert load(tmp_path / "g" / "spec.yaml") == load("experiments/seismicity/gaussian.yaml")
-    assert main(["run", "experiments/seismicity/step.yaml", "-o", str(tmp_path / "s"), "-q"]) == 0
-    assert main(["validate", "experiments/seismicity/step.yaml"]) == 0
+    assert load(tmp_path / "g" / "spec.yaml") == load("experiments/seismicity/seismicity-gaussian.yaml")
+    assert main(["run", "experiments/seismicity/seismicity-step.yaml", "-o", str(tmp_path / "s"), "-q"]) == 0
+    assert main(["validate", "experiments/seismicity/seismicity-step.yaml"]) == 0
     assert "model: seismicity-rate" in capsys.readouterr().out
