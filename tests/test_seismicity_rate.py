@@ -133,6 +133,33 @@ def test_gaussian_transient_against_scipy_quad(rate):
     assert res.summary["integration"]["quadrature_pieces"] > 0
 
 
+def test_gaussian_transient_against_dieterichs_state_ode():
+    """The integral form is the solution of Dieterich (1994)'s state
+    equation, d gamma/dt = (1 - gamma dS_tot/dt) / (A sigma), R = r / (tau_dot
+    gamma), written for y = tau_dot gamma: dy/dt = ((1 - y)/t_a - y dS'/(A
+    sigma)), y(0) = 1, R/r = 1/y, dN/dt = r/y.  scipy's Radau at rtol 1e-12
+    on the test's own Gaussian, against the run to 1e-8."""
+    from scipy.integrate import solve_ivp
+    a_sigma, amp, sig, tc = 0.1, 0.3, 2 * HOUR, 24 * HOUR
+    res = triggering.run(spec([{"kind": "gaussian", "component": "shear", "amplitude": amp, "sigma": "2 h",
+                                "center_time": "24 h"}], a_sigma=a_sigma, rate="0.005 MPa/h", every="30 min"))
+    t_a = res.summary["aftershock_duration_s"]
+    assert t_a == pytest.approx(20 * HOUR)           # the depletion shows within the run
+
+    def rhs(t, y):
+        z = (t - tc) / sig
+        dS_rate = -amp * z / sig * math.exp(-0.5 * z * z) if abs(z) <= 8 else 0.0
+        return [(1 - y[0]) / t_a - y[0] * dS_rate / a_sigma, R / y[0]]
+
+    tr = res.trajectory
+    t = tr.time_s.to_numpy()
+    sol = solve_ivp(rhs, (0, t[-1]), [1.0, 0.0], method="Radau", t_eval=t, rtol=1e-12, atol=[1e-14, 1e-14],
+                    max_step=sig / 20)
+    np.testing.assert_allclose(tr.seismicity_rate_ratio, 1 / sol.y[0], rtol=1e-8)
+    np.testing.assert_allclose(tr.expected_count[1:], sol.y[1][1:], rtol=1e-8)
+    assert tr.seismicity_rate_ratio.iloc[-1] < 0.95    # the faults it advanced: a deficit after it
+
+
 def test_hann_pulse_and_window_against_scipy_quad():
     """The other kinds: a Hann pulse (quadrature) and a window (two steps)."""
     res = triggering.run(spec([{"kind": "hann", "component": "shear", "amplitude": 1.5, "start_time": "5 h",
