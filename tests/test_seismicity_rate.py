@@ -251,6 +251,8 @@ def test_cli_run_and_validate(tmp_path, capsys):
     tr = pd.read_parquet(tmp_path / "g" / "trajectory.parquet")
     assert list(tr.columns) == ["time_s", "seismicity_rate_ratio", "expected_count", "stress_change_MPa"]
     assert load(tmp_path / "g" / "spec.yaml") == load("experiments/seismicity/seismicity-gaussian.yaml")
+    assert main(["report", str(tmp_path / "g"), "--dpi", "50"]) == 0
+    assert (tmp_path / "g" / "figures" / "seismicity_rate.png").stat().st_size > 1000
     assert main(["run", "experiments/seismicity/seismicity-step.yaml", "-o", str(tmp_path / "s"), "-q"]) == 0
     assert main(["validate", "experiments/seismicity/seismicity-step.yaml"]) == 0
     assert "model: seismicity-rate" in capsys.readouterr().out

@@ -21,6 +21,10 @@ Reads whatever a run left in OUTDIR and writes PNG figures into
   on its own as crosses at 0;
 * ``events.png`` (from ``events.csv`` with at least 3 events): stress drop
   and recurrence against event number;
+* ``seismicity_rate.png`` (a ``model: seismicity-rate`` folder's
+  ``trajectory.parquet``): the rate over the background R/r (log scale),
+  the expected count against the background's r t, and the Coulomb stress
+  change, against time;
 * ``ensemble.png`` (from the ``sweep.parquet`` of an ensemble of records,
   :mod:`triggering.sweeps.ensemble`): the triggering probability (binned,
   with the counts) and the clock advance against each peak measure of the
@@ -39,7 +43,8 @@ import math
 from pathlib import Path
 
 FIGURE_DIR = "figures"
-FIGURES = ("stress_strain.png", "clock_advance.png", "threshold.png", "events.png", "ensemble.png")
+FIGURES = ("stress_strain.png", "clock_advance.png", "threshold.png", "events.png", "ensemble.png",
+           "seismicity_rate.png")
 DPI = 300
 MIN_EVENTS = 3
 SINGLE_COLUMN, DOUBLE_COLUMN = 3.4, 7.0      # in (Phys. Rev.)
@@ -52,10 +57,8 @@ TRAJECTORY_COLUMNS = ("shear_stress_MPa",)
 EVENT_COLUMNS = ("event", "stress_drop_MPa", "recurrence_s")
 
 
-def _law_of(outdir: Path):
-    """The names of the law a run folder was written by (its spec.yaml's
-    model; STZ by default), without loading the compiled model."""
-    from .model.names import NAMES
+def _model_of(outdir: Path) -> str:
+    """The model a run folder was written by (its spec.yaml's; STZ by default)."""
     spec = outdir / "spec.yaml"
     model = "stz"
     if spec.is_file():
@@ -64,7 +67,14 @@ def _law_of(outdir: Path):
             model = (yaml.safe_load(spec.read_text()) or {}).get("model", "stz")
         except (OSError, yaml.YAMLError, AttributeError):
             pass
-    return NAMES.get(model, NAMES["stz"])
+    return model
+
+
+def _law_of(outdir: Path):
+    """The names of the law a run folder was written by, without loading
+    the compiled model."""
+    from .model.names import NAMES
+    return NAMES.get(_model_of(outdir), NAMES["stz"])
 CLOCK_COLUMNS = ("phase", "event_after", "clock_advance_norm", "triggered")
 THRESHOLD_COLUMNS = ("mechanism", "phase", "threshold", "lower", "upper", "status")
 ENSEMBLE_COLUMNS = ("mechanism", "triggered", "clock_advance_norm", "baseline_in_window", "status")
@@ -106,14 +116,24 @@ def report(outdir, *, dpi: int = DPI) -> list[Path]:
     there are left alone (:func:`triggering.outdir.publish`).  Raises
     :class:`ReportError` if there is nothing to plot, and
     :class:`~triggering.outdir.OutputError` if figures/ cannot be written."""
-    import matplotlib
-
     outdir = Path(outdir)
     if not outdir.is_dir():
         raise ReportError(f"{outdir}: no such folder (expected the output folder of `triggering run`)")
     from .outdir import recover
     recover(outdir)                   # a run's commit cut short by a kill: finish it first
-    data = _inputs(outdir)
+    if _model_of(outdir) == "seismicity-rate":
+        data = _seismicity_inputs(outdir)
+        plots = [("seismicity_rate.png", _seismicity_rate, (data["trajectory"], data["summary"]))]
+    else:
+        data, plots = _inputs(outdir), None
+    plots = _law_plots(data) if plots is None else plots
+    if not plots:
+        raise ReportError(f"{outdir}: nothing to plot: {_missing(outdir, data)}")
+    return _draw(outdir, data, plots, dpi)
+
+
+def _law_plots(data) -> list:
+    """The figures of a run of a law (or a clock advance, an ensemble)."""
     plots = []
     if data["trajectory"] is not None:
         plots.append(("stress_strain.png", _stress_strain,
@@ -126,8 +146,11 @@ def report(outdir, *, dpi: int = DPI) -> list[Path]:
         plots.append(("events.png", _events, (data["events"], data["trajectory"])))
     if data["ensemble"] is not None and _ensemble_measures(data["ensemble"]):
         plots.append(("ensemble.png", _ensemble, (data["ensemble"],)))
-    if not plots:
-        raise ReportError(f"{outdir}: nothing to plot: {_missing(outdir, data)}")
+    return plots
+
+
+def _draw(outdir: Path, data, plots, dpi: int) -> list[Path]:
+    import matplotlib
 
     from .outdir import publish
     title = (data["summary"] or {}).get("name") or outdir.name
@@ -192,6 +215,23 @@ def _inputs(outdir: Path) -> dict:
             "events": opt("events.csv", (*EVENT_COLUMNS, f"onset_{law.drive}"), pd.read_csv),
             "clock": clock, "summary": summary, "law": law, "threshold": threshold,
             "threshold_max": _threshold_max(outdir), "ensemble": ensemble}
+
+
+def _seismicity_inputs(outdir: Path) -> dict:
+    import pandas as pd
+
+    from .seismicity.spec import TRAJECTORY_COLUMNS
+    p = outdir / "trajectory.parquet"
+    if not p.is_file():
+        raise ReportError(f"{outdir}: nothing to plot: a seismicity-rate folder without "
+                          "trajectory.parquet (outputs: [trajectory])")
+    summary = None
+    if (outdir / "summary.json").is_file():
+        try:
+            summary = json.loads((outdir / "summary.json").read_text())
+        except (OSError, ValueError) as exc:
+            raise ReportError(f"{outdir / 'summary.json'}: cannot read it: {exc}") from None
+    return {"trajectory": _read(p, TRAJECTORY_COLUMNS, pd.read_parquet), "summary": summary}
 
 
 def _clock_table(clock, outdir: Path):
@@ -346,6 +386,42 @@ def _stress_strain(fig, traj, events, law) -> None:
     for ax, letter in zip(axes, "abc"):
         _panel_label(ax, letter)
     fig.align_ylabels(axes)
+
+
+def _seismicity_rate(fig, traj, summary) -> None:
+    """(a) R/r against time (log scale; 1 is the background), (b) the
+    expected count with the background's r t beside it, (c) the Coulomb
+    stress change."""
+    import numpy as np
+
+    t = traj["time_s"].to_numpy(dtype=float)
+    span = float(t[-1] - t[0]) if len(t) > 1 else 1.0
+    factor, unit = next(((1 / s, u) for s, u in ((365.25 * 86400, "yr"), (86400, "d"), (3600, "h"),
+                                                 (60, "min")) if span >= 3 * s), (1.0, "s"))
+    x = t * factor
+    fig.set_size_inches(SINGLE_COLUMN, 4.2)
+    ax_r, ax_n, ax_s = fig.subplots(3, 1, sharex=True)
+    ratio = traj["seismicity_rate_ratio"].to_numpy(dtype=float)
+    ax_r.plot(x, ratio, color=COLORS[0])
+    ax_r.axhline(1.0, color="0.6", lw=0.5, ls="--")
+    if np.all(ratio > 0):
+        ax_r.set_yscale("log")
+    ax_r.set_ylabel("Rate over background $R/r$")
+    ax_n.plot(x, traj["expected_count"], color=COLORS[0], label="expected count")
+    if summary and summary.get("background_count") is not None and summary.get("final_time_s"):
+        r = summary["background_count"] / summary["final_time_s"]
+        ax_n.plot(x, r * (t - t[0]), color="0.5", ls="--", label="background $r t$")
+        ax_n.legend(loc="upper left")
+    ax_n.set_ylabel("Expected count $N$")
+    ax_s.plot(x, traj["stress_change_MPa"], color=COLORS[1])
+    ax_s.set_ylabel(r"Coulomb $\Delta S$ (MPa)")
+    ax_s.set_xlabel(f"Time ({unit})")
+    for ax, letter in zip((ax_r, ax_n, ax_s), "abc"):
+        _panel_label(ax, letter)
+    if summary and summary.get("aftershock_duration_s"):
+        ta = summary["aftershock_duration_s"]
+        fig.suptitle(f"$t_a$ = {ta / (365.25 * 86400):.4g} yr" if ta > 365.25 * 86400 else
+                     f"$t_a$ = {ta / 3600:.4g} h", fontsize=7)
 
 
 def _events(fig, events, traj) -> None:
