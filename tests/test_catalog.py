@@ -37,6 +37,25 @@ def test_omori_recovers_a_large_sequence_within_two_se():
     assert f.p_se < 0.02          # a real constraint, not a wide interval
 
 
+def test_omori_at_p_1():
+    """p = 1 exactly (the integral's log form; drawn as (t + c) = (S + c)
+    ((T + c)/(S + c))^u) and the fit's p near 1 (its series branch)."""
+    rng = np.random.default_rng(2)
+    S, T, c, k = 10.0, 20 * DAY, 120.0, 150.0
+    n = rng.poisson(k * math.log((T + c) / (S + c)))
+    t = np.sort((S + c) * ((T + c) / (S + c)) ** rng.random(n) - c)
+    f = omori_fit(t, S, T)
+    for name, v in (("p", 1.0), ("c", c), ("k", k)):
+        assert abs(getattr(f, name) - v) < 2 * getattr(f, f"{name}_se"), (name, f)
+    from triggering.analysis.catalog import _omori_integral
+    a, b = math.log(S + c), math.log(T + c)
+    for p in (1.0, 1 + 1e-12, 1 - 1e-9, 1 + 1e-4, 0.7):
+        q = 1 - p        # near 1: its series (b - a)(1 + q (a + b)/2 + q^2 (a^2 + ab + b^2)/6 + ...)
+        exact = ((b - a) * (1 + q * (a + b) / 2 + q * q * (a * a + a * b + b * b) / 6) if abs(q) < 1e-6
+                 else (math.exp(q * b) - math.exp(q * a)) / q)
+        assert _omori_integral(c, p, S, T) == pytest.approx(exact, rel=1e-12), p
+
+
 def test_omori_standard_errors_cover():
     """Over 150 sequences (~600 events each, fit from t = 60 s), the true
     value lies within 1.96 standard errors in 88-99 % of them (95 % if the

@@ -173,12 +173,13 @@ class OmoriFit:
 
 
 def _omori_integral(c: float, p: float, S: float, T: float) -> float:
-    """int_S^T (t + c)^-p dt, without cancellation near p = 1."""
+    """int_S^T (t + c)^-p dt = e^{qa} expm1(q (b - a)) / q, q = 1 - p, a, b =
+    ln(S + c), ln(T + c): without cancellation near p = 1 (b - a at p = 1)."""
     a, b = math.log(S + c), math.log(T + c)
     q = 1.0 - p
-    if abs(q) * max(abs(a), abs(b)) < 1e-8:
-        return (b - a) * (1 + 0.5 * q * (a + b))
-    return (math.exp(q * b) - math.exp(q * a)) / q
+    if q == 0.0:
+        return b - a
+    return math.exp(q * a) * math.expm1(q * (b - a)) / q
 
 
 def _profile_nll(p: float, c: float, t: np.ndarray, S: float, T: float) -> float:
