@@ -149,5 +149,9 @@ def test_cli_stats_catalog(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "rate change at t = 2.592e+06 s" in out and "beta = " in out
     assert "Omori-Utsu over" in out and "b-value of the" in out
+    assert main(["stats", "--catalog", str(tmp_path / "cat.csv"), "--split", "30 d", "--bins", "5",
+                 "--log-bins"]) == 0
+    out = capsys.readouterr().out
+    assert "rate in 5 geometric bins" in out and "rate_ci_high" in out and len(out.splitlines()) == 9   # + rate change, header, 5 bins
     assert main(["stats", "--catalog", str(tmp_path / "nope.csv")]) == 2
     assert "no such file" in capsys.readouterr().err

@@ -87,6 +87,11 @@ def _parser() -> argparse.ArgumentParser:
                     help="magnitude of completeness: the b-value of the magnitudes >= M")
     st.add_argument("--bin-width", type=float, default=0.0, metavar="DM",
                     help="magnitude binning of the catalog (Utsu's correction; default 0)")
+    st.add_argument("--bins", type=_int_in(1, 100_000), metavar="N",
+                    help="print the rate in N time bins after --split (or t = 0), with exact Poisson "
+                    "intervals")
+    st.add_argument("--log-bins", action="store_true", help="geometric bins (from the first event "
+                    "after --split)")
     sw = sub.add_parser("sweep", help="run every point of a spec's sweep: block (resumable)")
     sw.add_argument("spec", help="experiment spec with a sweep: block (YAML)")
     sw.add_argument("-o", "--outdir", help="output folder (default: results/<name>); a rerun into "
@@ -303,7 +308,8 @@ def _seconds(text: str | None, option: str) -> float | None:
 def _catalog_stats(args) -> int:
     """``triggering stats --catalog FILE``: print the rate change at
     --split, the Omori-Utsu fit after it and the b-value."""
-    from .analysis.catalog import CatalogError, b_value, omori_fit, rate_change, read_catalog
+    from .analysis.catalog import (CatalogError, b_value, omori_fit, rate_change, rate_table,
+                                   read_catalog)
     if args.outdirs or args.output:
         return _error("stats --catalog prints the statistics of one catalog: no run folders or -o")
     try:
@@ -334,6 +340,16 @@ def _catalog_stats(args) -> int:
             b = b_value(cat["magnitude"], args.completeness, args.bin_width)
             print(f"  b-value of the {b.n} events with M >= {b.completeness:g}: {b.b:.4g} +- "
                   f"{b.b_se:.2g} (Aki 1965, Utsu 1966 binning {b.bin_width:g}; Shi & Bolt 1982 error)")
+        if args.bins is not None:
+            after = t - (split or 0.0)
+            after = after[after > 0] if args.log_bins else after[after >= 0]
+            if not len(after):
+                return _error(f"{args.catalog}: no events after t = {split or 0.0:g} s to bin")
+            tab = rate_table(after, bins=args.bins, log=args.log_bins,
+                             t_start=float(after[0]) if args.log_bins else 0.0)
+            print(f"  rate in {args.bins} {'geometric ' if args.log_bins else ''}bins after t = "
+                  f"{split or 0.0:.6g} s (95 % Garwood intervals):")
+            print(tab.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
     except (CatalogError, ValueError) as exc:
         return _error(exc)
     return 0
