@@ -50,7 +50,7 @@ def coulomb_at(exp: SeismicityExperiment, schedule, t) -> np.ndarray:
 def rate_history(exp: SeismicityExperiment, extra_times=()) -> RateHistory:
     """ln I at every breakpoint of the stress history of ``exp`` (and at
     ``extra_times``, made breakpoints)."""
-    from ..experiment.schedule import _stress_series, stress_schedule
+    from ..experiment.schedule import _stress_series, stress_schedule   # its compiled series of a row
     from ..experiment.stress import steps_before
 
     par = exp.seismicity
@@ -91,25 +91,27 @@ def run_seismicity_rate(exp: SeismicityExperiment) -> "SeismicityRateResult":
     """The trajectory (:data:`.spec.TRAJECTORY_COLUMNS`) and summary of ``exp``."""
     par = exp.seismicity
     wall = time.perf_counter()
-    samples = sample_times(exp) if exp.trajectory_every else np.array([0.0, exp.until_time])
+    samples = sample_times(exp) if exp.trajectory_every else np.zeros(1)
+    times = np.union1d(samples, [exp.until_time])     # the summary's values are at the end
     status, message = "success", "integrated to until_time"
     try:
-        hist = rate_history(exp, samples)
+        hist = rate_history(exp, times)
     except IntegralError as exc:
         status, message, hist = "failed", str(exc), None
     trajectory, summary_extra = None, {}
     if hist is not None:
-        dS = coulomb_at(exp, hist.schedule, samples)
-        log_I = hist.log_I_at(samples)
-        ratio = rate_ratio(log_rate_kernel(samples, dS, par.a_sigma, par.t_a), log_I)
+        dS = coulomb_at(exp, hist.schedule, times)
+        log_I = hist.log_I_at(times)
+        ratio = rate_ratio(log_rate_kernel(times, dS, par.a_sigma, par.t_a), log_I)
         count = expected_count(par.background_rate, par.t_a, log_I)
-        cols = dict(zip(TRAJECTORY_COLUMNS, (samples, ratio, count, dS)))
-        trajectory = cols if exp.wants("trajectory") else None
-        k = int(np.argmax(ratio))
+        sampled = np.isin(times, samples)
+        if exp.wants("trajectory"):
+            trajectory = {k: v[sampled] for k, v in zip(TRAJECTORY_COLUMNS, (times, ratio, count, dS))}
+        k = int(np.argmax(np.where(sampled, ratio, -np.inf)))
         summary_extra = {
             "expected_count": float(count[-1]),
             "background_count": par.background_rate * exp.until_time,
-            "peak_sampled_rate_ratio": float(ratio[k]), "peak_sampled_rate_ratio_time_s": float(samples[k]),
+            "peak_sampled_rate_ratio": float(ratio[k]), "peak_sampled_rate_ratio_time_s": float(times[k]),
             "final_rate_ratio": float(ratio[-1]),
             "integration": {"pieces": len(hist.edges) - 1, "quadrature_pieces": hist.n_quadrature,
                             "quadrature_error": hist.quad_error}}
