@@ -50,6 +50,17 @@ def test_step_equals_dieterich_to_1e8(x, rate):
     np.testing.assert_array_equal(tr.stress_change_MPa, np.where(t > 10 * HOUR, x, 0.0))
 
 
+def test_summary_at_until_time():
+    """The summary's count and final rate are at until_time, a sample or not."""
+    res = triggering.run(spec([{"kind": "step", "component": "shear", "amplitude": 1.5, "start_time": "10 h"}],
+                              rate="0.1 MPa/h", until="95.5 h", every="7 h"))
+    t_a = res.summary["aftershock_duration_s"]
+    ratio, count = _step_reference(np.array([95.5 * HOUR]), 10 * HOUR, 1.5, t_a)
+    assert res.summary["expected_count"] == pytest.approx(count[0], rel=1e-12)
+    assert res.summary["final_rate_ratio"] == pytest.approx(ratio[0], rel=1e-12)
+    assert res.trajectory.time_s.iloc[-1] == 91 * HOUR
+
+
 def test_normal_step_is_a_coulomb_step():
     """+ normal clamps: an unclamping step of -0.5 MPa at f = 0.4 is a
     Coulomb step of +0.2 MPa; both components together add."""
