@@ -68,8 +68,8 @@ def read_catalog(path: str | Path, *, origin: str | None = None):
     try:
         time = pd.to_datetime(df["time"], utc=True, format="ISO8601")
         t0 = pd.Timestamp(origin, tz="UTC") if origin is not None else time.min()
-    except (ValueError, TypeError) as exc:
-        raise CatalogError(f"{path}: times not ISO 8601: {exc}") from None
+    except (ValueError, TypeError) as exc:       # pandas' message runs over lines: its first
+        raise CatalogError(f"{path}: times not ISO 8601: {str(exc).splitlines()[0]}") from None
     df = df.assign(time=time, onset_time_s=(time - t0).dt.total_seconds())
     return df.sort_values("onset_time_s", kind="stable").reset_index(drop=True)
 
@@ -136,7 +136,8 @@ def rate_change(onset_times_s, t_split: float, t_start: float | None = None,
     t_start = float(t[0]) if t_start is None else float(t_start)
     t_end = float(np.nextafter(t[-1], np.inf)) if t_end is None else float(t_end)
     if not t_start < t_split < t_end:
-        raise CatalogError(f"expected t_start < t_split < t_end, got {t_start:g}, {t_split:g}, {t_end:g}")
+        raise CatalogError(f"expected the split time inside the catalog's span ({t_start:.6g} s to "
+                           f"{t_end:.6g} s), got {t_split:.6g} s")
     n_b = int(np.count_nonzero((t >= t_start) & (t < t_split)))
     n_a = int(np.count_nonzero((t >= t_split) & (t < t_end)))
     T_b, T_a = t_split - t_start, t_end - t_split
