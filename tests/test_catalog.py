@@ -155,3 +155,10 @@ def test_cli_stats_catalog(tmp_path, capsys):
     assert "rate in 5 geometric bins" in out and "rate_ci_high" in out and len(out.splitlines()) == 9   # + rate change, header, 5 bins
     assert main(["stats", "--catalog", str(tmp_path / "nope.csv")]) == 2
     assert "no such file" in capsys.readouterr().err
+    pd.DataFrame({"time": ["yesterday"]}).to_csv(tmp_path / "bad.csv", index=False)
+    for argv, why in ((["--catalog", str(tmp_path / "cat.csv"), "--split", "soon"], "--split: expected a time"),
+                      (["--catalog", str(tmp_path / "cat.csv"), "--split", "90 d"], "inside the catalog's span"),
+                      (["--catalog", str(tmp_path / "bad.csv")], "not ISO 8601")):
+        assert main(["stats", *argv]) == 2
+        err = capsys.readouterr().err
+        assert why in err and err.count("\n") == 1, err
