@@ -250,6 +250,13 @@ def test_bad_input_names_the_key(change, key, expect):
     assert e.value.key == key and expect in str(e.value), str(e.value)
 
 
+def test_a_sweep_is_refused_by_key():
+    from triggering.sweeps.spec import sweep_from_dict
+    with pytest.raises(SpecError, match="not supported yet") as e:
+        sweep_from_dict({**spec([]), "sweep": {"seismicity.a_sigma": [0.5, 1.0]}})
+    assert e.value.key == "model"
+
+
 def test_cli_run_and_validate(tmp_path, capsys):
     """The README's commands: `triggering run` writes the trajectory, the
     summary and the spec as run, which reads back to the same experiment."""

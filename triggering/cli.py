@@ -1,5 +1,6 @@
 """Command line: ``triggering run SPEC.yaml -o OUTDIR``, ``triggering validate SPEC.yaml``,
 ``triggering report OUTDIR``, ``triggering stats OUTDIR... -o FILE``,
+``triggering stats --catalog FILE [--split T --omori --completeness M]``,
 ``triggering sweep SPEC.yaml -o OUTDIR``, ``triggering figures -o DIR``,
 ``triggering figure FIGSPEC.yaml -o DIR``.
 

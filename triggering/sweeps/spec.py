@@ -106,6 +106,9 @@ def sweep_from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | N
         raise SpecError(source, "sweep", "required key is missing: the keys to sweep and their values "
                         "(e.g. sweep: {pressure: {lin: [10, 100], n: 10}})", 1)
     spec = {k: v for k, v in data.items() if k not in ("sweep", "ensemble")}
+    if spec.get("model") == "seismicity-rate":     # its rows are no law's regime and summary
+        raise SpecError(source, "model", "a sweep of model: seismicity-rate is not supported yet; "
+                        "run each point with `triggering run`", lines.get("model"))
     ensemble = None
     if "ensemble" in data:
         ensemble = parse_ensemble(data["ensemble"], lambda key, msg: SpecError(
