@@ -1,5 +1,6 @@
 """Command line: ``triggering run SPEC.yaml -o OUTDIR``, ``triggering validate SPEC.yaml``,
 ``triggering report OUTDIR``, ``triggering stats OUTDIR... -o FILE``,
+``triggering stats --catalog FILE [--split T --omori --completeness M]``,
 ``triggering sweep SPEC.yaml -o OUTDIR``, ``triggering figures -o DIR``,
 ``triggering figure FIGSPEC.yaml -o DIR``.
 
@@ -65,12 +66,33 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("--dpi", type=_int_in(1, MAX_DPI), default=300,
                     help="resolution of the PNG files (default 300)")
     rp.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
-    st = sub.add_parser("stats", help="stick-slip statistics of a catalog of run folders")
-    st.add_argument("outdirs", nargs="+", help="output folders of `triggering run` (events.csv)")
-    st.add_argument("-o", "--output", default="catalog_statistics",
-                    help="table to write, as .parquet and .csv (default: catalog_statistics)")
+    st = sub.add_parser("stats", help="stick-slip statistics of a catalog of run folders; with "
+                        "--catalog, earthquake-catalog statistics (rate change, Omori-Utsu, b-value)")
+    st.add_argument("outdirs", nargs="*", help="output folders of `triggering run` (events.csv)")
+    st.add_argument("-o", "--output", help="table to write, as .parquet and .csv (default: "
+                    "catalog_statistics; not with --catalog, which prints)")
     st.add_argument("--n-boot", type=_int_in(1, MAX_N_BOOT), default=2000,
                     help="bootstrap resamples (default 2000)")
+    st.add_argument("--catalog", metavar="FILE", help="a catalog: CSV (onset_time_s, or time and "
+                    "magnitude) or QuakeML (through ObsPy), or a run's events.csv")
+    st.add_argument("--origin", metavar="TIME", help="ISO time that is t = 0 of an absolute catalog "
+                    "(default: its first event)")
+    st.add_argument("--split", metavar="T", help="time of the main shock or step (s after the "
+                    "origin, or with units: '10 h'): the rate before against after, and Omori's t = 0")
+    st.add_argument("--omori", action="store_true", help="fit Omori-Utsu to the events after --split")
+    st.add_argument("--omori-start", metavar="T", default="0",
+                    help="start of the fit, after --split (default 0)")
+    st.add_argument("--omori-end", metavar="T", help="end of the fit, after --split (default: the "
+                    "last event)")
+    st.add_argument("--completeness", type=float, metavar="M",
+                    help="magnitude of completeness: the b-value of the magnitudes >= M")
+    st.add_argument("--bin-width", type=float, default=0.0, metavar="DM",
+                    help="magnitude binning of the catalog (Utsu's correction; default 0)")
+    st.add_argument("--bins", type=_int_in(1, 100_000), metavar="N",
+                    help="print the rate in N time bins after --split (or t = 0), with exact Poisson "
+                    "intervals")
+    st.add_argument("--log-bins", action="store_true", help="geometric bins (from the first event "
+                    "after --split)")
     sw = sub.add_parser("sweep", help="run every point of a spec's sweep: block (resumable)")
     sw.add_argument("spec", help="experiment spec with a sweep: block (YAML)")
     sw.add_argument("-o", "--outdir", help="output folder (default: results/<name>); a rerun into "
@@ -269,6 +291,71 @@ def _stats(outdirs: list[str], output: str, n_boot: int) -> int:
     return 0
 
 
+def _seconds(text: str | None, option: str) -> float | None:
+    """A time option: seconds, or a quantity with units ('10 h')."""
+    if text is None:
+        return None
+    from .experiment.units import to_canonical
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    try:
+        return to_canonical(text, "s")
+    except ValueError as exc:
+        raise ValueError(f"{option}: expected a time in s or with units, got {exc}") from None
+
+
+def _catalog_stats(args) -> int:
+    """``triggering stats --catalog FILE``: print the rate change at
+    --split, the Omori-Utsu fit after it and the b-value."""
+    from .analysis.catalog import (CatalogError, b_value, omori_fit, rate_change, rate_table,
+                                   read_catalog)
+    if args.outdirs or args.output:
+        return _error("stats --catalog prints the statistics of one catalog: no run folders or -o")
+    try:
+        split = _seconds(args.split, "--split")
+        o_start, o_end = _seconds(args.omori_start, "--omori-start"), _seconds(args.omori_end, "--omori-end")
+        cat = read_catalog(args.catalog, origin=args.origin)
+        t = cat["onset_time_s"].to_numpy(dtype=float)
+        if not len(t):
+            return _error(f"{args.catalog}: no events")
+        print(f"{args.catalog}: {len(t)} events from t = {t[0]:.6g} s to {t[-1]:.6g} s")
+        if split is not None:
+            rc = rate_change(t, split, t_start=min(0.0, float(t[0])))
+            print(f"  rate change at t = {split:.6g} s: {rc.n_before} events before "
+                  f"({rc.rate_before_per_s * 86400:.4g} /day), {rc.n_after} after "
+                  f"({rc.rate_after_per_s * 86400:.4g} /day), ratio {rc.rate_ratio:.4g}; beta = "
+                  f"{rc.beta:.3f} (Matthews & Reasenberg 1988), p = {rc.p_value:.3g} two-sided, "
+                  f"{rc.p_increase:.3g} for an increase (exact Poisson)")
+        if args.omori:
+            after = t - (split or 0.0)
+            end = o_end if o_end is not None else float(after[-1])
+            f = omori_fit(after, o_start, end)
+            print(f"  Omori-Utsu over [{o_start:.6g}, {end:.6g}] s after t = {split or 0.0:.6g} s, "
+                  f"{f.n} events (Ogata 1983): p = {f.p:.4g} +- {f.p_se:.2g}, c = {f.c:.4g} +- "
+                  f"{f.c_se:.2g} s, k = {f.k:.4g} +- {f.k_se:.2g} (events/s, t in s)")
+        if args.completeness is not None:
+            if "magnitude" not in cat.columns:
+                return _error(f"{args.catalog}: no magnitude column for the b-value")
+            b = b_value(cat["magnitude"], args.completeness, args.bin_width)
+            print(f"  b-value of the {b.n} events with M >= {b.completeness:g}: {b.b:.4g} +- "
+                  f"{b.b_se:.2g} (Aki 1965, Utsu 1966 binning {b.bin_width:g}; Shi & Bolt 1982 error)")
+        if args.bins is not None:
+            after = t - (split or 0.0)
+            after = after[after > 0] if args.log_bins else after[after >= 0]
+            if not len(after):
+                return _error(f"{args.catalog}: no events after t = {split or 0.0:g} s to bin")
+            tab = rate_table(after, bins=args.bins, log=args.log_bins,
+                             t_start=float(after[0]) if args.log_bins else 0.0)
+            print(f"  rate in {args.bins} {'geometric ' if args.log_bins else ''}bins after t = "
+                  f"{split or 0.0:.6g} s (95 % Garwood intervals):")
+            print(tab.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
+    except (CatalogError, ValueError) as exc:
+        return _error(exc)
+    return 0
+
+
 def _first_line(exc) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
@@ -294,7 +381,11 @@ def _command(args) -> int:
     if args.command == "report":
         return _report(Path(args.outdir), args.dpi, args.quiet)
     if args.command == "stats":
-        return _stats(args.outdirs, args.output, args.n_boot)
+        if args.catalog is not None:
+            return _catalog_stats(args)
+        if not args.outdirs:
+            return _error("stats: give run folders (OUTDIR ...) or --catalog FILE")
+        return _stats(args.outdirs, args.output or "catalog_statistics", args.n_boot)
     if args.command == "sweep":
         return _sweep(args)
     if args.command == "figures":
@@ -323,12 +414,15 @@ def _command(args) -> int:
                 status = 2
                 continue
             print(header)
-            print(yaml.safe_dump(to_dict(exp), sort_keys=False), end="")
+            spec = exp.to_dict() if exp.model == "seismicity-rate" else to_dict(exp)
+            print(yaml.safe_dump(spec, sort_keys=False), end="")
         return status
 
     exp = load(args.spec, limits)
     outdir = Path(args.outdir) if args.outdir else Path("results") / exp.name
     from .outdir import check_writable
+    if exp.model == "seismicity-rate":
+        return _seismicity_rate(exp, outdir, args.quiet)
     if exp.clock_advance is not None:
         from .paired import ClockAdvanceResult
         check_writable(outdir, ClockAdvanceResult.OUTPUT_NAMES)     # before the runs
@@ -366,6 +460,36 @@ def _command(args) -> int:
                   f"MPa (all events, the first loading included)")
         print("  wrote " + ", ".join(str(p) for p in written))
     return 0 if result.ok else 1
+
+
+def _seismicity_rate(exp, outdir: Path, quiet: bool) -> int:
+    from .outdir import check_writable
+    from .seismicity.run import output_names, run_seismicity_rate
+
+    check_writable(outdir, output_names(exp))
+    result = run_seismicity_rate(exp)
+    written = result.write(outdir)
+    s = result.summary
+    if not result.ok:
+        print(f"error: {exp.source}: {s['message']}", file=sys.stderr)
+        return 1
+    if not quiet:
+        print(f"{exp.name}: {s['status']}, expected count {s['expected_count']:.6g} by t = "
+              f"{_span(s['final_time_s'])} (background alone {s['background_count']:.6g}); "
+              f"rate ratio at the end {s['final_rate_ratio']:.4g}, peak {s['peak_sampled_rate_ratio']:.4g} "
+              f"at t = {_span(s['peak_sampled_rate_ratio_time_s'])} (t_a = "
+              f"{_span(s['aftershock_duration_s'])}; {s['integration']['pieces']} pieces, "
+              f"{s['wall_time_s'] * 1e3:.1f} ms)")
+        print("  wrote " + ", ".join(str(p) for p in written))
+    return 0
+
+
+def _span(seconds: float) -> str:
+    """A time of hours to millennia for a message: in s, h, days or years."""
+    for unit, scale in (("yr", 365.25 * 86400.0), ("d", 86400.0), ("h", 3600.0)):
+        if abs(seconds) >= scale:
+            return f"{seconds / scale:.4g} {unit}"
+    return f"{seconds:.4g} s"
 
 
 # measured by benchmarks/first_run.py (benchmarks/results/first_run.md): the
