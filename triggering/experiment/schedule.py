@@ -646,7 +646,7 @@ def stress_schedule(stress, t_end: float, extra_times=()) -> Schedule:
     cuts = [tl.t, np.asarray(extra_times, dtype=float), *placed.cuts]
     srec = placed.records
     bp, F, P, thr, tscale = _assemble(
-        np.concatenate(cuts), t_end, tl.t, tl.rate0, tl.slope, tl.ref_rate, np.zeros((1, 1)),
+        np.sort(np.concatenate(cuts)), t_end, tl.t, tl.rate0, tl.slope, tl.ref_rate, np.zeros((1, 1)),
         _NO_WINDOWS, _NO_PULSES, *_records([], [], []), 10.0, 2.0, placed.pulse_array(),
         *_records([r[0] for r in srec], [r[1] for r in srec], [r[2] for r in srec]))
     return Schedule(tl, AssembledTable(bp, F, P, thr, tscale), placed.step_arrays("shear"),
