@@ -12,7 +12,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-__all__ = ["run", "clock_advance", "sweep", "load", "Experiment", "Material", "SpecError", "__version__"]
+__all__ = ["run", "clock_advance", "sweep", "fit", "load", "Experiment", "Material", "SpecError", "__version__"]
 
 
 def __getattr__(name):
@@ -23,6 +23,9 @@ def __getattr__(name):
     if name == "clock_advance":
         from .paired import clock_advance
         return clock_advance
+    if name == "fit":
+        from .fitting.run import fit
+        return fit
     if name == "sweep":
         from .sweeps import sweep
         return sweep
