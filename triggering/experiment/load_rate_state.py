@@ -47,7 +47,8 @@ def _material(ctx, v: Any) -> RateStateMaterial:
         raise ctx.error("material.regularized", f"expected true or false, got {_describe(reg)}")
     return RateStateMaterial(
         a=_number(ctx, d, "a", "material", lo=0.0, lo_open=True, required=True),
-        b=_number(ctx, d, "b", "material", lo=0.0, required=True),
+        # b < 0: a negative evolution effect (clay-rich gouges, Ikari et al. 2009)
+        b=_number(ctx, d, "b", "material", required=True),
         dc=_number(ctx, d, "dc", "material", unit="m", lo=0.0, lo_open=True, required=True),
         v0=_number(ctx, d, "v0", "material", unit="m/s", lo=0.0, lo_open=True, default=1e-6),
         mu0=_number(ctx, d, "mu0", "material", default=0.6),
@@ -58,8 +59,9 @@ def _alpha(ctx, d: dict) -> float:
     """Linker & Dieterich's alpha (rsf:ld): >= 0, and only with b > 0."""
     from .load import _number
     alpha = _number(ctx, d, "alpha", "material", lo=0.0, default=0.0)
-    if alpha > 0 and d.get("b") == 0:
-        raise ctx.error("material.alpha", "expected alpha = 0 with b = 0 (rsf:ld changes theta by "
+    b = d.get("b")
+    if alpha > 0 and isinstance(b, (int, float)) and b <= 0:
+        raise ctx.error("material.alpha", "expected alpha = 0 with b <= 0 (rsf:ld changes theta by "
                         f"alpha/b), got {alpha:g}")
     return alpha
 

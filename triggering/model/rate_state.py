@@ -114,9 +114,9 @@ class RateStateMaterial:
         for name in ("a", "dc", "v0"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"material parameter {name!r} must be > 0, got {getattr(self, name)!r}")
-        if self.b < 0:
-            raise ValueError(f"material parameter 'b' must be >= 0, got {self.b!r}")
-        if self.alpha < 0 or (self.alpha > 0 and self.b == 0):
+        # b < 0 is allowed: the negative evolution effect of clay-rich gouges (Ikari et al.
+        # 2009, JGR 114, B05409), friction rising further after the direct effect of a step up
+        if self.alpha < 0 or (self.alpha > 0 and self.b <= 0):
             raise ValueError(f"material parameter 'alpha' must be >= 0, and needs b > 0 (rsf:ld has "
                              f"alpha/b), got alpha = {self.alpha!r}, b = {self.b!r}")
         if self.state_law not in STATE_LAWS:
