@@ -1,12 +1,12 @@
 """Command line: ``triggering run SPEC.yaml -o OUTDIR``, ``triggering validate SPEC.yaml``,
 ``triggering report OUTDIR``, ``triggering stats OUTDIR... -o FILE``,
 ``triggering sweep SPEC.yaml -o OUTDIR``, ``triggering figures -o DIR``,
-``triggering figure FIGSPEC.yaml -o DIR``.
+``triggering figure FIGSPEC.yaml -o DIR``, ``triggering fit SPEC.yaml -o OUTDIR``.
 
 Exit codes: 0 success; 1 the integration failed (what was computed is
 still written, and summary.json says where and why; figures: a run of a
 figure failed; sweep: a point failed, the others are finished and
-written); 2 bad input: an invalid spec or option, an output folder that
+written; fit: the optimisation did not converge); 2 bad input: an invalid spec or option, an output folder that
 cannot take the result, (report) nothing to plot in OUTDIR, (figures) a
 figure asked for with --only is not available; 130 interrupted (Ctrl-C):
 the output folder holds the previous result or the new one, whole.
@@ -84,6 +84,13 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--batch", type=_int_in(1, 1_000_000), help="points per task (default: automatic)")
     sw.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     _limit_option(sw)
+    ft = sub.add_parser("fit", help="fit the law of a spec to its laboratory record (the spec's fit: block)")
+    ft.add_argument("spec", help="single-fault spec with a fit: block (YAML)")
+    ft.add_argument("-o", "--outdir", help="output folder (default: results/<name>-fit)")
+    ft.add_argument("--method", choices=("least-squares", "mcmc"),
+                    help="override the fit block's method")
+    ft.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    _limit_option(ft)
     _figures_parser(sub)
     return p
 
@@ -234,6 +241,47 @@ def _figure(args) -> int:
     return 0
 
 
+def _fit(args) -> int:
+    from .fitting.result import FitResult
+    from .fitting.run import fit
+    from .fitting.solve import FitError
+    from .fitting.spec import load_fit
+    from .outdir import check_writable
+
+    fs = load_fit(args.spec, _limits(args))
+    outdir = Path(args.outdir) if args.outdir else Path("results") / f"{fs.name}-fit"
+    method = args.method or fs.method
+    names = ["fit.csv", "fit.json", "best_fit.parquet", "fit.png"]
+    check_writable(outdir, names + (["samples.parquet", "corner.png"] if method == "mcmc" else []))
+    if not args.quiet:
+        _compile_notice_if_cold(fs.experiment)
+    wall = time.perf_counter()
+    try:
+        res: FitResult = fit(fs, method=method)
+    except FitError as exc:
+        print(f"error: {args.spec}: {exc}", file=sys.stderr)
+        return 1
+    wall = time.perf_counter() - wall
+    written = res.write(outdir)
+    if not args.quiet:
+        s = res.summary
+        fw = s["forward"]
+        print(f"{res.name}: {res.method} fit of the {res.model} model "
+              f"({s['state_law'] + ' law, ' if s.get('state_law') else ''}{res.n} rows): rms {res.rms:.4g} "
+              f"in {wall:.1f} s ({fw['runs']} forward runs, {fw['seconds_per_run'] * 1e3:.2f} ms each)")
+        cols = [c for c in res.parameters.columns if c not in ("low", "high")]
+        print(res.parameters[cols].to_string(float_format=lambda v: f"{v:.6g}"))
+        if "mcmc" in s:
+            m = s["mcmc"]
+            print(f"  mcmc: {m['walkers']} walkers x {m['steps']} steps ({m['forward_runs']} runs, "
+                  f"{m['wall_time_s']:.1f} s), acceptance {m['acceptance_fraction']:.3f}, "
+                  f"autocorrelation time up to {max(m['autocorrelation_time'].values()):.3g} steps")
+        for w in res.warnings:
+            print(f"  warning: {w}")
+        print("  wrote " + ", ".join(str(p) for p in written))
+    return 0
+
+
 def _stats(outdirs: list[str], output: str, n_boot: int) -> int:
     import pandas as pd
 
@@ -301,6 +349,8 @@ def _command(args) -> int:
         return _figures(args)
     if args.command == "figure":
         return _figure(args)
+    if args.command == "fit":
+        return _fit(args)
     from .experiment.load import SpecError, load
 
     limits = _limits(args)

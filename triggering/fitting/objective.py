@@ -142,7 +142,7 @@ def covariance(J: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, float, int]:
     do not constrain has an infinite variance, not a wrong finite one);
     returns it, s and the rank."""
     n, p = J.shape
-    s2 = float(r @ r) / max(n - p, 1)
+    s2 = float(np.sum(r * r)) / max(n - p, 1)
     # scale the columns first: parameters differ by many decades
     scale = np.linalg.norm(J, axis=0)
     scale[scale == 0] = 1.0

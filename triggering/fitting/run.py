@@ -99,7 +99,7 @@ def _result(fs: FitSpec, obj: Objective, lsq, chain) -> FitResult:
                    "t_last_s": float(fs.record.t[-1])},
         "detrend": fs.detrend,
         "least_squares": {
-            "cost": float(0.5 * lsq.residuals @ lsq.residuals), "rank": lsq.rank,
+            "cost": float(0.5 * np.sum(lsq.residuals ** 2)), "rank": lsq.rank,
             "best_start": lsq.best, "wall_time_s": lsq.wall_s,
             "x": dict(zip(keys, map(float, lsq.x))), "std_error": dict(zip(keys, map(float, lsq.std_error))),
             "starts": [{"start": s.index, "cost": s.cost, "status": s.status, "message": s.message,
@@ -122,6 +122,7 @@ def _result(fs: FitSpec, obj: Objective, lsq, chain) -> FitResult:
                            "interval": fs.mcmc.interval, "acceptance_fraction": chain.acceptance,
                            "autocorrelation_time": dict(zip(chain.names, map(float, chain.tau))),
                            "forward_runs": chain.n_runs, "wall_time_s": chain.wall_s,
+                           "rtol": fs.mcmc.rtol, "seconds_per_run": chain.seconds_per_run,
                            "workers": fs.mcmc.workers}
         samples = pd.DataFrame(chain.samples, columns=chain.names)
         samples.insert(0, "walker", chain.walker)

@@ -59,18 +59,23 @@ class LeastSquares:
 
 def start_points(obj: Objective, starts: int, seed: int) -> list[np.ndarray]:
     """The spec's values first, then points drawn by Latin hypercube over
-    [0.05, 0.95] of each bounded coordinate (the slope starts at 0)."""
+    [0.05, 0.95] of each bounded coordinate (the slope starts at 0), those
+    where the forward model runs (a draw may land where the law has no
+    steady sliding, e.g. stick-slip below the critical stiffness)."""
     u0 = obj.to_u(obj.start_values())
     pts = [u0]
     if starts > 1:
         from scipy.stats import qmc
-        draw = qmc.LatinHypercube(d=obj.p, seed=seed).random(starts - 1)
+        draw = qmc.LatinHypercube(d=obj.p, seed=seed).random(5 * (starts - 1))
         for row in draw:
             u = 0.05 + 0.9 * row
             for j, p in enumerate(obj.params):
                 if p.key == SLOPE:
                     u[j] = 0.0
-            pts.append(u)
+            if obj.model(obj.from_u(u)) is not None:
+                pts.append(u)
+            if len(pts) == starts:
+                break
     return pts
 
 
@@ -139,6 +144,7 @@ class Chain:
     tau: np.ndarray                 # autocorrelation time of each coordinate, steps
     n_runs: int
     wall_s: float
+    seconds_per_run: float
     noise_fixed: float | None
     warnings: list[str] = field(default_factory=list)
 
@@ -171,7 +177,8 @@ class LogPosterior:
         if mu is None:
             return -np.inf
         r = obj.sqrt_w * (obj.data - mu)
-        return -0.5 * float(r @ r) * math.exp(-2.0 * ln_s) - obj.n * ln_s
+        # a sum, not r @ r: BLAS' threads cost milliseconds on a busy machine for 10^4 rows
+        return -0.5 * float(np.sum(r * r)) * math.exp(-2.0 * ln_s) - obj.n * ln_s
 
 
 _WORKER: LogPosterior | None = None
@@ -210,12 +217,18 @@ class _Pool:
 
 def mcmc_fit(obj: Objective, lsq: LeastSquares, opts) -> Chain:
     """emcee from a small ball around the least-squares optimum (half its
-    standard errors in the optimiser's coordinates); the acceptance
+    standard errors in the optimiser's coordinates), the forward model at
+    ``opts.rtol``; the acceptance
     fraction and the autocorrelation time are reported, and a chain
     shorter than 50 autocorrelation times is flagged."""
+    import dataclasses
+
     import emcee
 
     wall = time.perf_counter()
+    fs = dataclasses.replace(obj.fs, rtol=opts.rtol)
+    if opts.rtol != obj.fs.rtol:
+        obj = Objective(fs)
     noise = None if opts.noise == "estimate" else float(opts.noise)
     u_best = obj.to_u(lsq.x)
     se_u = lsq.std_error / obj.dx_du(lsq.x)
@@ -230,7 +243,7 @@ def mcmc_fit(obj: Objective, lsq: LeastSquares, opts) -> Chain:
         if noise is None:
             p0[w, obj.p] = math.log(lsq.s) + rng.standard_normal() / math.sqrt(2.0 * obj.n)
     post = LogPosterior(obj, noise)
-    pool = _Pool(obj.fs, noise, opts.workers) if opts.workers > 1 else None
+    pool = _Pool(fs, noise, opts.workers) if opts.workers > 1 else None
     try:
         sampler = emcee.EnsembleSampler(opts.walkers, ndim, post, pool=pool)
         # the moves' random numbers: reproducible from the seed
@@ -263,6 +276,7 @@ def mcmc_fit(obj: Objective, lsq: LeastSquares, opts) -> Chain:
     step_idx = opts.burn + opts.thin * np.repeat(np.arange(steps_), walkers_)
     return Chain(samples=np.hstack(cols), log_prob=lp.reshape(-1), walker=np.tile(np.arange(walkers_), steps_),
                  step=step_idx, names=names, acceptance=acc, tau=tau, n_runs=n_runs,
+                 seconds_per_run=obj.forward.seconds_per_run if pool is None else math.nan,
                  wall_s=time.perf_counter() - wall, noise_fixed=noise, warnings=notes)
 
 

@@ -16,7 +16,7 @@
       method: least-squares              # or mcmc
       starts: 1                          # least-squares starts: the spec's values, then random
       rtol: 1.0e-8                       # the forward model's tolerance
-      mcmc: {walkers: 32, steps: 2000, burn: 500, seed: 1, noise: estimate}
+      mcmc: {walkers: 32, steps: 2000, burn: 500, seed: 1, noise: estimate, workers: 1, rtol: 1.0e-6}
 
 Parameter keys are the spec's own dotted keys
 (:mod:`triggering.experiment.overrides`), for any law: each bound is
@@ -43,7 +43,7 @@ FIT_KEYS = ("data", "parameters", "detrend", "weights", "method", "starts", "see
             "max_evaluations", "mcmc")
 DATA_KEYS = ("file", "time", "mu", "load_point_displacement", "strain", "units", "time_offset",
              "drive_tolerance", "separator")
-MCMC_KEYS = ("walkers", "steps", "burn", "thin", "seed", "noise", "workers", "interval")
+MCMC_KEYS = ("walkers", "steps", "burn", "thin", "seed", "noise", "workers", "interval", "rtol")
 METHODS = ("least-squares", "mcmc")
 DETRENDS = ("none", "linear")
 SLOPE = "detrend.slope"          # the fitted trend of mu per unit drive (1/m; per strain for STZ)
@@ -100,7 +100,9 @@ class McmcOptions:
     ``burn`` dropped, every ``thin``-th kept; ``noise`` the data's standard
     deviation (a number, fixed) or ``estimate`` (a parameter, log-uniform
     prior); ``workers`` processes; ``interval`` the central credible
-    interval reported (ci_low, ci_high)."""
+    interval reported (ci_low, ci_high); ``rtol`` the forward model's
+    tolerance (looser than least squares': no finite differences are
+    taken, and an error of 1e-7 in mu is far below any record's noise)."""
     walkers: int = 32
     steps: int = 2000
     burn: int = 500
@@ -109,6 +111,7 @@ class McmcOptions:
     noise: float | str = "estimate"
     workers: int = 1
     interval: float = 0.95
+    rtol: float = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -430,7 +433,7 @@ def _mcmc(err, v: Any, n_params: int) -> McmcOptions:
                        thin=_integer(err, v, "thin", "fit.mcmc", 1, lo=1, hi=10 ** 6),
                        seed=_integer(err, v, "seed", "fit.mcmc", 1, lo=0, hi=2 ** 32 - 1),
                        noise=noise, workers=_integer(err, v, "workers", "fit.mcmc", 1, lo=1, hi=256),
-                       interval=float(interval))
+                       interval=float(interval), rtol=_positive(err, v, "rtol", "fit.mcmc", 1e-6, hi=1e-3))
 
 
 # --- parameters -------------------------------------------------------------
