@@ -89,11 +89,27 @@ class Drive:
         return np.interp(t, self.knots, x)
 
 
+def _knot_values(t, x, knots, fallback):
+    """The values at the knots of the linear spline closest to (t, x) in
+    least squares (unbiased at a change of rate, where a running median is
+    not); the running median's where an interval between knots holds too
+    few samples for that to be well posed."""
+    from scipy.interpolate import make_lsq_spline
+    counts = np.diff(np.searchsorted(t, knots))
+    if len(knots) < 2 or np.any(counts < 3):
+        return fallback
+    try:
+        return make_lsq_spline(t, x, np.concatenate([[knots[0]], knots, [knots[-1]]]), k=1)(knots)
+    except (ValueError, np.linalg.LinAlgError):
+        return fallback
+
+
 def piecewise_drive(t: np.ndarray, x: np.ndarray, tolerance: float | None = None) -> Drive:
     """Constant-rate segments through the measured drive x(t): the running
     median of x (:func:`smoothed`) simplified by :func:`simplify` to within
-    ``tolerance``, its values at the kept samples joined by straight lines.
-    The default tolerance, 10 times the scatter of x about its running
+    ``tolerance`` gives the knots.
+    The values at the knots are then fitted to x by least squares.  The
+    default tolerance, 10 times the scatter of x about its running
     median, is above the largest excursion of Gaussian noise over 10^6
     samples (about 5 sigma), so that segments follow the drive's changes of
     rate, not its noise.  A segment that would run backwards (noise on a
@@ -102,7 +118,7 @@ def piecewise_drive(t: np.ndarray, x: np.ndarray, tolerance: float | None = None
     tol = tolerance if tolerance is not None else max(10.0 * scatter, 1e-9 * float(np.ptp(x)))
     xs = smoothed(x)
     idx = simplify(t, xs, tol)
-    knots, xk = t[idx], xs[idx]
+    knots, xk = t[idx], _knot_values(t, x, t[idx], xs[idx])
     rates = np.maximum(np.diff(xk) / np.diff(knots), 0.0)
     drive = Drive(knots, rates, float(xk[0]), 0.0, tol, scatter)
     dev = float(np.max(np.abs(drive.at(t) - x)))
