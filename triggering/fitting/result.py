@@ -73,13 +73,12 @@ def _jsonable(v):
 
 
 def plot_fit(res: FitResult, path, dpi: int = 150) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # a Figure of its own, not pyplot's: no backend is switched, nothing is left open
+    from matplotlib.figure import Figure
 
     b = res.best
-    fig, (ax, ax_r) = plt.subplots(2, 1, figsize=(8, 6), sharex=True,
-                                   gridspec_kw={"height_ratios": [3, 1]})
+    fig = Figure(figsize=(8, 6))
+    ax, ax_r = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     ax.plot(b.time_s, b.mu, ".", ms=1.5, color="0.55", label="data", rasterized=True)
     ax.plot(b.time_s, b.mu_model, "-", lw=1.2, color="C3",
             label=f"{res.model} ({res.summary.get('state_law') or ''})".replace(" ()", ""))
@@ -92,18 +91,16 @@ def plot_fit(res: FitResult, path, dpi: int = 150) -> None:
     ax_r.set_xlabel("time (s, from the record's offset)")
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
-    plt.close(fig)
 
 
 def plot_corner(res: FitResult, path, dpi: int = 150) -> None:
     import corner
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     cols = [c for c in res.samples.columns if c not in ("walker", "step", "log_prob")]
     data = res.samples[cols].to_numpy()
-    fig = corner.corner(data, labels=cols, quantiles=[0.16, 0.5, 0.84], show_titles=True,
-                        title_fmt=".3g", label_kwargs={"fontsize": 8}, title_kwargs={"fontsize": 7})
+    k = len(cols)
+    fig = Figure(figsize=(1.6 * k + 1, 1.6 * k + 1))
+    corner.corner(data, fig=fig, labels=cols, quantiles=[0.16, 0.5, 0.84], show_titles=True,
+                  title_fmt=".3g", label_kwargs={"fontsize": 8}, title_kwargs={"fontsize": 7})
     fig.savefig(path, dpi=dpi)
-    plt.close(fig)

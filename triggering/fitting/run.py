@@ -14,36 +14,62 @@ from .spec import SLOPE, FitSpec, fit_from_dict, load_fit
 from .result import FitResult
 
 
-def as_fit_spec(spec, block: dict | None = None, limits=None) -> FitSpec:
+def as_fit_spec(spec, block: dict | None = None, limits=None, overrides: dict | None = None) -> FitSpec:
     from ..experiment.spec import Experiment, to_dict
     if isinstance(spec, FitSpec):
+        if overrides:
+            raise TypeError("overrides apply to a spec before it is loaded: pass the path or mapping")
         return spec
     if isinstance(spec, Experiment):
         if block is None:
             raise TypeError("an Experiment has no fit: block; pass it as fit(exp, block={...})")
         base = Path(spec.source).resolve().parent if spec.source and Path(spec.source).is_file() else None
         return fit_from_dict(to_dict(spec), spec.source or "<experiment>", {}, base, spec.name,
-                             limits, block=block)
+                             limits, block=block, overrides=overrides)
     if isinstance(spec, dict):
-        return fit_from_dict(spec, "<dict>", {}, None, spec.get("name") or "fit", limits, block=block)
-    return load_fit(spec, limits)
+        return fit_from_dict(spec, "<dict>", {}, None, spec.get("name") or "fit", limits, block=block,
+                             overrides=overrides)
+    return load_fit(spec, limits, overrides)
 
 
-def fit(spec, *, method: str | None = None, block: dict | None = None, limits=None) -> FitResult:
-    """Fit the law of a single-fault spec to its record (the ``fit:``
-    block; ``method`` overrides its method).  Raises
+def fit(spec, *, method: str | None = None, block: dict | None = None, overrides: dict | None = None,
+        limits=None) -> FitResult:
+    """Fit the law of a single-fault spec to its record (its ``fit:``
+    block, or ``block``), the spec a path, a mapping, a loaded
+    :class:`FitSpec` or an Experiment with ``block``.  ``overrides``:
+    dotted spec keys set first (``{"material.state_law": "slip"}``);
+    ``method`` overrides the block's.  Raises
     :class:`~triggering.experiment.load.SpecError` for bad input and
     :class:`FitError` when the optimisation does not converge."""
     import dataclasses
-    fs = as_fit_spec(spec, block, limits)
+    import importlib.util
+    fs = as_fit_spec(spec, block, limits, overrides)
     if method is not None:
         if method not in ("least-squares", "mcmc"):
             raise ValueError(f"method: expected least-squares or mcmc, got {method!r}")
         fs = dataclasses.replace(fs, method=method)
-    obj = Objective(fs)
-    lsq = least_squares_fit(obj, fs.starts, fs.seed, fs.max_evaluations)
-    chain = mcmc_fit(obj, lsq, fs.mcmc) if fs.method == "mcmc" else None
-    return _result(fs, obj, lsq, chain)
+    if fs.method == "mcmc" and importlib.util.find_spec("emcee") is None:
+        from ..experiment.load import SpecError
+        raise SpecError(fs.source, "fit.method", "mcmc needs emcee and corner: pip install -e \".[fit]\"")
+    with _one_blas_thread():
+        obj = Objective(fs)
+        lsq = least_squares_fit(obj, fs.starts, fs.seed, fs.max_evaluations)
+        chain = mcmc_fit(obj, lsq, fs.mcmc) if fs.method == "mcmc" else None
+        return _result(fs, obj, lsq, chain)
+
+
+def _one_blas_thread():
+    """BLAS on one thread while fitting (threadpoolctl, where installed).  The
+    products and SVDs of a fit are of 10^4 x 10 matrices, milliseconds on one
+    core; OpenBLAS's threads make them 10 to 30 times slower on a busy
+    machine (measured: a dot product of 16,466 rows 26 ms instead of 0.01, an
+    SVD 72 ms instead of 4), which least_squares pays at every evaluation."""
+    import contextlib
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _result(fs: FitSpec, obj: Objective, lsq, chain) -> FitResult:
@@ -71,7 +97,7 @@ def _result(fs: FitSpec, obj: Objective, lsq, chain) -> FitResult:
                               "std": S.std(axis=0, ddof=1),
                               "ci_low": np.percentile(S, lo_q, axis=0),
                               "ci_high": np.percentile(S, hi_q, axis=0),
-                              "unit": units + (["1"] if len(chain.names) > len(keys) else [])},
+                              "unit": units + ([""] if len(chain.names) > len(keys) else [])},
                              index=pd.Index(chain.names, name="key"))
         corr = pd.DataFrame(np.corrcoef(S[:, :len(keys)], rowvar=False), index=keys, columns=keys)
         warnings = list(lsq.warnings) + list(chain.warnings)

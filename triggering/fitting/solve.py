@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -184,35 +183,36 @@ class LogPosterior:
 _WORKER: LogPosterior | None = None
 
 
-def _init_worker(fs, noise):
-    global _WORKER
-    _WORKER = LogPosterior(Objective(fs), noise)
-
-
 def _worker_call(v):
-    return _WORKER(v), _WORKER.runs
+    return _WORKER(v)
 
 
 class _Pool:
-    """A pool whose workers hold the posterior (sent once, at start), so
-    that each of emcee's map calls ships only the walkers' positions."""
+    """Worker processes forked from this one after the posterior is set up:
+    they inherit it, its forward model and the loaded kernels, so emcee's
+    map calls ship only the walkers' positions and no worker loads or
+    compiles anything.  (Not the sweeps' fork server: it preloads the STZ
+    kernel of the installed package only.)  Where there is no fork (Windows,
+    macOS' default), one process."""
 
-    def __init__(self, fs, noise, workers: int):
-        import dataclasses
-
-        from ..sweeps.workers import context
-        # a fresh experiment: no cached law (compiled functions) to pickle
-        light = dataclasses.replace(fs, experiment=dataclasses.replace(fs.experiment))
-        self.pool = context().Pool(workers, initializer=_init_worker, initargs=(light, noise))
-        self.runs = {}
+    def __init__(self, post: LogPosterior, workers: int):
+        import multiprocessing as mp
+        global _WORKER
+        _WORKER = post
+        self.pool = mp.get_context("fork").Pool(workers) if "fork" in mp.get_all_start_methods() else None
 
     def map(self, fn, items):
-        out = self.pool.map(_worker_call, list(items))
-        return [lp for lp, _ in out]
+        items = list(items)
+        if self.pool is None:
+            return [fn(v) for v in items]
+        return self.pool.map(_worker_call, items)
 
     def close(self):
-        self.pool.close()
-        self.pool.join()
+        global _WORKER
+        if self.pool is not None:
+            self.pool.close()
+            self.pool.join()
+        _WORKER = None
 
 
 def mcmc_fit(obj: Objective, lsq: LeastSquares, opts) -> Chain:
@@ -243,7 +243,7 @@ def mcmc_fit(obj: Objective, lsq: LeastSquares, opts) -> Chain:
         if noise is None:
             p0[w, obj.p] = math.log(lsq.s) + rng.standard_normal() / math.sqrt(2.0 * obj.n)
     post = LogPosterior(obj, noise)
-    pool = _Pool(fs, noise, opts.workers) if opts.workers > 1 else None
+    pool = _Pool(post, opts.workers) if opts.workers > 1 else None
     try:
         sampler = emcee.EnsembleSampler(opts.walkers, ndim, post, pool=pool)
         # the moves' random numbers: reproducible from the seed
@@ -279,7 +279,3 @@ def mcmc_fit(obj: Objective, lsq: LeastSquares, opts) -> Chain:
                  seconds_per_run=obj.forward.seconds_per_run if pool is None else math.nan,
                  wall_s=time.perf_counter() - wall, noise_fixed=noise, warnings=notes)
 
-
-def quiet_emcee():
-    """emcee warns on short chains itself; our warning says it once."""
-    warnings.filterwarnings("ignore", module="emcee")

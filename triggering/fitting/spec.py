@@ -36,7 +36,7 @@ import numpy as np
 from ..experiment.limits import Limits
 from ..experiment.load import SpecError, _describe, from_dict, read_spec_file, read_yaml
 from ..experiment.overrides import OverrideError, set_key
-from ..experiment.spec import Experiment, to_dict
+from ..experiment.spec import Experiment
 from .record import Drive, Record, piecewise_drive
 
 FIT_KEYS = ("data", "parameters", "detrend", "weights", "method", "starts", "seed", "rtol",
@@ -161,22 +161,36 @@ class _Errors:
         return SpecError(self.source, key, message, line)
 
 
-def load_fit(path: str | Path, limits: Limits | None = None) -> FitSpec:
-    """The fit of a spec file with a ``fit:`` block."""
+def load_fit(path: str | Path, limits: Limits | None = None, overrides: dict | None = None) -> FitSpec:
+    """The fit of a spec file with a ``fit:`` block; ``overrides``: dotted
+    keys of the spec set first (e.g. ``{"material.state_law": "slip"}``, or
+    ``{"fit.method": "mcmc"}``), as a sweep sets them."""
     path = Path(path)
     data, lines = read_yaml(read_spec_file(path, limits=limits), str(path), limits)
-    return fit_from_dict(data, str(path), lines, path.resolve().parent, path.stem, limits)
+    return fit_from_dict(data, str(path), lines, path.resolve().parent, path.stem, limits,
+                         overrides=overrides)
 
 
 def fit_from_dict(data: Any, source: str = "<dict>", lines: dict | None = None,
                   base: Path | None = None, default_name: str = "fit",
-                  limits: Limits | None = None, block: dict | None = None) -> FitSpec:
+                  limits: Limits | None = None, block: dict | None = None,
+                  overrides: dict | None = None) -> FitSpec:
     """The fit of a spec mapping with a ``fit:`` block (or ``block`` given
-    beside a spec without one)."""
+    beside a spec without one), ``overrides`` (dotted keys) set first."""
     lines = lines or {}
     err = _Errors(source, lines)
     if not isinstance(data, dict):
         raise err("", "expected a mapping: a single-fault spec with a fit: block")
+    if overrides:
+        data = copy.deepcopy(data)
+        if block is not None:
+            data["fit"] = copy.deepcopy(block)
+            block = None
+        for k, v in overrides.items():
+            try:
+                set_key(data, str(k), v)
+            except OverrideError as exc:
+                raise err(str(k), f"no such key in the spec: {exc}") from None
     spec = {k: v for k, v in data.items() if k != "fit"}
     if block is None:
         if "fit" not in data:
@@ -396,9 +410,9 @@ def _windows(err, v: Any, record: Record) -> tuple[Window, ...]:
         if not isinstance(w, dict):
             raise err(key, f"expected a mapping {{start_time, end_time, weight}}, got {_describe(w)}")
         _keys(err, w, ("start_time", "end_time", "weight"), key, required=("weight",))
-        a = _quantity(err, w.get("start_time", -math.inf) if w.get("start_time") is not None else -1e300,
-                      f"{key}.start_time", "s")
-        b = _quantity(err, w.get("end_time") if w.get("end_time") is not None else 1e300, f"{key}.end_time", "s")
+        # an open end: the record's end (a bound beyond any record, finite for the checks)
+        a = _quantity(err, w["start_time"], f"{key}.start_time", "s") if w.get("start_time") is not None else -1e300
+        b = _quantity(err, w["end_time"], f"{key}.end_time", "s") if w.get("end_time") is not None else 1e300
         if b <= a:
             raise err(f"{key}.end_time", f"expected a time after start_time ({a:g} s), got {b:g}")
         wt = w["weight"]
@@ -555,7 +569,3 @@ def _bracket(dotted: str) -> str:
     import re
     return re.sub(r"\.(\d+)(?=\.|$)", r"[\1]", dotted)
 
-
-def as_spec_mapping(exp: Experiment) -> dict:
-    """An experiment as the spec mapping it was read from (every default explicit)."""
-    return to_dict(exp)
