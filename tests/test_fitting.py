@@ -292,3 +292,55 @@ def test_no_convergence_is_a_clear_failure(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "least squares did not converge from any of 1 start(s)" in err and "fit.max_evaluations" in err
     assert not (tmp_path / "o").exists()
+
+
+NOTEBOOK = ROOT / "notebooks" / "fitting.ipynb"
+
+
+def test_fitting_notebook_is_committed_without_outputs():
+    import nbformat
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    nbformat.validate(nb)
+    for c in nb.cells:
+        if c.cell_type == "code":
+            assert c.outputs == [] and c.execution_count is None, c.source[:80]
+
+
+def test_fitting_notebook_runs(tmp_path):
+    """Executed as a user would, in a copy of the layout it expects
+    (notebooks/ beside data/ and experiments/fitting/)."""
+    import shutil
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    (tmp_path / "notebooks").mkdir()
+    (tmp_path / "data").mkdir()
+    for name in ("velstep3_TR2_exp013_sepiolite.txt", "LICENSE-steadystate"):
+        shutil.copy(ROOT / "data" / name, tmp_path / "data" / name)
+    shutil.copytree(ROOT / "experiments" / "fitting", tmp_path / "experiments" / "fitting")
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    client = NotebookClient(nb, kernel_name="python3", timeout=600,
+                            resources={"metadata": {"path": str(tmp_path / "notebooks")}})
+    client.execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    assert len([o for o in outputs if "image/png" in o.get("data", {})]) == 2
+    text = "".join(o.get("text", "") for o in outputs if o.output_type == "stream")
+    assert "rms: aging" in text and "forward runs in" in text
+
+
+def test_readme_fit_command(tmp_path, capsys, monkeypatch):
+    """README: `triggering fit experiments/fitting/sepiolite-velocity-step.yaml
+    -o results/sepiolite-fit` (here into tmp_path): the shipped step fits,
+    with the negative b the record needs."""
+    monkeypatch.chdir(ROOT)
+    readme = (ROOT / "README.md").read_text()
+    assert "triggering fit experiments/fitting/sepiolite-velocity-step.yaml -o results/sepiolite-fit" in readme
+    out = tmp_path / "sepiolite-fit"
+    assert main(["fit", "experiments/fitting/sepiolite-velocity-step.yaml", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "least-squares fit of the rate-and-state model (aging law, 16466 rows)" in text
+    p = pd.read_csv(out / "fit.csv", index_col="key")
+    assert p.loc["material.b", "value"] < -3 * p.loc["material.b", "std_error"]
+    assert 1e-3 < json.loads((out / "fit.json").read_text())["rms"] < 1.2e-3
