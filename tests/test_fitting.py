@@ -344,3 +344,33 @@ def test_readme_fit_command(tmp_path, capsys, monkeypatch):
     p = pd.read_csv(out / "fit.csv", index_col="key")
     assert p.loc["material.b", "value"] < -3 * p.loc["material.b", "std_error"]
     assert 1e-3 < json.loads((out / "fit.json").read_text())["rms"] < 1.2e-3
+
+
+def test_starts_fast_and_slow_paths_and_the_run_command(tmp_path, capsys):
+    """Several starts (the spec's values, then Latin-hypercube draws) reach
+    one optimum; the forward model through the loader (the slow, always
+    right way) equals the typed fast one; `triggering run` on a fit spec
+    and `triggering validate` on it say what it is."""
+    import triggering
+    from triggering.fitting.forward import Forward
+    from triggering.fitting.spec import fit_from_dict
+
+    data = synthetic(json.loads(json.dumps(STEP)), 0.2, SIGMA, seed=6)
+    spec = fit_spec(tmp_path, data, starts=3, seed=4)
+    res = triggering.fit(spec)
+    starts = res.summary["least_squares"]["starts"]
+    assert len(starts) == 3 and len({json.dumps(s["x"]) for s in starts}) == 3
+    costs = [s["cost"] for s in starts if s["status"] > 0]
+    assert res.summary["least_squares"]["cost"] == pytest.approx(min(costs), rel=1e-9)
+    fs = fit_from_dict(spec, "<paths>", base=tmp_path)
+    fast = Forward(fs)
+    slow = Forward(fs, fast=False)
+    assert fast.fast and not slow.fast and fast._table is not None
+    values = [0.013, 0.011, 30e-6]
+    assert np.max(np.abs(fast(values).mu - slow(values).mu)) < 1e-12
+    path = tmp_path / "fit.yaml"
+    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    assert main(["run", str(path)]) == 2
+    assert "run it with `triggering fit" in capsys.readouterr().err
+    assert main(["validate", str(path)]) == 0
+    assert "valid fit of material.a, material.b, material.dc to 200 rows" in capsys.readouterr().out

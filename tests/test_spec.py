@@ -48,6 +48,11 @@ def test_shipped_experiments_are_valid(path):
         fig = load_spec(path)
         assert data["figure"] == path.stem and fig.static.clock_advance and fig.dynamic.clock_advance
         return
+    if "fit" in data:               # a fit to a record (tests/test_fitting.py)
+        from triggering.fitting.spec import load_fit
+        fs = load_fit(path)
+        assert fs.name == path.stem and fs.record.n > 10 * len(fs.parameters)
+        return
     exp = load(path)
     assert exp.name == path.stem
 

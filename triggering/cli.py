@@ -170,13 +170,19 @@ def _sweep(args) -> int:
 
 def _is_sweep(path: str) -> bool:
     """A first look (the loaders check the file properly): a top-level sweep: key."""
+    return _has_top_key(path, "sweep")
+
+
+def _has_top_key(path: str, key: str) -> bool:
+    """A first look (the loaders check the file properly): a top-level ``key:``."""
     from .experiment.limits import DEFAULT
     try:
         with open(path, "rb") as f:
             head = f.read(DEFAULT.spec_bytes)
     except OSError:
         return False
-    return head.startswith(b"sweep:") or b"\nsweep:" in head
+    k = key.encode() + b":"
+    return head.startswith(k) or b"\n" + k in head
 
 
 def _figures_parser(sub) -> None:
@@ -360,6 +366,13 @@ def _command(args) -> int:
         status = 0
         for spec in args.spec:
             try:
+                if _has_top_key(spec, "fit") and not _is_sweep(spec):
+                    from .fitting.spec import load_fit
+                    fs = load_fit(spec, limits)
+                    print(f"# {spec}: valid fit of {', '.join(fs.keys)} to {fs.record.n} rows of "
+                          f"{Path(fs.record.file).name}; the experiment:")
+                    print(yaml.safe_dump(to_dict(fs.experiment), sort_keys=False), end="")
+                    continue
                 if _is_sweep(spec):
                     from .sweeps import load_sweep
                     sw = load_sweep(spec, limits)
@@ -376,6 +389,9 @@ def _command(args) -> int:
             print(yaml.safe_dump(to_dict(exp), sort_keys=False), end="")
         return status
 
+    if _has_top_key(args.spec, "fit"):
+        return _error(f"{args.spec}: fit: this spec fits a law to a record; run it with "
+                      f"`triggering fit {args.spec}` (or remove its fit: block to run the experiment)")
     exp = load(args.spec, limits)
     outdir = Path(args.outdir) if args.outdir else Path("results") / exp.name
     from .outdir import check_writable
