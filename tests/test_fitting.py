@@ -374,3 +374,23 @@ def test_starts_fast_and_slow_paths_and_the_run_command(tmp_path, capsys):
     assert "run it with `triggering fit" in capsys.readouterr().err
     assert main(["validate", str(path)]) == 0
     assert "valid fit of material.a, material.b, material.dc to 200 rows" in capsys.readouterr().out
+
+
+def test_weights_fixed_noise_and_a_loaded_experiment(tmp_path):
+    """Weight windows reach the residuals, MCMC with a fixed noise samples
+    the law's parameters only, and an Experiment takes its fit block beside it."""
+    import triggering
+    from triggering.experiment.load import from_dict
+
+    data = synthetic(json.loads(json.dumps(STEP)), 0.2, SIGMA, seed=9)
+    spec = fit_spec(tmp_path, data, method="mcmc", mcmc={"walkers": 8, "steps": 30, "burn": 10, "noise": SIGMA},
+                    weights=[{"start_time": 20, "end_time": "25 s", "weight": 4}])
+    res = triggering.fit(spec)
+    assert res.best.weight.value_counts().to_dict() == {1.0: 174, 4.0: 26}
+    assert list(res.parameters.index) == ["material.a", "material.b", "material.dc"]
+    assert res.summary["mcmc"]["noise"] == SIGMA
+    block = spec.pop("fit")
+    lsq = triggering.fit(from_dict(spec), block={**block, "method": "least-squares"})
+    for key in TRUE:
+        assert abs(res.parameters.loc[key, "median"] - lsq.parameters.loc[key, "value"]) \
+            < 2 * lsq.parameters.loc[key, "std_error"]
