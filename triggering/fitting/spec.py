@@ -228,8 +228,8 @@ def fit_from_dict(data: Any, source: str = "<dict>", lines: dict | None = None,
     if detrend not in DETRENDS:
         raise err("fit.detrend", f"expected one of {', '.join(DETRENDS)}, got {_describe(detrend)}")
     if detrend == "linear":
-        params = params + (Parameter(SLOPE, -math.inf, math.inf, 0.0, f"1/{_drive_unit(model) or '1'}",
-                                     False),)
+        unit = f"1/{_drive_unit(model)}" if _drive_unit(model) else ""     # per m, or per unit strain
+        params = params + (Parameter(SLOPE, -math.inf, math.inf, 0.0, unit, False),)
     n_min = max(10, 3 * len(params))
     if record.n < n_min:
         raise err("fit.data.file", f"expected at least {n_min} rows (3 per fitted parameter, 10 at "
