@@ -46,7 +46,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = _checkout.ROOT
 COMMAND = ["run", "experiments/paper/fig3-frictional-60MPa.yaml"]      # the README's first command
 SWEEP = "experiments/sweeps/small-20.yaml"
-TARGETS = {"a": 90.0, "b": 1.5, "c": 3.0}
+TARGETS = {"a": 30.0, "b": 1.5, "c": 3.0}
 
 def clone(commit: str, into: Path) -> Path:
     dest = into / "triggering"

@@ -369,8 +369,8 @@ def _command(args) -> int:
 
 
 # measured by benchmarks/first_run.py (benchmarks/results/first_run.md): the
-# Rodas kernel alone 1.8-2.2 min, with the Radau5 kernel that warm_up compiles too 3.6-4.5
-COMPILE_TIME = "1 to 2 minutes"
+# first run's compilation, the Rodas kernel and the law's callbacks included
+COMPILE_TIME = "about half a minute"
 
 
 def compile_notice(what: str) -> None:
@@ -389,7 +389,7 @@ def _compile_notice_if_cold(exp) -> None:
 
     m = method(exp.solver.method)
     if m.compiled and is_cached(kernel(m)) is False:
-        compile_notice(f"the {m.integrator} integrator for the {exp.law.name} model")
+        compile_notice(f"the {m.integrator} integrator (one for every law) and the {exp.law.name} model")
 
 
 class _RunProgress:
