@@ -538,6 +538,20 @@ def _assemble(cuts, t_end, seg_t, seg_rate0, seg_slope, seg_ref, P_seg, windows,
             prev = c
     bp = bp[:nb]
     bp[-1] = t_end
+    # a loading segment's start that lost the dedup to a candidate within
+    # round-off of it (a pulse's centre, say) takes its place: the state
+    # jump at a pressure step then falls on the timeline's own time, where
+    # the reported pressure changes too
+    j = 0
+    for g in range(len(seg_t)):
+        ts = seg_t[g]
+        if not 0.0 < ts < t_end:
+            continue
+        while j + 1 < nb and bp[j + 1] <= ts:
+            j += 1
+        for c in (j, j + 1):
+            if c < nb - 1 and bp[c] != ts and abs(bp[c] - ts) <= _EPS4 * max(1.0, ts):
+                bp[c] = ts
     n = len(bp) - 1
     a, b = bp[:-1], bp[1:]
     mid = 0.5 * (a + b)
