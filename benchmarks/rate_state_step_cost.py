@@ -25,9 +25,11 @@ from numba import njit
 
 import triggering
 from triggering.experiment.load import load
+from triggering.laws import law
 from triggering.model import rate_state as rs
 from triggering.model.forcing import forcing_row
-from triggering.model.laws import RATE_STATE
+
+RATE_STATE = law("rate-and-state")
 
 SPEC = Path(__file__).resolve().parents[1] / "experiments" / "rate-and-state" / "rsf-stick-slip.yaml"
 RATES, OBS, BALANCE = RATE_STATE.rates, RATE_STATE.obs, rs.slip_velocity

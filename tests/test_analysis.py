@@ -6,10 +6,12 @@ import pytest
 
 import triggering
 from triggering.analysis.events import event_table
-from triggering.model.laws import STZ
+from triggering.laws import law
 from triggering.solvers.base import (L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0,
                                      ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF, ROW_ON, ROW_SEGMENT_END,
                                      ROW_START, log_width)
+
+STZ = law("stz")
 
 
 def _log(rows):

@@ -80,7 +80,8 @@ def test_log_contract_same_as_rodas():
     """Same segment ends as Rodas; the crossing rows on their thresholds."""
     from triggering.experiment.load import from_dict
     from triggering.experiment.schedule import build_schedule
-    from triggering.model.laws import STZ
+    from triggering.laws import law
+    STZ = law("stz")
     from triggering.solvers.integration import solve
     d = _spec(vib=False, until=10.0)
     d["vibration"] = [dict(rho=5e-4, start_strain=6.0, end_strain=8.0)]
@@ -102,7 +103,8 @@ def test_generic_integrate_table_matches_the_kernel():
     """The uncached generic function (no kernel) gives the kernel's result."""
     from triggering.experiment.load import from_dict
     from triggering.experiment.schedule import build_schedule
-    from triggering.model.laws import STZ
+    from triggering.laws import law
+    STZ = law("stz")
     from triggering.solvers.integration import solve
     sched = build_schedule(from_dict(_spec(vib=False, until=1.0)))
     y0 = np.array([1e-4, 0.18, 0.0])
@@ -156,7 +158,7 @@ def test_kernels_load_from_the_cache_in_a_new_process():
     for m in ("rodas", "radau5"):     # compiled and cached here first
         assert triggering.run(dict(spec, solver={"method": m})).ok
     code = ("import triggering\nfrom triggering.solvers import bound, methods\n"
-            "from triggering.model.laws import STZ\n"
+            "from triggering.laws import law\nSTZ = law('stz')\n"
             f"for m in ('rodas', 'radau5'): triggering.run(dict({spec!r}, solver={{'method': m}}))\n"
             "for m in ('rodas', 'radau5'):\n    k = bound.kernel(STZ, methods.METHODS[m])\n"
             "    print(sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values()))")

@@ -96,7 +96,8 @@ def test_radau_and_rodas_logs_have_same_segments():
     d["vibration"] = [dict(rho=5e-4, start_strain=6.0, end_strain=8.0)]
     from triggering.experiment.load import from_dict
     from triggering.experiment.schedule import build_schedule
-    from triggering.model.laws import STZ
+    from triggering.laws import law
+    STZ = law("stz")
     from triggering.solvers.integration import solve
     sched = build_schedule(from_dict(d))
     y0 = np.array([1e-4, 0.18, 0.0])

@@ -54,17 +54,18 @@ EVENT_COLUMNS = ("event", "stress_drop_MPa", "recurrence_s")
 
 def _law_of(outdir: Path):
     """The names of the law a run folder was written by (its spec.yaml's
-    model; STZ by default), without loading the compiled model."""
-    from .model.names import NAMES
+    model; STZ by default), without reading the spec (which may name files
+    that are gone)."""
+    from .laws import DEFAULT, MODELS, names
     spec = outdir / "spec.yaml"
-    model = "stz"
+    model = DEFAULT
     if spec.is_file():
         import yaml
         try:
-            model = (yaml.safe_load(spec.read_text()) or {}).get("model", "stz")
+            model = (yaml.safe_load(spec.read_text()) or {}).get("model", DEFAULT)
         except (OSError, yaml.YAMLError, AttributeError):
             pass
-    return NAMES.get(model, NAMES["stz"])
+    return names(model if isinstance(model, str) and model in MODELS else DEFAULT)
 CLOCK_COLUMNS = ("phase", "event_after", "clock_advance_norm", "triggered")
 THRESHOLD_COLUMNS = ("mechanism", "phase", "threshold", "lower", "upper", "status")
 ENSEMBLE_COLUMNS = ("mechanism", "triggered", "clock_advance_norm", "baseline_in_window", "status")

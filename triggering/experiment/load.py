@@ -12,27 +12,23 @@ import dataclasses
 import difflib
 import math
 import re
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from ..model.parameters import PRESETS, Material
+from ..laws import DEFAULT as DEFAULT_MODEL
+from ..laws import MODELS
+from ..laws import spec as law_spec
 from .limits import DEFAULT as DEFAULT_LIMITS
 from .limits import Limits
 from .load_stress import stress_list
-from .spec import (CHUNK_KEYS, DEFAULT_OUTPUTS, LOADING_KEYS, METHODS, MODELS, OUTPUTS, PULSE_KINDS,
-                   ClockAdvance, EventOptions, Experiment, InitialState, LoadingSegment, Pulse,
-                   RegimeOptions, SolverOptions, StressPulse, ThresholdSearch, WaveformPulse,
-                   default_chi_tilde)
+from .spec import (DEFAULT_OUTPUTS, METHODS, OUTPUTS, PULSE_KINDS, ClockAdvance, EventOptions,
+                   Experiment, LoadingSegment, Pulse, RegimeOptions, SolverOptions, StressPulse,
+                   ThresholdSearch, WaveformPulse, default_chi_tilde)
 
 __all__ = ["SpecError", "load", "parse", "from_dict", "read_yaml"]
 
-TOP_KEYS = ("name", "description", "model", "material", "friction", "pressure", "initial", "loading",
-            "vibration", "stress", "solver", "events", "regime", "clock_advance", "trajectory", "outputs")
-# The keys only one law has, and where each law's own keys are listed.
-RATE_STATE_ONLY = ("spring",)
 # Units a quantity with units may be converted to (plain numbers are taken in them).
 CANONICAL_UNITS = ("MPa", "1/s", "s", "m", "m/s", "MPa/m", "MPa*s/m")
 
@@ -337,33 +333,6 @@ def _list(ctx: _Ctx, v: Any, key: str, allow_empty: bool = False) -> list:
 
 # --- sections -----------------------------------------------------------
 
-def _material(ctx: _Ctx, v: Any) -> tuple[Material, str]:
-    if v is None:
-        v = "angular-quartz-sand"
-    if isinstance(v, str):
-        if v not in PRESETS:
-            near = difflib.get_close_matches(v, list(PRESETS), n=1)
-            hint = f"; did you mean {near[0]!r}?" if near else ""
-            raise ctx.error("material", f"unknown preset {v!r}{hint} (known: {', '.join(PRESETS)})")
-        return PRESETS[v], v
-    d = _mapping(ctx, v, "material")
-    names = [f.name for f in fields(Material)]
-    _foreign_key(ctx, d, "material", "stz", ("preset", *names))
-    _check_keys(ctx, d, ["preset", *names], "material")
-    base_name = d.get("preset", "angular-quartz-sand")
-    if not isinstance(base_name, str) or base_name not in PRESETS:
-        raise ctx.error("material.preset", f"expected one of {', '.join(PRESETS)}, got {_describe(base_name)}")
-    base = PRESETS[base_name]
-    changes = {k: _number(ctx, d, k, "material") for k in names if k in d}
-    changes = {k: x for k, x in changes.items() if x != getattr(base, k)}
-    try:
-        mat = base.replace(**changes)
-    except ValueError as exc:
-        raise ctx.error("material", str(exc)) from None
-    label = base_name + ("" if not changes else " (" + ", ".join(f"{k}={x:g}" for k, x in changes.items()) + ")")
-    return mat, label
-
-
 def _one_of(ctx: _Ctx, d: dict, key: str, names: tuple[str, ...], what: str) -> str:
     given = [n for n in names if d.get(n) is not None]
     if len(given) != 1:
@@ -373,40 +342,41 @@ def _one_of(ctx: _Ctx, d: dict, key: str, names: tuple[str, ...], what: str) -> 
     return given[0]
 
 
-# the units of each law's drive rate and drive
-_DRIVE_UNITS = {"stz": ("1/s", ""), "rate-and-state": ("m/s", "m")}
-
-
 def _foreign_key(ctx: _Ctx, d: dict, key: str, model: str, own) -> None:
-    """A key of the other law in a section of this one: named, with the law."""
-    other = next(m for m in MODELS if m != model)
+    """A key of another law in a section of this one: named, with the law
+    (the first registered that has it, and any other)."""
     for k in d:
-        if k not in own and k in _section_keys(other, key):
+        if k in own:
+            continue
+        others = [m for m in MODELS if m != model and k in _section_keys(m, key)]
+        if others:
+            also = f"; {' and '.join(others[1:])} {'has' if len(others) == 2 else 'have'} it too" \
+                if len(others) > 1 else ""
             raise ctx.error(f"{key}.{k}" if key else str(k),
-                            f"a key of the {other} model, not of {model} (model: {model}); "
+                            f"a key of the {others[0]} model, not of {model} (model: {model}{also}); "
                             f"{model} takes {', '.join(own)}")
 
 
 def _section_keys(model: str, section: str) -> tuple[str, ...]:
     """The keys a law's spec takes in a section ("" for the top level)."""
-    from . import load_rate_state as lrs
+    spec = law_spec(model)
     if section.startswith("loading"):
-        rate, rate_end, until = LOADING_KEYS[model]
+        rate, rate_end, until = spec.loading_keys
         return (rate, rate_end, until, "until_time", "duration", "pressure")
-    if model == "rate-and-state":
-        return {"": lrs.TOP_KEYS, "material": lrs.MATERIAL_KEYS, "initial": lrs.INITIAL_KEYS,
-                "regime": REGIME_KEYS[:3] + (CHUNK_KEYS[model],)}.get(section, ())
-    return {"": TOP_KEYS, "material": ("preset", *(f.name for f in fields(Material))),
-            "initial": ("mu", "chi"), "regime": REGIME_KEYS[:3] + (CHUNK_KEYS[model],)}.get(section, ())
+    if section == "":
+        return spec.top_keys
+    if section == "regime":
+        return REGIME_KEYS + (spec.chunk_key,)
+    return spec.sections.get(section, ())
 
 
-def _loading(ctx: _Ctx, v: Any, model: str = "stz") -> tuple[LoadingSegment, ...]:
-    rate, rate_end, until = LOADING_KEYS[model]
-    rate_unit, drive_unit = _DRIVE_UNITS[model]
+def _loading(ctx: _Ctx, v: Any, model: str = DEFAULT_MODEL) -> tuple[LoadingSegment, ...]:
+    spec = law_spec(model)
+    rate, rate_end, until = spec.loading_keys
+    rate_unit, drive_unit = spec.drive_units
     if v is None:
-        example = ("{shear_rate: 100, until_strain: 10}" if model == "stz"
-                   else "{velocity: 1 um/s, until_time: 10}")
-        raise ctx.error("loading", f"required key is missing (a list of segments such as {example})")
+        raise ctx.error("loading", f"required key is missing (a list of segments such as "
+                        f"{spec.loading_example})")
     segs = []
     for i, item in enumerate(_list(ctx, v, "loading")):
         key = f"loading[{i}]"
@@ -578,7 +548,7 @@ def _numbers(ctx: _Ctx, d: dict, k: str, key: str, **bounds) -> tuple[float, ...
     return tuple(_number(ctx, {k: x}, k, key, **bounds) for x in items)
 
 
-def _clock_advance(ctx: _Ctx, v: Any, model: str = "stz") -> ClockAdvance | None:
+def _clock_advance(ctx: _Ctx, v: Any, model: str = DEFAULT_MODEL) -> ClockAdvance | None:
     """The clock-advance block: one mechanism, a vibration ``pulse`` (STZ)
     with its ``rho`` list, or a ``stress`` pulse with its ``amplitude``
     list; placement is set by the phase."""
@@ -593,8 +563,9 @@ def _clock_advance(ctx: _Ctx, v: Any, model: str = "stz") -> ClockAdvance | None
                         "expected one mechanism: a vibration pulse (pulse:) or a stress pulse (stress:), "
                         + ("got both" if "pulse" in d else "got neither"))
     if "pulse" in d:
-        if model != "stz":
-            raise ctx.error(f"{key}.pulse", f"vibration acts through the stz model only, not {model}; "
+        if not law_spec(model).vibration:
+            shaken = " and ".join(m for m in MODELS if law_spec(m).vibration)
+            raise ctx.error(f"{key}.pulse", f"vibration acts through the {shaken} model only, not {model}; "
                             "shake it with a stress pulse (clock_advance.stress)")
         if "amplitude" in d:
             raise ctx.error(f"{key}.amplitude", "a vibration pulse's amplitudes are its rho: "
@@ -716,12 +687,12 @@ def _solver(ctx: _Ctx, v: Any) -> SolverOptions:
     )
 
 
-def _events(ctx: _Ctx, v: Any, model: str = "stz") -> EventOptions:
+def _events(ctx: _Ctx, v: Any, model: str = DEFAULT_MODEL) -> EventOptions:
     if v is None:
         return EventOptions()
     d = _mapping(ctx, v, "events")
     _check_keys(ctx, d, ("on", "off", "min_duration"), "events")
-    of = "multiple of the shear rate" if model == "stz" else "multiple of the load-point velocity"
+    of = f"multiple of the {law_spec(model).rate_name}"
     on = _number(ctx, d, "on", "events", unit=of, lo=1.0, lo_open=True, default=10.0)
     off = _number(ctx, d, "off", "events", unit=of, lo=1.0, lo_open=True, default=2.0)
     if off >= on:
@@ -732,11 +703,12 @@ def _events(ctx: _Ctx, v: Any, model: str = "stz") -> EventOptions:
 REGIME_KEYS = ("cycles", "spread", "settle")
 
 
-def _regime(ctx: _Ctx, v: Any, model: str = "stz", chunk_default: float = 0.25) -> RegimeOptions:
-    """``chunk_default``: the drive between regime checks (STZ: 0.25 of
-    strain; rate and state: the caller's, in m)."""
+def _regime(ctx: _Ctx, v: Any, model: str, chunk_default: float) -> RegimeOptions:
+    """``chunk_default``: the drive between regime checks (the law's
+    :attr:`~triggering.model.base.SpecSchema.chunk_default`)."""
+    spec = law_spec(model)
     d = _mapping(ctx, v if v is not None else {}, "regime")
-    chunk = CHUNK_KEYS[model]
+    chunk = spec.chunk_key
     own = _section_keys(model, "regime")
     _foreign_key(ctx, d, "regime", model, own)
     _check_keys(ctx, d, own, "regime")
@@ -744,7 +716,7 @@ def _regime(ctx: _Ctx, v: Any, model: str = "stz", chunk_default: float = 0.25) 
         cycles=_number(ctx, d, "cycles", "regime", lo=2, integer=True, default=5),
         spread=_number(ctx, d, "spread", "regime", lo=0.0, lo_open=True, default=1e-2),
         settle=_number(ctx, d, "settle", "regime", lo=0.0, lo_open=True, default=1e-4),
-        chunk=_number(ctx, d, chunk, "regime", unit=_DRIVE_UNITS[model][1], lo=0.0, lo_open=True,
+        chunk=_number(ctx, d, chunk, "regime", unit=spec.drive_units[1], lo=0.0, lo_open=True,
                       default=chunk_default))
 
 
@@ -796,49 +768,26 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
               base: Path | None = None, limits: Limits | None = None) -> Experiment:
     ctx = _Ctx(source, lines or {}, base, limits)
     d = _mapping(ctx, data, "")
-    model = d.get("model", "stz")
+    model = d.get("model", DEFAULT_MODEL)
     if model not in MODELS:
         near = difflib.get_close_matches(str(model), MODELS, n=1)
         hint = f"; did you mean {near[0]!r}?" if near else ""
         raise ctx.error("model", f"expected one of {', '.join(MODELS)}, got {_describe(model)}{hint}")
-    if model == "rate-and-state":
-        from .load_rate_state import rate_state_experiment
-        return rate_state_experiment(ctx, d)
-    _foreign_key(ctx, d, "", model, TOP_KEYS)
-    _check_keys(ctx, d, TOP_KEYS, "", required=("pressure", "loading"))
+    spec = law_spec(model)
+    _foreign_key(ctx, d, "", model, spec.top_keys)
+    _check_keys(ctx, d, spec.top_keys, "", required=spec.required)
     name = _name(ctx, d)
-    material, label = _material(ctx, d.get("material"))
-    friction = d.get("friction", True)
-    if not isinstance(friction, bool):
-        raise ctx.error("friction", f"expected true or false, got {_describe(friction)}")
-    if "friction" in d and friction and material.xi0 == 0.0:
-        raise ctx.error("friction", "friction: true contradicts the material's xi0 = 0 "
-                        "(frictionless); drop one of them")
-    if not friction:
-        if isinstance(d.get("material"), dict) and d["material"].get("xi0", 0.0) != 0.0:
-            raise ctx.error("friction", f"friction: false contradicts material.xi0 = {d['material']['xi0']}")
-        material = material.replace(xi0=0.0)
-        label += ", frictionless"
     pressure = _number(ctx, d, "pressure", "", unit="MPa", lo=0.0, lo_open=True, required=True)
-    ini = d.get("initial")
-    if ini is None:
-        initial = InitialState()
-    else:
-        di = _mapping(ctx, ini, "initial")
-        _foreign_key(ctx, di, "initial", model, ("mu", "chi"))
-        _check_keys(ctx, di, ("mu", "chi"), "initial")
-        initial = InitialState(_number(ctx, di, "mu", "initial", default=1e-4),
-                               _number(ctx, di, "chi", "initial", lo=0.0, lo_open=True, default=0.18))
     loading = _loading(ctx, d.get("loading"), model)
+    own = spec.read(ctx, d, pressure, loading)       # material, initial, spring, ...
     exp = Experiment(
-        name=name, material=material, material_name=label, pressure=pressure,
-        loading=loading, initial=initial,
+        name=name, model=model, pressure=pressure, loading=loading, **own,
         vibration=_vibration(ctx, d.get("vibration")),
         stress=stress_list(ctx, d.get("stress"), model),
-        solver=_solver(ctx, d.get("solver")), events=_events(ctx, d.get("events")),
-        regime=_regime(ctx, d.get("regime")),
+        solver=_solver(ctx, d.get("solver")), events=_events(ctx, d.get("events"), model),
+        regime=_regime(ctx, d.get("regime"), model, spec.chunk_default(own["material"])),
         clock_advance=_clock_advance(ctx, d.get("clock_advance"), model),
-        outputs=_outputs(ctx, d.get("outputs")), friction=friction, source=source,
+        outputs=_outputs(ctx, d.get("outputs")), source=source,
         trajectory_every=_trajectory_every(ctx, d.get("trajectory")),
     )
     _check_placement(ctx, exp)
@@ -900,7 +849,7 @@ def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
         raise ctx.error(exc.key, str(exc)) from None
     if exp.stops_when_classified:            # the runner pauses at every chunk to classify
         n_chunks = tl.final_strain / exp.regime.chunk
-        chunk = f"regime.{CHUNK_KEYS[exp.model]}"
+        chunk = f"regime.{exp.schema.chunk_key}"
         if n_chunks > lim.breakpoints:
             raise ctx.error(chunk, lim.exceeded(
                 "breakpoints", f"regime checks (the final drive / {chunk})", math.ceil(n_chunks)))

@@ -1,4 +1,4 @@
-"""The ``stress:`` section of a spec (both laws), read with the checks of
+"""The ``stress:`` section of a spec (every law), read with the checks of
 :mod:`.load`::
 
     stress:
@@ -30,7 +30,7 @@ STRESS_KEYS = {
                  "shear_modulus", "shear_wave_speed", "p_wave_speed", "lame_lambda",
                  "amplitude_peak", "time_scale", "start_time", "start_strain"),
 }
-# the keys that place by the drive: STZ's total strain only
+# the keys that place by the drive (a law's SpecSchema.places_by_drive: STZ's total strain)
 _STRAIN_KEYS = ("start_strain", "end_strain", "center_strain")
 
 
@@ -69,10 +69,12 @@ def _kind_and_keys(ctx, d: dict, key: str, model: str) -> str:
             if k in d:
                 raise ctx.error(f"{key}.{k}", "a step is a permanent change from its start: it has no "
                                 f"{k}; use kind: window for a change that ends")
-    if model != "stz":
+    from ..laws import MODELS, spec
+    if not spec(model).places_by_drive:
         for k in _STRAIN_KEYS:
             if k in d:
-                raise ctx.error(f"{key}.{k}", f"placement by strain is for the stz model, not for {model}; "
+                by = " and ".join(m for m in MODELS if spec(m).places_by_drive)
+                raise ctx.error(f"{key}.{k}", f"placement by strain is for the {by} model, not for {model}; "
                                 f"place it by time ({k.replace('strain', 'time')}, s)")
     _check_keys(ctx, d, ("kind", *STRESS_KEYS[kind]), key)
     return kind

@@ -162,11 +162,11 @@ def build_timeline(exp: Experiment) -> Timeline:
 
 
 def _drive_name(exp: Experiment) -> str:
-    return "strain" if exp.model == "stz" else "load-point displacement"
+    return exp.schema.drive_name
 
 
 def _rate_name(exp: Experiment) -> str:
-    return "shear rate" if exp.model == "stz" else "load-point velocity"
+    return exp.schema.rate_name
 
 
 # --- pulses -------------------------------------------------------------

@@ -11,13 +11,8 @@ import functools
 import math
 from dataclasses import dataclass, field
 
-from ..model.parameters import Material
-from ..model.rate_state import RateStateMaterial, Spring
+from typing import Any
 
-MODELS = ("stz", "rate-and-state")
-# The spec's names of a loading segment's rate, ramp end and drive target, by model.
-LOADING_KEYS = {"stz": ("shear_rate", "shear_rate_end", "until_strain"),
-                "rate-and-state": ("velocity", "velocity_end", "until_displacement")}
 OUTPUTS = ("trajectory", "events", "summary", "regime", "statistics")
 DEFAULT_OUTPUTS = ("trajectory", "events", "summary")
 PULSE_KINDS = ("window", "hann", "tukey", "gaussian", "waveform")
@@ -46,32 +41,19 @@ def default_chi_tilde(rho: float) -> float:
 
 
 @dataclass(frozen=True)
-class InitialState:
-    mu: float = 1e-4     # paper Sec. V.C
-    chi: float = 0.18
-
-
-@dataclass(frozen=True)
-class RateStateInitial:
-    """The slider at t = 0: its velocity (m/s) and state theta (s; default
-    Dc/velocity, steady state); mu follows from the force balance."""
-    velocity: float
-    theta: float | None = None
-
-
-@dataclass(frozen=True)
 class LoadingSegment:
     """One segment of the loading history, applied after the previous one.
 
-    The drive rate ``rate`` -- the imposed shear rate (1/s, STZ; the spec's
-    ``shear_rate``) or the load-point velocity (m/s, rate and state;
-    ``velocity``) -- holds throughout, or, with ``rate_end``, ramps
-    linearly in time to it; 0 is a hold.  The segment ends where the drive
-    (total strain; load-point displacement, m) reaches ``until_drive``
-    (``until_strain``, ``until_displacement``), at an absolute time
-    (``until_time``, s) or after a ``duration`` (s): exactly one is set.
-    ``pressure`` (MPa; the normal stress for rate and state), if set,
-    applies from this segment on (a step at its start).
+    The drive rate ``rate`` -- the law's (:attr:`.Experiment.loading_keys`):
+    the imposed shear rate (1/s, STZ; the spec's ``shear_rate``), the
+    load-point velocity (m/s, spring-sliders; ``velocity``) -- holds
+    throughout, or, with ``rate_end``, ramps linearly in time to it; 0 is
+    a hold.  The segment ends where the drive (total strain; load-point
+    displacement, m) reaches ``until_drive`` (``until_strain``,
+    ``until_displacement``), at an absolute time (``until_time``, s) or
+    after a ``duration`` (s): exactly one is set.  ``pressure`` (MPa; the
+    normal stress for a spring-slider), if set, applies from this segment
+    on (a step at its start).
     """
     rate: float
     until_drive: float | None = None
@@ -215,8 +197,9 @@ class EventOptions:
 class RegimeOptions:
     """How a run is classified (see :mod:`triggering.analysis.regime`), and
     how often it is checked when it may stop early: every ``chunk`` of the
-    drive (the spec's ``chunk_strain``, total strain, for STZ; its
-    ``chunk_displacement``, m of load-point travel, for rate and state)."""
+    drive (the law's key, :attr:`triggering.model.base.SpecSchema.chunk_key`:
+    ``chunk_strain``, total strain, for STZ; ``chunk_displacement``, m of
+    load-point travel, for a spring-slider)."""
     cycles: int = 5
     spread: float = 1e-2
     settle: float = 1e-4
@@ -256,21 +239,23 @@ class ClockAdvance:
 
 @dataclass(frozen=True)
 class Experiment:
-    """One experiment.  ``model`` names the law (:data:`MODELS`); with it go
-    its ``material`` (:class:`~triggering.model.parameters.Material` for
-    STZ, :class:`~triggering.model.rate_state.RateStateMaterial` for rate
-    and state), its ``initial`` state (:class:`InitialState`,
-    :class:`RateStateInitial`) and, for rate and state, the ``spring``.
-    ``pressure`` is the confining pressure (STZ) or the normal stress
-    sigma (rate and state), MPa."""
+    """One experiment.  ``model`` names the law (a key of
+    :data:`triggering.laws.LAWS`); with it go its ``material``, its
+    ``initial`` state and, for a spring-slider, the ``spring``: the law's
+    own typed objects, which its spec schema reads
+    (:attr:`triggering.model.base.Law.spec`; e.g. STZ's
+    :class:`~triggering.model.parameters.Material` and
+    :class:`triggering.laws.stz.InitialState`).  ``pressure`` is the
+    confining pressure (STZ) or the normal stress sigma (a spring-slider),
+    MPa."""
     name: str
-    material: Material | RateStateMaterial
+    material: Any
     material_name: str = field(compare=False)    # a label: preset and changes
     pressure: float
     loading: tuple[LoadingSegment, ...]
-    initial: InitialState | RateStateInitial = InitialState()
+    initial: Any = None
     model: str = "stz"
-    spring: Spring | None = None
+    spring: Any = None
     # the trajectory at every multiple of this time (s), not at every step
     trajectory_every: float | None = None
     vibration: tuple[Pulse | WaveformPulse, ...] = ()
@@ -290,13 +275,19 @@ class Experiment:
     @functools.cached_property
     def law(self):
         """The bound law (:class:`triggering.model.base.Law`) of ``model``."""
-        from ..model.laws import law
+        from ..laws import law
         return law(self.model)
+
+    @property
+    def schema(self):
+        """The law's spec schema (:class:`triggering.model.base.SpecSchema`)."""
+        from ..laws import spec
+        return spec(self.model)
 
     @property
     def loading_keys(self) -> tuple[str, str, str]:
         """The spec's names of a segment's rate, ramp end and drive target."""
-        return LOADING_KEYS[self.model]
+        return self.schema.loading_keys
 
     @property
     def stops_when_classified(self) -> bool:
@@ -332,13 +323,10 @@ def _clock_dict(ca: ClockAdvance) -> dict:
     return d
 
 
-CHUNK_KEYS = {"stz": "chunk_strain", "rate-and-state": "chunk_displacement"}
-
-
 def _regime_dict(exp: Experiment) -> dict:
     from dataclasses import asdict
     d = asdict(exp.regime)
-    d[CHUNK_KEYS[exp.model]] = d.pop("chunk")
+    d[exp.schema.chunk_key] = d.pop("chunk")
     return d
 
 
@@ -355,10 +343,19 @@ def _pulse_dicts(pulses) -> list:
     return out
 
 
+# The order of the sections in a written spec; a law's own sections that
+# are not here go after "initial".
+SECTION_ORDER = ("name", "model", "material", "friction", "pressure", "spring", "initial", "loading",
+                 "vibration", "stress", "solver", "events", "regime", "clock_advance", "trajectory",
+                 "outputs")
+
+
 def to_dict(exp: Experiment) -> dict:
     """The experiment as a spec mapping that :func:`.load.from_dict` reads
-    back to an equal experiment: every default made explicit ("as run")."""
-    from dataclasses import asdict, fields as dc_fields
+    back to an equal experiment: every default made explicit ("as run").
+    The law's own sections are its schema's
+    (:attr:`triggering.model.base.SpecSchema.write`)."""
+    from dataclasses import asdict
 
     rate, rate_end, until = exp.loading_keys
     loading = []
@@ -368,36 +365,17 @@ def to_dict(exp: Experiment) -> dict:
             if old in d:
                 d[new] = d.pop(old)
         loading.append({rate: d.pop(rate), **d})
-    if exp.model != "stz":
-        return {
-            "name": exp.name, "model": exp.model,
-            "material": {f.name: getattr(exp.material, f.name) for f in dc_fields(exp.material)},
-            "pressure": exp.pressure, "spring": asdict(exp.spring),
-            "initial": _drop_none(asdict(exp.initial)), "loading": loading,
-            **({"stress": _pulse_dicts(exp.stress)} if exp.stress else {}),
-            "solver": {**asdict(exp.solver), "atol": exp.solver.atol_value},
-            "events": asdict(exp.events), "regime": _regime_dict(exp),
-            **({"clock_advance": _clock_dict(exp.clock_advance)} if exp.clock_advance else {}),
-            **({"trajectory": {"every": exp.trajectory_every}} if exp.trajectory_every else {}),
-            "outputs": list(exp.outputs),
-        }
-    base = exp.material_name.split(" ")[0]
-    material = {"preset": base}
-    material.update({f.name: getattr(exp.material, f.name) for f in dc_fields(exp.material)})
-    vibration = _pulse_dicts(exp.vibration)
-    return {
-        "name": exp.name,
-        "material": material,
-        "friction": exp.friction,
-        "pressure": exp.pressure,
-        "initial": asdict(exp.initial),
-        "loading": loading,
-        "vibration": vibration,
+    out = {
+        "name": exp.name, "model": exp.model, "pressure": exp.pressure, "loading": loading,
+        **({"vibration": _pulse_dicts(exp.vibration)} if exp.schema.vibration else {}),
         **({"stress": _pulse_dicts(exp.stress)} if exp.stress else {}),
         "solver": {**asdict(exp.solver), "atol": exp.solver.atol_value},
-        "events": asdict(exp.events),
-        "regime": _regime_dict(exp),
+        "events": asdict(exp.events), "regime": _regime_dict(exp),
         **({"clock_advance": _clock_dict(exp.clock_advance)} if exp.clock_advance else {}),
         **({"trajectory": {"every": exp.trajectory_every}} if exp.trajectory_every else {}),
         "outputs": list(exp.outputs),
+        **exp.schema.write(exp),
     }
+    after = SECTION_ORDER.index("initial") + 0.5
+    return {k: out[k] for k in sorted(out, key=lambda k: SECTION_ORDER.index(k) if k in SECTION_ORDER
+                                      else after)}

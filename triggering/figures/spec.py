@@ -27,8 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..experiment.load import (SpecError, _Ctx, _check_keys, _mapping, _material, _number,
-                               from_dict, read_spec_file, read_yaml)
+from ..experiment.load import (SpecError, _Ctx, _check_keys, _mapping, _number, from_dict,
+                               read_spec_file, read_yaml)
 from ..experiment.overrides import OverrideError, with_overrides
 from ..experiment.spec import Experiment, default_chi_tilde
 from ..model.parameters import Material
@@ -241,7 +241,8 @@ def load_steady(path, *, sweep: str, options=None) -> SteadySpec:
     d, ctx, path = _read(path)
     _check_keys(ctx, d, ("figure", "title", "material", "pressure", sweep, "curves", *options), "",
                 required=("figure", sweep, *(("pressure",) if sweep == "shear_rate" else ())))
-    material, _ = _material(ctx, d.get("material"))
+    from ..laws.stz import read_material
+    material, _ = read_material(ctx, d.get("material"))
     pressure = _number(ctx, d, "pressure", "", unit="MPa", lo=0.0, lo_open=True)
     unit = "1/s" if sweep == "shear_rate" else ""
     s = _mapping(ctx, d[sweep], sweep)

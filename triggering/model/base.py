@@ -1,61 +1,136 @@
-"""What a constitutive law gives the rest of the package.
+"""What a constitutive law gives the rest of the package: the contract.
 
-A :class:`Law` binds one model's compiled functions (the right-hand side
-and its Jacobian, the event observable, the switching function, the
-state jump; signatures in :mod:`triggering.solvers.base`) to what the
-runner, the event catalog and the writers need to know of it: how its
-parameters are packed, its initial state, the names and units of its state
-and of the columns it adds to the trajectory and the event catalog, and
-the scale of each unknown for the absolute tolerance.  Nothing outside
-:mod:`triggering.model` names a law's own variables; everything else reads
-them from here.  The laws are in :mod:`.laws`.
+A law is one :class:`Law` record, registered in :mod:`triggering.laws` (one line
+per law).  It binds the law's compiled functions (signatures in
+:mod:`triggering.solvers.base`) to what the runner, the event catalog, the
+writers and the spec reader need to know of it: how its parameters are
+packed, its initial state, the names and units of its state and of the
+columns it adds to the trajectory and the event catalog, the scale of each
+unknown for the absolute tolerance, and its spec schema
+(:class:`SpecSchema`: its keys, units, defaults and checks).  Nothing
+outside :mod:`triggering.model` names a law's own variables or keys;
+everything else reads them from here.  ``tests/test_laws.py`` checks every
+registered law against this contract.
 
 Conventions every law follows (the solvers and the analysis rely on them):
 
 * ``y[0]`` is the stress ratio mu = shear stress / normal stress; the
   stress is mu times the pressure of the interval.
 * The observable is a slip rate in the units of the drive rate (STZ: the
-  plastic strain rate, 1/s, against the imposed shear rate; rate and
-  state: the slip velocity, m/s, against the load-point velocity), so
-  event thresholds are multiples of the drive rate and obs = drive rate is
-  a stress extremum.
+  plastic strain rate, 1/s, against the imposed shear rate; the
+  spring-sliders: the slip velocity, m/s, against the load-point
+  velocity), so event thresholds are multiples of the drive rate and obs =
+  drive rate is a stress extremum.
 * ``P[law.elastic_index]`` is d mu / d(drive) at obs = 0: the elastic
-  stiffness over the normal stress (STZ: G/p; rate and state: K/sigma),
+  stiffness over the normal stress (STZ: G/p; spring-sliders: K/sigma),
   so that d mu/dt = P[elastic_index] (drive rate - obs).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 import numpy as np
 
-from .names import Names
+if TYPE_CHECKING:                       # annotations only: no import cycle at run time
+    from ..experiment.schedule import Schedule
+    from ..experiment.spec import Experiment
+
+# The Python side of a law, called once per run at the edges.  Each
+# signature is written here once; the Law fields below carry these types.
+#: ``pack(exp, pressure) -> P``: the parameter row at a pressure (MPa).
+Pack = Callable[["Experiment", float], np.ndarray]
+#: ``initial_state(exp) -> y0`` (n,).
+InitialState = Callable[["Experiment"], np.ndarray]
+#: ``atol_scale(exp) -> scale`` (n,): each unknown's natural scale; the
+#: absolute tolerance is ``solver.atol`` times it.
+AtolScale = Callable[["Experiment"], np.ndarray]
+#: ``trajectory(t, Y, obs, schedule, exp) -> {column: array}``: the
+#: trajectory's columns (in :attr:`Law.trajectory_columns` order) from the
+#: stored times ``t`` (points,), states ``Y`` (points, n) and observable.
+Trajectory = Callable[[np.ndarray, np.ndarray, np.ndarray, "Schedule", "Experiment"], dict]
+#: ``event_state(Y_onset, Y_end) -> {column: float}``: the catalog's columns
+#: that depend on the state at an event's onset and end.
+EventState = Callable[[np.ndarray, np.ndarray], dict]
+#: ``final_state(y, exp) -> {name: float}``: the state in the summary.
+FinalState = Callable[[np.ndarray, "Experiment"], dict]
+#: ``example() -> (y, P, F)``: a valid state, parameter row and forcing row
+#: (a kernel is compiled or loaded by a call on them).
+Example = Callable[[], tuple]
+#: ``new_workspace() -> ws``: the right-hand side's scratch (slot
+#: :data:`triggering.solvers.base.WS_BRANCH` is the integrator's).
+NewWorkspace = Callable[[], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Names:
+    """What a law calls its quantities, for the readers of result folders
+    (``triggering report``) and the messages."""
+    drive: str                 # the drive's column: "strain", "load_point_displacement_m"
+    drive_rate: str            # what the loading imposes, with its unit
+    peak_rate_column: str      # the catalog's peak slip rate
+    report_drive: tuple        # (axis label, scale factor) of the drive in figures
+    report_lower: tuple        # (column, axis label, log scale) drawn under the stress
+
+
+#: ``read(ctx, d, pressure, loading) -> {Experiment field: value}``: the
+#: law's own sections of the spec mapping ``d`` (its material, initial
+#: state, spring, ...), checked with the helpers of
+#: :mod:`triggering.experiment.load` (errors through ``ctx.error``), given
+#: the normal stress and the loading read before them.  The fields it sets:
+#: ``material``, ``material_name`` and ``initial``, and any of ``spring``,
+#: ``friction``.
+ReadSections = Callable[[Any, dict, float, tuple], dict]
+#: ``write(exp) -> {spec key: value}``: those sections back, every default
+#: explicit (:func:`triggering.experiment.spec.to_dict`; read back by
+#: ``read`` to an equal experiment).
+WriteSections = Callable[["Experiment"], dict]
+
+
+@dataclass(frozen=True)
+class SpecSchema:
+    """A law's spec (``model: <name>``): the keys it takes, their units and
+    the law's own sections.  :mod:`triggering.experiment.load` reads every
+    spec through this; the sections all laws share (loading, stress,
+    solver, events, regime, clock_advance, trajectory, outputs) it reads
+    itself, with the names and units given here.
+
+    ``top_keys``: every top-level key (the shared ones included);
+    ``required``: those that must be given; ``sections``: the keys of the
+    law's own sections by section name (``material``, ``initial``, ...),
+    so that a key of another law is named as such.  ``loading_keys``: a
+    segment's drive rate, its ramp end and its drive target, in
+    ``drive_units`` (rate, drive); ``drive_name`` and ``rate_name`` in
+    words.  ``chunk_key``: the regime check interval's key (in the drive's
+    unit), ``chunk_default(material)`` its default.  ``vibration``: the law
+    responds to vibration (``vibration:`` pulses, a vibration
+    clock-advance pulse); ``places_by_drive``: pulses may be placed by the
+    drive (``start_strain``, ...).  ``example``: a small valid spec mapping
+    (the contract test reads and round-trips it)."""
+    top_keys: tuple[str, ...]
+    required: tuple[str, ...]
+    sections: Mapping[str, tuple[str, ...]]
+    loading_keys: tuple[str, str, str]
+    drive_units: tuple[str, str]
+    drive_name: str
+    rate_name: str
+    loading_example: str
+    chunk_key: str
+    chunk_default: Callable[[Any], float]
+    vibration: bool
+    places_by_drive: bool
+    read: ReadSections
+    write: WriteSections
+    example: Callable[[], dict]
 
 
 @dataclass(frozen=True, eq=False)
 class Law:
-    """One constitutive law, bound for the solvers and the analysis.
+    """One constitutive law, bound for the solvers, the analysis and the
+    spec reader.
 
-    Compiled (see :mod:`triggering.solvers.base` for their contract):
-    ``rates``, ``obs``, ``switch``, ``obsw``, ``jump``.
-
-    Python, called once per run at the edges:
-
-    * ``new_workspace() -> ndarray``: the right-hand side's scratch (slot
-      :data:`triggering.solvers.base.WS_BRANCH` is the integrator's);
-    * ``pack(exp, pressure) -> ndarray``: the parameter row at a pressure;
-    * ``initial_state(exp) -> ndarray``;
-    * ``atol_scale(exp) -> ndarray``: each unknown's natural scale; the
-      absolute tolerance is ``solver.atol`` times it;
-    * ``trajectory(t, Y, obs, schedule) -> dict``: the trajectory's columns
-      (in :attr:`trajectory_columns` order) from the stored state ``Y``
-      (points x n) and observable;
-    * ``event_state(Y_onset, Y_end) -> dict``: the catalog's columns that
-      depend on the state at onset and end (:attr:`event_state_columns`);
-    * ``final_state(y, exp) -> dict``: the state in the summary, by name;
-    * ``example() -> (y, P, F)``: a valid state, parameter row and forcing
-      row (a kernel is compiled or loaded by a call on them).
+    Compiled (signatures in :mod:`triggering.solvers.base`): ``rates``
+    (``fun``), ``obs``, ``switch`` (``sw``), ``obsw``, ``jump``.
 
     ``stress_slots``: the indices in the parameter row of the sum of the
     shear stress steps so far and of the transient normal stress
@@ -72,18 +147,18 @@ class Law:
     jump: Any
     elastic_index: int
     stress_slots: tuple[int, int]
-    new_workspace: Callable[[], np.ndarray]
-    pack: Callable[..., np.ndarray]
-    initial_state: Callable[..., np.ndarray]
-    atol_scale: Callable[..., np.ndarray]
-    trajectory: Callable[..., dict]
+    new_workspace: NewWorkspace
+    pack: Pack
+    initial_state: InitialState
+    atol_scale: AtolScale
+    trajectory: Trajectory
     trajectory_columns: tuple[str, ...]
-    event_state: Callable[..., dict]
+    event_state: EventState
     event_state_columns: tuple[str, ...]
-    final_state: Callable[..., dict]
-    example: Callable[[], tuple]
-    # the drive, the peak-rate column and the report's panels (:mod:`.names`)
+    final_state: FinalState
+    example: Example
     names: Names
+    spec: SpecSchema
 
     @property
     def drive(self) -> str:

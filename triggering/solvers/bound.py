@@ -96,11 +96,11 @@ def warm_up(law=None, method=None) -> None:
         return
     import numpy as np
 
-    from ..model.laws import STZ
+    from ..laws import law as bound_law
     from .integration import Integration
     from .methods import METHODS
 
-    law = law or STZ
+    law = law or bound_law("stz")
     method = method or METHODS["rodas"]
     KERNELS.warm.add((law.name, method.integrator))
     if kernel(law, method).signatures:
