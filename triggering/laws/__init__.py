@@ -20,6 +20,9 @@ first use.
 * ``rate-and-state`` (:mod:`.rate_state`; :mod:`triggering.model.rate_state`):
   Dieterich-Ruina friction on a quasi-dynamic spring-slider, driven at a
   load-point velocity; the drive is the load-point displacement (m).
+* ``cns`` (:mod:`.cns`; :mod:`triggering.model.cns`): the
+  Chen-Niemeijer-Spiers microphysical model of a gouge layer (porosity as
+  the state) on a quasi-dynamic spring-slider, as QDYN implements it.
 """
 from __future__ import annotations
 
@@ -32,6 +35,7 @@ from ..model.base import Law, Names, SpecSchema
 REGISTRY = {
     "stz": "stz",
     "rate-and-state": "rate_state",
+    "cns": "cns",
 }
 DEFAULT = "stz"
 MODELS = tuple(REGISTRY)
