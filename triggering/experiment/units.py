@@ -2,7 +2,9 @@
 
 Plain numbers are taken in the canonical unit of their key (pressure MPa,
 shear rate 1/s, time s).  A string is parsed by pint and converted; pint is
-imported only when a spec uses one.
+imported only when a spec uses one.  pint parses a unit string in ~0.1 ms,
+so each distinct (unit, canonical unit) pair is parsed once and its factor
+kept (:func:`_factor`): a spec read in a loop pays the parse once.
 """
 from __future__ import annotations
 
@@ -24,9 +26,31 @@ def _registry():
     return pint.UnitRegistry()
 
 
+@functools.lru_cache(maxsize=1024)
+def _factor(units: str, unit: str) -> float | None:
+    """The factor pint converts a magnitude in ``units`` to ``unit`` by, or
+    None if the conversion is not a product (an offset or logarithmic unit,
+    or pint's test for one moved) or fails (the caller then asks pint
+    itself, for its exception).  Cached: a float, nothing a caller could
+    change.  For a multiplicative unit pint's ``to`` returns ``value *
+    factor`` (or ``value`` where the units are the same and the factor 1),
+    so ``float(number) * factor`` is its result to the bit."""
+    try:
+        q = _registry().Quantity(1.0, units)
+        if getattr(q, "_is_multiplicative", False) is not True:
+            return None
+        f = q.to(unit).magnitude
+    except Exception:      # pint raises several unrelated types
+        return None
+    return f if type(f) is float else None
+
+
+@functools.lru_cache(maxsize=4096)
 def to_canonical(text: str, unit: str) -> float:
     """``text`` (e.g. "2 ms") in ``unit`` (e.g. "s"); ValueError if it is not
-    a quantity of that dimension."""
+    a quantity of that dimension.  Cached on the text too (a spec repeats
+    its quantities: "1 um/s" three times in the velocity step); a text
+    that fails raises anew each time."""
     m = _NUMBER.fullmatch(text) if len(text) <= MAX_LENGTH else None
     if m is None or (m.group(2) and not _UNIT.fullmatch(m.group(2))):
         raise ValueError(f"{text[:MAX_LENGTH]!r}{'...' if len(text) > MAX_LENGTH else ''} is not a "
@@ -34,6 +58,14 @@ def to_canonical(text: str, unit: str) -> float:
     number, units = m.group(1), m.group(2)
     if units.startswith("/"):
         units = "1" + units
+    factor = _factor(units or "dimensionless", unit if unit not in ("", "1") else "dimensionless")
+    if factor is not None and "_" not in number:      # "1__0" is pint's ValueError, below
+        return float(number) * factor
+    return _convert(text, number, units, unit)
+
+
+def _convert(text: str, number: str, units: str, unit: str) -> float:
+    """``number`` in ``units`` converted to ``unit`` by pint, uncached."""
     ureg = _registry()
     try:
         q = ureg.Quantity(float(number), units or "dimensionless")
