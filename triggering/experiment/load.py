@@ -19,6 +19,7 @@ from typing import Any
 import yaml
 
 from ..model.parameters import PRESETS, Material
+from . import units
 from .limits import DEFAULT as DEFAULT_LIMITS
 from .limits import Limits
 from .load_stress import stress_list
@@ -53,8 +54,16 @@ class _Ctx:
     def __init__(self, source: str, lines: dict[str, int], base: Path | None = None,
                  limits: Limits | None = None):
         self.source, self.lines = source, lines
-        self.base = base if base is not None else Path.cwd()   # relative paths resolve here
+        self._base = base
         self.limits = limits or DEFAULT_LIMITS
+
+    @property
+    def base(self) -> Path:
+        """Where relative paths resolve: the spec's folder, or the working
+        directory (asked only by a spec that names a file)."""
+        if self._base is None:
+            self._base = Path.cwd()
+        return self._base
 
     def error(self, key: str, message: str) -> SpecError:
         line = self.lines.get(key)
@@ -288,19 +297,30 @@ def _check_keys(ctx: _Ctx, d: dict, allowed, key: str, required=()) -> None:
 def _number(ctx: _Ctx, d: dict, k: str, key: str, *, unit: str = "", default=None,
             lo: float | None = None, lo_open: bool = False, hi: float | None = None,
             required: bool = False, integer: bool = False):
-    path = f"{key}.{k}" if key else k
-    if k not in d or d[k] is None:
+    v = d.get(k)
+    if v is None:
         if required:
-            raise ctx.error(path, f"required key is missing (a number{' in ' + unit if unit else ''})")
+            raise ctx.error(f"{key}.{k}" if key else k,
+                            f"required key is missing (a number{' in ' + unit if unit else ''})")
         return default
-    v = d[k]
     if isinstance(v, str) and not integer:
-        from .units import to_canonical
         try:
-            v = to_canonical(v, unit if unit in CANONICAL_UNITS else "")
+            v = units.to_canonical(v, unit if unit in CANONICAL_UNITS else "")
         except ValueError as exc:
-            raise ctx.error(path, f"expected a number{' in ' + unit if unit else ''} or a quantity "
-                            f"with units, got {exc}") from None
+            raise ctx.error(f"{key}.{k}" if key else k, f"expected a number{' in ' + unit if unit else ''} "
+                            f"or a quantity with units, got {exc}") from None
+    # a plain int or float within its bounds (most values): no message built
+    t = type(v)
+    if ((t is float or (t is int and -2 ** 63 < v < 2 ** 63)) and math.isfinite(v)
+            and (not integer or (float(v).is_integer() and (hi is not None or abs(v) <= MAX_INTEGER)))
+            and (lo is None or (v > lo if lo_open else v >= lo)) and (hi is None or v <= hi)):
+        return int(v) if integer else float(v)
+    return _number_error(ctx, v, f"{key}.{k}" if key else k, unit, lo, lo_open, hi, integer)
+
+
+def _number_error(ctx: _Ctx, v, path: str, unit: str, lo, lo_open: bool, hi, integer: bool):
+    """The check of :func:`_number` in full, with its messages, for a value
+    its fast path did not take (a bool, another type, out of bounds)."""
     bound = ""
     if lo is not None:
         bound = f" {'>' if lo_open else '>='} {lo:g}"
