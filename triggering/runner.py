@@ -12,7 +12,7 @@ from .analysis.events import sampled, tally
 from .analysis.regime import Regime, RegimeCriteria, classify, classify_final, may_decide
 from .analysis.scan import ST_MEAN_DROP, ST_MEAN_RECURRENCE
 from .experiment.load import load
-from .experiment.schedule import build_schedule, build_timeline
+from .experiment.schedule import build_schedule
 from .experiment.spec import Experiment
 from .results import RunResult
 from .solvers import radau
@@ -39,7 +39,7 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
     m = method(exp.solver.method)
     early = exp.stops_when_classified and m.resumable
     chunks = ()
-    tl = build_timeline(exp)
+    tl = exp.timeline
     samples = _sample_times(exp, tl.t_end)
     if early:
         strains = np.arange(exp.regime.chunk, tl.final_strain, exp.regime.chunk)

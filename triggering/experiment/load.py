@@ -885,12 +885,12 @@ def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
     (or as a run that never starts)."""
     import numpy as np
 
-    from .schedule import ScheduleError, build_timeline, pulse_times, record_rho
+    from .schedule import ScheduleError, pulse_times, record_rho
 
     _train_total(ctx, exp)
     lim = ctx.limits
     try:
-        tl = build_timeline(exp)
+        tl = exp.timeline
         _check_samples(ctx, exp, tl.t_end)
         n_bp = len(tl.t)
         spans = []                           # (start, end) of every analytic pulse: they take table slots

@@ -293,6 +293,14 @@ class Experiment:
         from ..model.laws import law
         return law(self.model)
 
+    @functools.cached_property
+    def timeline(self):
+        """The loading on the time axis (:func:`.schedule.build_timeline`),
+        built once: the load checks it, the run lays its schedule on it
+        (its arrays are shared: read them, never write)."""
+        from .schedule import build_timeline
+        return build_timeline(self)
+
     @property
     def loading_keys(self) -> tuple[str, str, str]:
         """The spec's names of a segment's rate, ramp end and drive target."""
