@@ -13,15 +13,18 @@ interference):
   help;
 * ``run(loaded)``: ``triggering.run`` of the already loaded Experiment;
 * ``load only``: ``from_dict(spec_dict)``, the spec checked into an Experiment;
-* ``unit parsing``: the ``units.to_canonical`` calls one load makes, replayed;
-  its share of ``run(dict)`` is printed beside it;
+* ``unit parsing``: the ``units.to_canonical`` calls one load makes, replayed
+  (past a cache of whole texts, if there is one: as for new numbers); its
+  share of ``run(dict)`` is printed beside it;
 * ``integration``: the kernel's own wall time (``summary.solver.wall_time_s``).
 
 With ``--against REV`` the same is measured on the package as it is at git
 revision REV (a copy of this checkout's ``triggering/`` with the files that
 differ from REV replaced by REV's; files left alone keep their numba cache),
 in a separate process, in the same run: the table has both columns.
-``--profile`` prints the top of a cProfile of ``run(dict)``.
+``--profile`` prints the top of a cProfile of ``run(dict)``; ``--stages``
+what each stage of it costs where it runs (the run's time less the run's
+with that stage replaced by its first result: caches as cold as in a run).
 
     python benchmarks/fixed_cost.py --against HEAD     # ~ 10 s with warm kernels
 """
@@ -46,7 +49,7 @@ ROWS = (("run_dict", "run(dict)"), ("run_dict_new", "run(dict), new numbers"),
         ("kernel", "integration (kernel)"))
 
 
-def measure(repeat: int, profile: bool) -> dict:
+def measure(repeat: int, profile: bool, stages: bool = False) -> dict:
     import triggering
     from triggering.experiment import units
     from triggering.experiment.load import from_dict, read_yaml
@@ -63,9 +66,11 @@ def measure(repeat: int, profile: bool) -> dict:
     finally:
         units.to_canonical = real
 
+    convert = getattr(real, "__wrapped__", real)     # past a cache of whole texts: each text new
+
     def parse():
         for text, unit in calls:
-            real(text, unit)
+            convert(text, unit)
 
     counter = [0]
 
@@ -94,6 +99,8 @@ def measure(repeat: int, profile: bool) -> dict:
     best["kernel"] = kernel[0]
     out = {k: v * 1e3 for k, v in best.items()}
     out["n_conversions"] = len(calls)
+    if stages:
+        out["stages"] = _stages(spec, repeat)
     if profile:
         import cProfile
         import io
@@ -106,6 +113,51 @@ def measure(repeat: int, profile: bool) -> dict:
         s = io.StringIO()
         pstats.Stats(pr, stream=s).sort_stats("cumulative").print_stats(40)
         out["profile"] = s.getvalue()
+    return out
+
+
+STAGES = ("_as_experiment", "build_schedule", "_sample_times", "_result", "tally", "sampled")
+
+
+STAGE_LABELS = {"_as_experiment": "load (from_dict)", "build_schedule": "schedule (build_schedule)",
+                "_sample_times": "trajectory sample times", "_result": "result (catalog, trajectory, "
+                "regime, summary)", "tally": "  of which the catalog (tally)",
+                "sampled": "trajectory rows from the log (sampled)"}
+
+
+def _stages(spec: dict, repeat: int) -> dict:
+    """What each stage of ``run(dict)`` costs where it runs, in sequence
+    (caches as cold as the stages before leave them): the run's time less
+    its time with that stage replaced by its first result (``runner``'s
+    function of that name; ``_as_experiment`` is the load)."""
+    import triggering
+    from triggering import runner
+
+    def best(n):
+        b = float("inf")
+        for _ in range(n):
+            w = time.perf_counter()
+            triggering.run(spec)
+            b = min(b, time.perf_counter() - w)
+        return b
+
+    out = {}
+    for name in STAGES:
+        orig = getattr(runner, name)
+        memo = []
+
+        def once(*a, _orig=orig, _memo=memo, **k):
+            if not _memo:
+                _memo.append(_orig(*a, **k))
+            return _memo[0]
+
+        base = best(repeat)
+        setattr(runner, name, once)
+        try:
+            without = best(repeat)
+        finally:
+            setattr(runner, name, orig)
+        out[name] = (base - without) * 1e3
     return out
 
 
@@ -177,6 +229,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=300, help="round-robin passes (best of)")
     ap.add_argument("--against", metavar="REV", help="also measure the package at git revision REV")
     ap.add_argument("--profile", action="store_true", help="print a cProfile of run(dict)")
+    ap.add_argument("--stages", action="store_true",
+                    help="also the cost of each stage of run(dict) in sequence (this checkout)")
     ap.add_argument("--child", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:                            # a measurement of the package under this folder
@@ -188,13 +242,18 @@ def main(argv=None) -> int:
         with tempfile.TemporaryDirectory(prefix="fixed-cost-") as tmp:
             cols[f"at {_commit(args.against)}"] = _run_child(baseline_tree(args.against, Path(tmp)), args)
     sys.path.insert(0, str(ROOT))
-    here = measure(args.repeat, args.profile)
+    here = measure(args.repeat, args.profile, args.stages)
     cols[f"this checkout ({_commit()})"] = here
     import platform
     print(f"`python benchmarks/fixed_cost.py{' --against ' + args.against if args.against else ''}` on "
           f"{platform.node()} (Python {platform.python_version()}), load average "
           f"{os.getloadavg()[0]:.1f}, {time.strftime('%Y-%m-%d %H:%M')}\n")
     print("\n".join(table(cols)))
+    if args.stages:
+        print("\n| stage of run(dict), this checkout | ms in sequence |\n|---|---:|")
+        for name, ms in here["stages"].items():
+            print(f"| {STAGE_LABELS.get(name, name)} | {ms:.3f} |")
+        print(f"| the kernel call (its wall time) | {here['kernel']:.3f} |")
     if args.profile:
         print("\n" + here["profile"])
     return 0
