@@ -220,7 +220,7 @@ def table(cols: dict[str, dict]) -> list[str]:
         before = cols[names[0]]
         lines.append(f"run(dict) {before['run_dict'] / here['run_dict']:.1f}x faster, "
                      f"load {before['load'] / here['load']:.1f}x, unit parsing "
-                     f"{before['parse'] / here['parse']:.1f}x than at {names[0]}")
+                     f"{before['parse'] / here['parse']:.1f}x than {names[0]}")
     return lines
 
 
