@@ -26,7 +26,8 @@ in a separate process, in the same run: the table has both columns.
 what each stage of it costs where it runs (the run's time less the run's
 with that stage replaced by its first result: caches as cold as in a run).
 
-    python benchmarks/fixed_cost.py --against HEAD     # ~ 10 s with warm kernels
+    python benchmarks/fixed_cost.py --against HEAD     # ~ 20 s with warm kernels
+    python benchmarks/fixed_cost.py --against e909ddc --stages > benchmarks/results/fixed_cost.md
 """
 from __future__ import annotations
 
@@ -245,7 +246,7 @@ def main(argv=None) -> int:
     here = measure(args.repeat, args.profile, args.stages)
     cols[f"this checkout ({_commit()})"] = here
     import platform
-    print(f"`python benchmarks/fixed_cost.py{' --against ' + args.against if args.against else ''}` on "
+    print(f"`python benchmarks/fixed_cost.py{''.join(' ' + a for a in (argv if argv is not None else sys.argv[1:]))}` on "
           f"{platform.node()} (Python {platform.python_version()}), load average "
           f"{os.getloadavg()[0]:.1f}, {time.strftime('%Y-%m-%d %H:%M')}\n")
     print("\n".join(table(cols)))
