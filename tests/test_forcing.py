@@ -221,3 +221,27 @@ def test_agrees_with_scipy_radau(scene):
     assert np.max(np.abs(a.onset_time_s.values / b.onset_time_s.values - 1)) < 1e-6
     # the pulse changed the run: some event lies inside or after it
     assert a.onset_time_s.max() > 6 / 240
+
+
+def test_compiled_record_pieces_and_breakpoints_equal_numpy_to_the_bit():
+    """The schedule's loops (written so that a first run compiles no numpy
+    sort, interp or boolean indexing) give numpy's results exactly."""
+    from triggering.analysis.scan import bisect_left, bisect_right
+    from triggering.experiment.schedule import _record_pieces
+    rng = np.random.default_rng(1)
+    for _ in range(100):
+        tr = np.unique(rng.uniform(0, 10, rng.integers(2, 50)))
+        if len(tr) < 2:
+            continue
+        vr = rng.normal(size=len(tr)) * 10.0 ** rng.integers(-8, 3)
+        bp = np.unique(np.concatenate([tr, rng.uniform(-1, 11, rng.integers(1, 40))]))
+        a, b = bp[:-1], bp[1:]
+        mid = 0.5 * (a + b)
+        rows, va, sl = _record_pieces(tr, vr, a, b, mid)
+        on = (mid > tr[0]) & (mid < tr[-1])
+        va0 = np.interp(a[on], tr, vr)
+        assert np.array_equal(rows, np.flatnonzero(on)) and np.array_equal(va, va0)
+        assert np.array_equal(sl, (np.interp(b[on], tr, vr) - va0) / (b[on] - a[on]))
+        for x in (*rng.uniform(-1, 11, 5), tr[0], tr[-1], tr[len(tr) // 2]):
+            assert bisect_left(tr, x) == np.searchsorted(tr, x)
+            assert bisect_right(tr, x) == np.searchsorted(tr, x, side="right")

@@ -499,14 +499,47 @@ def _normal_floor(F, length):
 
 
 @njit(cache=True)
+def _interp_at(x, xp, fp, j):
+    """np.interp(x, xp, fp) for xp[0] <= x <= xp[-1], searching up from
+    index ``j`` (x increasing from call to call): numpy's arithmetic, to the
+    bit.  Returns (value, j)."""
+    n = xp.shape[0]
+    if x >= xp[n - 1]:
+        return fp[n - 1], j
+    while j + 2 < n and xp[j + 1] <= x:
+        j += 1
+    if xp[j] == x:
+        return fp[j], j
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    v = slope * (x - xp[j]) + fp[j]
+    if math.isnan(v):
+        v = slope * (x - xp[j + 1]) + fp[j + 1]
+        if math.isnan(v) and fp[j] == fp[j + 1]:
+            v = fp[j]
+    return v, j
+
+
+@njit(cache=True)
 def _record_pieces(tr, vr, a, b, mid):
     """The intervals [a, b] a sampled record covers (midpoint inside it),
     its value at each one's start and its slope there (linear between
-    samples, which are breakpoints)."""
-    on_r = (mid > tr[0]) & (mid < tr[-1])
-    va = np.interp(a[on_r], tr, vr)
-    sl = (np.interp(b[on_r], tr, vr) - va) / (b[on_r] - a[on_r])
-    return np.flatnonzero(on_r), va, sl
+    samples, which are breakpoints).  a, b and mid increase: one sweep
+    (np.interp and boolean indexing would cost seconds of compilation)."""
+    rows = np.empty(a.shape[0], dtype=np.int64)
+    va = np.empty(a.shape[0])
+    sl = np.empty(a.shape[0])
+    k = 0
+    ja = 0
+    jb = 0
+    for i in range(a.shape[0]):
+        if mid[i] > tr[0] and mid[i] < tr[-1]:
+            v0, ja = _interp_at(a[i], tr, vr, ja)
+            v1, jb = _interp_at(b[i], tr, vr, jb)
+            rows[k] = i
+            va[k] = v0
+            sl[k] = (v1 - v0) / (b[i] - a[i])
+            k += 1
+    return rows[:k], va[:k], sl[:k]
 
 
 @njit(cache=True)
