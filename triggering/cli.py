@@ -82,10 +82,25 @@ def _parser() -> argparse.ArgumentParser:
                     help="start a Dask LocalCluster of N worker processes and run on it")
     sw.add_argument("--retry-failed", action="store_true", help="rerun points that failed before")
     sw.add_argument("--batch", type=_int_in(1, 1_000_000), help="points per task (default: automatic)")
+    sw.add_argument("--point-timeout", type=_seconds, metavar="SECONDS", default=None,
+                    help="the bound on a point's time: a task not back in time runs again point by "
+                    "point, a point late twice is recorded as failed; 0: no bound (default 600)")
     sw.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     _limit_option(sw)
     _figures_parser(sub)
     return p
+
+
+def _seconds(text: str) -> float:
+    """A time bound in seconds: a number >= 0 (argparse's type)."""
+    import math
+    try:
+        x = float(text)
+    except ValueError:
+        x = math.nan
+    if not (x >= 0 and math.isfinite(x)):
+        raise argparse.ArgumentTypeError(f"expected a number of seconds >= 0, got {text!r}")
+    return x
 
 
 def _error(message) -> int:
@@ -130,9 +145,14 @@ def _sweep(args) -> int:
     if not args.quiet and sweep.points:
         _compile_notice_if_cold(sweep.points[0].experiment)
     try:
+        from .sweeps.execute import POINT_TIMEOUT_S, SweepStartError
+        timeout = POINT_TIMEOUT_S if args.point_timeout is None else (args.point_timeout or None)
         res = run_sweep(sweep, outdir, workers=args.workers, client=client,
                         dask_local=args.dask_local, retry_failed=args.retry_failed, batch=args.batch,
-                        progress=not args.quiet)
+                        progress=not args.quiet, point_timeout_s=timeout)
+    except SweepStartError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"error: interrupted; the finished points are journaled in {outdir / 'points'} and "
               "the same command resumes from them", file=sys.stderr)

@@ -1,7 +1,28 @@
 """Imported by the fork server of local sweep workers (:mod:`.workers`):
 what a point needs, loaded once there, so that every worker forked from it
 starts with the runner imported and the compiled kernels in memory.  Not
-imported anywhere else (importing it runs a tiny experiment)."""
+imported anywhere else (importing it runs a tiny experiment).
+
+It also makes the fork server start the sweep's workers (processes named
+:data:`.workers.NAME`-N) without re-importing the caller's ``__main__``:
+their task needs nothing from it, and a plain script would otherwise run
+its own top level again in each of them."""
+import multiprocessing.spawn as _spawn
+
+from .workers import NAME, WITHOUT_MAIN
+
+_prepare = _spawn.prepare
+
+
+def _prepare_worker(data):
+    # what multiprocessing does in a new process before unpickling its task
+    if str(data.get("name", "")).startswith(NAME):
+        data = {k: v for k, v in data.items() if k not in WITHOUT_MAIN}
+    return _prepare(data)
+
+
+_spawn.prepare = _prepare_worker    # in the fork server only: this module is imported nowhere else
+
 try:
     from . import execute  # noqa: F401  (the module of run_batch, which each task unpickles)
     from ..runner import run

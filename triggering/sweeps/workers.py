@@ -1,4 +1,4 @@
-"""Local sweep workers that start warm.
+"""Local sweep workers that start warm and do not run the caller's script.
 
 A worker started from scratch imports the runner and loads numba's compiled
 kernels before its first point: about a second, paid again by every
@@ -8,10 +8,23 @@ a fork server that has done this once (``set_forkserver_preload`` of
 not a fork of the caller, because the caller may hold threads (the progress
 bar, pyarrow, a notebook kernel).  When the cache is cold, the kernels are
 compiled once, in the fork server, instead of in every worker at once.
+
+multiprocessing re-imports the caller's ``__main__`` in each new process
+(as ``__mp_main__``), so that functions defined there unpickle; a plain
+script without ``if __name__ == "__main__":`` would then run its own
+top-level code -- and its sweep -- again in every worker.  A sweep's task
+(:func:`.execute.run_batch` and the points) is all in this package, so its
+workers need none of ``__main__``: they are named :data:`NAME`-N, and the
+fork server (:mod:`._preload`) starts processes of that name without it.
+Without a fork server (Windows: spawn) the workers do import ``__main__``;
+:func:`refuse_in_bootstrap` then stops a top-level sweep there with one
+clear error instead of a sweep in every worker.
 """
 from __future__ import annotations
 
 PRELOAD = __package__ + "._preload"
+NAME = "triggering-sweep-worker"     # the prefix of a worker's process name
+WITHOUT_MAIN = ("init_main_from_path", "init_main_from_name")   # multiprocessing's preparation keys
 
 
 def context():
@@ -20,9 +33,25 @@ def context():
     import multiprocessing as mp
     if "forkserver" not in mp.get_all_start_methods():
         return mp.get_context("spawn")
-    ctx = mp.get_context("forkserver")
+    ctx = _Context()
     ctx.set_forkserver_preload([PRELOAD])
     return ctx
+
+
+try:
+    from multiprocessing.context import ForkServerContext, ForkServerProcess
+except ImportError:          # no fork server on this platform
+    pass
+else:
+    class Worker(ForkServerProcess):
+        """A fork-server process named for :mod:`._preload` to start without ``__main__``."""
+
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.name = f"{NAME}-{self.name}"
+
+    class _Context(ForkServerContext):
+        Process = Worker
 
 
 def start() -> None:
@@ -33,3 +62,15 @@ def start() -> None:
     if ctx.get_start_method() == "forkserver":
         from multiprocessing import forkserver
         forkserver.ensure_running()
+
+
+def refuse_in_bootstrap(what: str) -> None:
+    """Raise if this process is a multiprocessing child still importing the
+    parent's ``__main__`` (a script's top level, re-run by a spawned worker):
+    a sweep started there would start workers of its own, each doing the same."""
+    import multiprocessing
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
+        raise RuntimeError(
+            f"{what} was called while a worker process re-ran the calling script's top level: "
+            "this platform starts workers by importing __main__ (no fork server); put the "
+            "script's code under `if __name__ == \"__main__\":`")
