@@ -300,7 +300,7 @@ def _number(ctx: _Ctx, d: dict, k: str, key: str, *, unit: str = "", default=Non
             v = to_canonical(v, unit if unit in CANONICAL_UNITS else "")
         except ValueError as exc:
             raise ctx.error(path, f"expected a number{' in ' + unit if unit else ''} or a quantity "
-                            f"with units, got {exc}") from None
+                            f"with units; {exc}") from None
     bound = ""
     if lo is not None:
         bound = f" {'>' if lo_open else '>='} {lo:g}"
@@ -708,7 +708,8 @@ def _solver(ctx: _Ctx, v: Any) -> SolverOptions:
     return SolverOptions(
         method=method,
         rtol=rtol,
-        atol=_number(ctx, d, "atol", "solver", lo=0.0, lo_open=True, default=1e-3 * rtol),
+        # rounded as if typed: 1e-3 * 1e-8 is 1.0000000000000001e-11, noise in a written spec
+        atol=_number(ctx, d, "atol", "solver", lo=0.0, lo_open=True, default=float(f"{1e-3 * rtol:.15g}")),
         max_steps=_number(ctx, d, "max_steps", "solver", lo=1, hi=MAX_INTEGER, integer=True,
                           default=2_000_000),
         max_step=_number(ctx, d, "max_step", "solver", unit="s", lo=0.0, lo_open=True),

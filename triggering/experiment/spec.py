@@ -381,9 +381,11 @@ def to_dict(exp: Experiment) -> dict:
             **({"trajectory": {"every": exp.trajectory_every}} if exp.trajectory_every else {}),
             "outputs": list(exp.outputs),
         }
-    base = exp.material_name.split(" ")[0]
+    # the label is "preset", "preset (changes)" or either + ", frictionless"
+    base = exp.material_name.split(" ")[0].rstrip(",")
     material = {"preset": base}
-    material.update({f.name: getattr(exp.material, f.name) for f in dc_fields(exp.material)})
+    material.update({f.name: getattr(exp.material, f.name) for f in dc_fields(exp.material)
+                     if exp.friction or f.name != "xi0"})      # friction: false says xi0 = 0
     vibration = _pulse_dicts(exp.vibration)
     return {
         "name": exp.name,

@@ -37,8 +37,19 @@ def to_canonical(text: str, unit: str) -> float:
     ureg = _registry()
     try:
         q = ureg.Quantity(float(number), units or "dimensionless")
-        if unit in ("", "1"):
-            return float(q.to("dimensionless").magnitude)
-        return float(q.to(unit).magnitude)
+        x = float(q.to(unit if unit not in ("", "1") else "dimensionless").magnitude)
     except Exception as exc:   # pint raises several unrelated types
-        raise ValueError(f"{text!r} is not a quantity in {unit or 'dimensionless units'} ({exc.__class__.__name__})") from None
+        raise ValueError(f"{text!r} is not a quantity in {unit or 'dimensionless units'}"
+                         f"{_dimension(q) if 'q' in locals() else ''} ({exc.__class__.__name__})") from None
+    # a unit's factor leaves binary noise ("20 um" -> 1.9999999999999998e-05); a
+    # value typed in decimal has at most 15 significant digits that mean anything
+    return float(f"{x:.15g}")
+
+
+def _dimension(q) -> str:
+    """What ``q`` is instead, for the message: ": it is a [length]"."""
+    try:
+        dim = str(q.dimensionality)
+    except Exception:
+        return ""
+    return f": it is a {dim}" if dim and dim != "dimensionless" else ": it has no dimension"

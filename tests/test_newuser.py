@@ -1,0 +1,241 @@
+"""What a new user trips on (issue 19): scripts that sweep without a
+``__main__`` guard, sweeps that must not hang, specs that must run again
+as written, one API shape, honest labels and messages."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+from concurrent.futures import Future
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SWEEP = {"name": "plain", "pressure": 50, "loading": [{"shear_rate": 100, "until_strain": 2}],
+         "outputs": ["regime", "summary"], "sweep": {"pressure": [40, 60, 80]}}
+
+
+def _script(tmp_path, body: str) -> subprocess.CompletedProcess:
+    path = tmp_path / "plain_script.py"
+    path.write_text(textwrap.dedent(body))
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run([sys.executable, str(path), str(tmp_path / "out")], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=600)
+
+
+# --- sweeps from a plain script ---------------------------------------------
+
+def test_a_plain_script_sweeps_once_without_a_main_guard(tmp_path):
+    """Before: every worker re-ran the script (its prints, its sweep), the
+    points were recorded as BrokenProcessPool errors, exit 0.  After: the
+    workers do not import __main__; the top level runs once."""
+    proc = _script(tmp_path, f"""\
+        import sys
+        import triggering
+        print("top level ran", flush=True)
+        res = triggering.sweep({SWEEP!r}, sys.argv[1], workers=2, progress=False)
+        print("statuses", sorted(set(res.table.status)), len(res.table))
+        """)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.count("top level ran") == 1, proc.stdout
+    assert "statuses ['success'] 3" in proc.stdout
+    assert "Traceback" not in proc.stderr, proc.stderr
+
+
+def test_workers_that_cannot_start_are_one_error_and_nothing_journaled(tmp_path):
+    """Where workers must import __main__ (spawn, as on Windows), a top-level
+    sweep stops there; the parent says so once and journals nothing (before:
+    every point was recorded as failed and a rerun skipped them)."""
+    proc = _script(tmp_path, f"""\
+        import multiprocessing, sys
+        import triggering
+        import triggering.sweeps.workers as w
+        w.context = lambda: multiprocessing.get_context("spawn")     # no fork server
+        from triggering.sweeps.execute import SweepStartError
+        try:
+            triggering.sweep({SWEEP!r}, sys.argv[1], workers=2, progress=False)
+        except SweepStartError as exc:          # in the parent; a worker ends with its own error
+            print("raised", type(exc).__name__, exc)
+        """)
+    assert proc.returncode == 0, proc.stderr
+    parent = [ln for ln in proc.stdout.splitlines() if ln.startswith("raised")]
+    assert len(parent) == 1 and "SweepStartError" in parent[0] and "no point was run" in parent[0], \
+        proc.stdout
+    assert not list((tmp_path / "out").glob("points/part-*"))
+    assert "__name__" in proc.stderr          # the worker's own reason
+
+
+# --- sweeps never hang --------------------------------------------------------
+
+def _points(n):
+    from triggering.sweeps import sweep_from_dict
+    return list(sweep_from_dict({**SWEEP, "sweep": {"pressure": [10 + i for i in range(n)]}}).points)
+
+
+def _ok(batch):
+    return [{"point": p.index, "key": p.key, "status": "success", "message": ""} for p in batch]
+
+
+def _drain_with(tmp_path, submit, points, **kw):
+    from triggering.sweeps.execute import _drain, _progress
+    from triggering.sweeps.store import Store
+    pools = []
+
+    def replace():
+        pools.append(1)
+        return submit
+    store = Store(tmp_path)
+    _drain([points[:2], points[2:]], submit, replace, store, 4, _progress(len(points), False), **kw)
+    return store.finished().set_index("point"), len(pools)
+
+
+def test_a_future_that_never_comes_back_is_retried_then_recorded(tmp_path):
+    """Before: _drain waited forever on a lost future.  After: a task not
+    back within its bound runs again point by point; a point late twice is
+    recorded as timed out; the others finish."""
+    points = _points(4)
+
+    def submit(task, batch):
+        f = Future()
+        if not any(p.index == 1 for p in batch):
+            f.set_result(_ok(batch))
+        return f                 # point 1's task never returns
+    rows, pools = _drain_with(tmp_path, submit, points, n_workers=2, point_timeout_s=0.05)
+    assert sorted(rows.index) == [0, 1, 2, 3]
+    assert rows.loc[1, "status"] == "error" and "timed out" in rows.loc[1, "message"]
+    assert "point_timeout_s = 0.05 s" in rows.loc[1, "message"]
+    assert (rows.drop(index=1)["status"] == "success").all()
+    assert pools == 2            # local: the pool ended after each time out (a stuck worker)
+
+
+def test_a_lost_future_that_comes_back_on_retry_is_a_success(tmp_path):
+    points = _points(4)
+    seen = set()
+
+    def submit(task, batch):
+        f = Future()
+        if any(p.index == 3 for p in batch) and 3 not in seen:
+            seen.add(3)
+            return f             # lost once
+        f.set_result(_ok(batch))
+        return f
+    rows, pools = _drain_with(tmp_path, submit, points, n_workers=1, point_timeout_s=0.05,
+                              drops_in_flight=False)
+    assert (rows["status"] == "success").all() and sorted(rows.index) == [0, 1, 2, 3]
+    assert pools == 0            # Dask: nothing to restart
+
+
+def test_an_error_of_the_task_itself_is_raised_not_recorded(tmp_path):
+    """A task that fails for another reason than a lost worker (a bug, a
+    pickling error) stops the sweep; before, it counted as a dead worker and
+    its points were recorded as failed."""
+    points = _points(4)
+
+    def submit(task, batch):
+        f = Future()
+        f.set_exception(TypeError("cannot pickle 'generator' object"))
+        return f
+    with pytest.raises(TypeError, match="pickle"):
+        _drain_with(tmp_path, submit, points)
+    from triggering.sweeps.store import Store
+    assert len(Store(tmp_path).finished()) == 0
+
+
+def test_a_pool_broken_at_submission_is_replaced(tmp_path):
+    points = _points(4)
+    state = {"broken": True}
+
+    def submit(task, batch):
+        if state.pop("broken", False):
+            raise BrokenProcessPool("a worker died since the last look")
+        f = Future()
+        f.set_result(_ok(batch))
+        return f
+    rows, pools = _drain_with(tmp_path, submit, points)
+    assert (rows["status"] == "success").all() and len(rows) == 4 and pools == 1
+
+
+def test_the_point_timeout_is_an_option_of_the_cli():
+    from triggering.cli import _parser
+    args = _parser().parse_args(["sweep", "x.yaml", "--point-timeout", "30"])
+    assert args.point_timeout == 30.0
+    with pytest.raises(SystemExit):
+        _parser().parse_args(["sweep", "x.yaml", "--point-timeout", "-1"])
+
+
+# --- round trips: a written spec runs again to the same result -------------------
+
+SPECS = sorted(p for p in (ROOT / "experiments").rglob("*.yaml") if "\nfigure:" not in "\n" + p.read_text())
+
+
+def _shipped():
+    """(file, experiment) of every shipped experiment; a sweep's first points."""
+    from triggering.experiment.load import load
+    from triggering.sweeps import load_sweep
+    for f in SPECS:
+        if "\nsweep:" in "\n" + f.read_text():
+            for p in load_sweep(f).points[:2]:
+                yield f, p.experiment
+        else:
+            yield f, load(f)
+
+
+def _written(exp) -> str:
+    import yaml
+
+    from triggering.experiment.spec import to_dict
+    return yaml.safe_dump(to_dict(exp), sort_keys=False)
+
+
+def test_every_shipped_spec_as_written_loads_back_to_the_same_experiment(tmp_path):
+    """Before: the frictionless specs wrote `preset: angular-quartz-sand,`
+    and were refused; "10 um" was written as 9.999999999999999e-06."""
+    import re
+
+    from triggering.experiment.load import parse
+    noisy = re.compile(r"\.\d*(?:0{6,}[1-9]|9{6,})")      # 1.9999999999999998e-05
+    for f, exp in _shipped():
+        text = _written(exp)
+        back = parse(text, f"{f.name} as written", tmp_path)       # from another folder
+        assert back == exp, f
+        assert back.material_name == exp.material_name or exp.model != "stz", f
+        if "\nsweep:" not in "\n" + f.read_text():     # a sweep's grid values are as computed
+            assert not [ln for ln in text.splitlines() if noisy.search(ln)], (f, text)
+
+
+def test_validate_prints_specs_that_load_back_to_the_same_experiment(capsys, tmp_path):
+    from triggering.cli import main
+    from triggering.experiment.load import load, parse
+    plain = [f for f in SPECS if "\nsweep:" not in "\n" + f.read_text()]
+    assert main(["validate", *map(str, plain)]) == 0
+    docs = capsys.readouterr().out.split("# ")[1:]
+    assert len(docs) == len(plain)
+    for f, doc in zip(plain, docs):
+        header, _, text = doc.partition("\n")
+        assert header == f"{f}: valid"
+        assert parse(text, "validated", tmp_path) == load(f), f
+
+
+@pytest.mark.parametrize("spec", [
+    {"name": "sand-frictionless", "material": "angular-quartz-sand", "friction": False, "pressure": 40,
+     "loading": [{"shear_rate": 100, "until_strain": 1.5}]},
+    ROOT / "experiments" / "rate-and-state" / "rsf-velocity-step.yaml",
+], ids=["stz-frictionless", "rsf-velocity-step"])
+def test_a_run_folder_spec_runs_again_to_the_same_result(spec, tmp_path):
+    import pandas as pd
+
+    import triggering
+    first = triggering.run(spec)
+    first.write(tmp_path / "first")
+    again = triggering.run(tmp_path / "first" / "spec.yaml")
+    assert again.experiment == first.experiment
+    pd.testing.assert_frame_equal(again.events, first.events)
+    if first.trajectory is not None:
+        pd.testing.assert_frame_equal(again.trajectory, first.trajectory)
+    drop = ("solver", "wall_time_s")
+    assert {k: v for k, v in again.summary.items() if k not in drop} == \
+        {k: v for k, v in first.summary.items() if k not in drop}
