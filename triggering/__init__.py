@@ -6,13 +6,18 @@ granular fault gouge (Lieou, Elbanna, Langer & Carlson, Phys. Rev. E 92,
     >>> result = triggering.run("experiments/paper/fig3-frictional-60MPa.yaml")
     >>> result.events.head()
 
+Every function that takes an experiment (``load``, ``run``,
+``clock_advance``, ``sweep``) takes a path to its YAML spec, a spec mapping
+or an :class:`Experiment`; ``report`` takes a run's output folder.
+
 Heavy dependencies (ObsPy, matplotlib, Dask) are imported only where used.
 """
 from __future__ import annotations
 
 __version__ = "0.1.0"
 
-__all__ = ["run", "clock_advance", "sweep", "load", "Experiment", "Material", "SpecError", "__version__"]
+__all__ = ["run", "clock_advance", "sweep", "load", "report", "Experiment", "Material", "SpecError",
+           "__version__"]
 
 
 def __getattr__(name):
@@ -26,9 +31,16 @@ def __getattr__(name):
     if name == "sweep":
         from .sweeps import sweep
         return sweep
-    if name in ("load", "SpecError"):
-        from .experiment import load as _load
-        return getattr(_load, name)
+    if name == "load":
+        # a path, a mapping or an Experiment, as run, clock_advance and sweep take
+        from .experiment.given import experiment
+        return experiment
+    if name == "SpecError":
+        from .experiment.load import SpecError
+        return SpecError
+    if name == "report":
+        from .report import report
+        return report
     if name == "Experiment":
         from .experiment.spec import Experiment
         return Experiment

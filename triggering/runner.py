@@ -245,9 +245,5 @@ def _none_if_nan(x: float) -> float | None:
 
 
 def _as_experiment(spec) -> Experiment:
-    if isinstance(spec, Experiment):
-        return spec
-    if isinstance(spec, dict):
-        from .experiment.load import from_dict
-        return from_dict(spec)
-    return load(spec)
+    from .experiment.given import experiment
+    return experiment(spec)
