@@ -148,12 +148,16 @@ def clock_runs():
 
 def test_clock_advance_signs(clock_runs):
     """A pulse late in the cycle brings the slip forward (positive clock
-    advance), triggered while it lasts; at 50 MPa an early pulse delays it
-    (negative): vibration lengthens the cycle there (Fig. 6)."""
+    advance) while it lasts; at 50 MPa an early pulse delays it
+    (negative): vibration lengthens the cycle there (Fig. 6).  At phase
+    0.9 the baseline slips within the 0.1 ms pulse anyway, and the 22 us
+    lead is within the 25 us step that ends at the baseline's onset: not
+    counted as triggered (issue 19)."""
     table = clock_runs[0].table
     first = table[table.event_after == 1].set_index(["rho", "phase"])
     late = first.loc[(2e-3, 0.9)]
-    assert late.clock_advance_s > 0 and late.triggered and late.lag_s < 1e-4
+    assert late.clock_advance_s > 0 and late.lag_s < 1e-4 and late.baseline_in_window
+    assert late.triggered == (late.clock_advance_s > late.time_resolution_s)
     assert late.perturbed_onset_s == pytest.approx(late.pulse_start_s + late.lag_s)
     assert late.clock_advance_s == pytest.approx(late.baseline_onset_s - late.perturbed_onset_s)
     early = first.loc[(2e-3, 0.2)]

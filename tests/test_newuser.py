@@ -239,3 +239,52 @@ def test_a_run_folder_spec_runs_again_to_the_same_result(spec, tmp_path):
     drop = ("solver", "wall_time_s")
     assert {k: v for k, v in again.summary.items() if k not in drop} == \
         {k: v for k, v in first.summary.items() if k not in drop}
+
+
+# --- one API shape ------------------------------------------------------------------
+
+def _rsf_dynamic(phases):
+    from triggering.experiment.load import read_yaml     # YAML 1.1 would read `on:` as True
+    d, _ = read_yaml((ROOT / "experiments" / "triggering" / "rsf-dynamic-gaussian.yaml").read_text())
+    d["clock_advance"].pop("threshold")
+    d["clock_advance"]["phase"] = phases
+    return d
+
+
+def test_each_public_function_takes_a_path_a_mapping_or_an_experiment(tmp_path):
+    """Before: triggering.clock_advance(path) raised AttributeError ('str'
+    object has no attribute 'clock_advance') and triggering.load(mapping)
+    TypeError (expected str, bytes or os.PathLike object, not dict)."""
+    import yaml
+
+    import triggering
+    spec = _rsf_dynamic([0.5])
+    path = tmp_path / "ca.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    exp = triggering.load(path)
+    assert triggering.load(spec) == exp and triggering.load(exp) is exp and triggering.load(str(path)) == exp
+    tables = [triggering.clock_advance(s).table for s in (path, str(path), spec, exp)]
+    for t in tables[1:]:
+        assert t.equals(tables[0])
+    with pytest.raises(TypeError, match="a path to a YAML spec, a spec mapping or an Experiment"):
+        triggering.load(42)
+    with pytest.raises(ValueError, match="no clock_advance: block"):
+        triggering.clock_advance({k: v for k, v in spec.items() if k != "clock_advance"})
+    assert callable(triggering.report) and "report" in triggering.__all__
+
+
+# --- honest labels ---------------------------------------------------------------------
+
+def test_a_slip_the_baseline_has_in_the_window_anyway_is_not_triggered():
+    """Before: on rsf-dynamic-gaussian, the row at phase 0.99 said triggered
+    with a clock advance of 3.6e-10 s: the baseline's own slip falls in the
+    16-sigma window.  After: baseline_in_window, and triggered only if the
+    slip leads the baseline's by more than the time resolution."""
+    import triggering
+    t = triggering.clock_advance(_rsf_dynamic([0.5, 0.99])).table.set_index("phase")
+    late, mid = t.loc[0.99], t.loc[0.5]
+    assert late["baseline_in_window"] and not late["triggered"]
+    assert abs(late["clock_advance_s"]) <= late["time_resolution_s"]
+    assert late["time_resolution_s"] > 0          # the solver step that ends at the onset
+    assert not mid["baseline_in_window"]
+    assert mid["triggered"] == (mid["lag_s"] <= 16 * 2.0 and mid["clock_advance_s"] > mid["time_resolution_s"])

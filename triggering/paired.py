@@ -16,7 +16,12 @@ baseline minus its onset time when perturbed: positive when the shaking
 brings the slip earlier.  It is also given over the mean recurrence of the
 baseline (events after the first).  The first event after the pulse is
 *triggered* if it starts while the pulse lasts (for a step: at the step
-itself); its lag is its onset minus the pulse start.
+itself) and earlier than the baseline's first event after the pulse start
+by more than ``time_resolution_s``: the longer of the two solver steps
+that end at these onsets (an onset is known to within its step).
+``baseline_in_window`` says the baseline itself slips while the pulse
+lasts (a pulse there cannot bring much earlier what happens anyway).  Its
+lag is its onset minus the pulse start.
 
 Threshold (:func:`thresholds`): at each phase, the smallest amplitude that
 triggers, by bisection on branched runs that stop at the pulse's end.
@@ -38,14 +43,15 @@ import numpy as np
 import pandas as pd
 
 from .analysis.events import as_frame, event_columns
-from .experiment.schedule import build_schedule
+from .experiment.schedule import GAUSS_CUT, build_schedule
 from .experiment.spec import ClockAdvance, Experiment, Pulse
-from .solvers.base import STATUS_NAMES, SUCCESS
+from .solvers.base import L_T, STATUS_NAMES, SUCCESS
 
 CLOCK_COLUMNS = ["mechanism", "kind", "phase", "amplitude", "rho", "cycle", "pulse_start_s",
                  "pulse_start_strain", "pulse_end_s",
                  "event_after", "baseline_onset_s", "perturbed_onset_s", "clock_advance_s",
-                 "clock_advance_norm", "lag_s", "triggered", "baseline_peak_stress_MPa",
+                 "clock_advance_norm", "lag_s", "baseline_in_window", "time_resolution_s", "triggered",
+                 "baseline_peak_stress_MPa",
                  "perturbed_peak_stress_MPa", "status"]
 
 
@@ -98,16 +104,31 @@ def _pulse_at(p, t0: float, amplitude: float):
     peak ``amplitude`` (rho, or MPa)."""
     fields = dict(start_time=t0, start_strain=None, end_time=None, end_strain=None)
     if p.kind == "gaussian":
-        fields = dict(center_time=t0 + 8.0 * p.sigma, center_strain=None)
+        fields = dict(center_time=t0 + GAUSS_CUT * p.sigma, center_strain=None)
     fields["rho" if isinstance(p, Pulse) else "amplitude"] = amplitude
     return dataclasses.replace(p, **fields)
+
+
+def _placed_start(p, t: float) -> float:
+    """The start a pulse meant to start at ``t`` gets in the schedule: a
+    Gaussian is placed by its centre t + 8 sigma, and (t + 8 sigma) - 8
+    sigma may miss t by an ulp -- then the perturbed run's table would not
+    share the baseline's breakpoint there (Integration.with_table)."""
+    if p.kind != "gaussian":
+        return t
+    for _ in range(4):         # x -> (x + c) - c settles at once, or in a step or two
+        back = (t + GAUSS_CUT * p.sigma) - GAUSS_CUT * p.sigma
+        if back == t:
+            break
+        t = back
+    return t
 
 
 def _pulse_end(p, t0: float) -> float:
     """Where the pulse ends: a step at once (it triggers only at itself)."""
     if p.kind == "step":
         return t0
-    return t0 + (16.0 * p.sigma if p.kind == "gaussian" else p.duration)
+    return t0 + (2 * GAUSS_CUT * p.sigma if p.kind == "gaussian" else p.duration)
 
 
 def _amplitude(p) -> float:
@@ -120,30 +141,44 @@ def _with_pulse(exp: Experiment, pulse) -> Experiment:
     return dataclasses.replace(exp, stress=(*exp.stress, pulse), outputs=("events", "summary"))
 
 
-def _after(ev: dict, t0: float, shared: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Onset times and peak stresses of the first ``n`` events from the
-    pulse start t0 on: those after it, and one at t0 itself that the
-    baseline does not have (triggered at a step)."""
+def _after(ev: dict, t0: float, shared: np.ndarray, n: int, what: str = "peak_stress_MPa"
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Onset times and ``what`` (peak stresses) of the first ``n`` events
+    from the pulse start t0 on: those after it, and one at t0 itself that
+    the baseline does not have (triggered at a step)."""
     on = ev["onset_time_s"]
     keep = (on > t0) | ((on == t0) & ~np.isin(on, shared))
-    return on[keep][:n], ev["peak_stress_MPa"][keep][:n]
+    return on[keep][:n], ev[what][keep][:n]
 
 
 def _events(integ, schedule, exp) -> dict:
     """The event catalog's numpy columns (a DataFrame for each perturbed
-    run would cost more than integrating it)."""
-    return event_columns(integ.log[:integ.nlog], exp.law, schedule.strain_at, schedule.pressure_at,
-                         exp.events.min_duration)
+    run would cost more than integrating it), with ``onset_step_s``: the
+    solver step that ends at each onset, the resolution of its time (an
+    onset is the first accepted step above the event threshold)."""
+    log = integ.log[:integ.nlog]
+    ev = event_columns(log, exp.law, schedule.strain_at, schedule.pressure_at, exp.events.min_duration)
+    t = log[:, L_T]
+    on = ev["onset_time_s"]
+    before = t[np.maximum(np.searchsorted(t, on) - 1, 0)]
+    ev["onset_step_s"] = np.asarray(on - before, dtype=float)
+    return ev
 
 
-def clock_advance(exp: Experiment, ca: ClockAdvance | None = None, *, branch: bool = True) -> ClockAdvanceResult:
-    """Run the clock-advance experiment ``ca`` (default: ``exp.clock_advance``),
-    and its threshold search if it asks for one."""
+def clock_advance(spec, ca: ClockAdvance | None = None, *, branch: bool = True) -> ClockAdvanceResult:
+    """Run the clock-advance experiment ``ca`` (default: the spec's
+    ``clock_advance:`` block), and its threshold search if it asks for one.
+    ``spec``: a path to a YAML spec, a spec mapping or an :class:`Experiment`."""
+    from .experiment.given import experiment
     from .runner import start
     from .solvers.bound import warm_up
     from .solvers.methods import method
 
+    exp = experiment(spec)
     ca = ca or exp.clock_advance
+    if ca is None:
+        raise ValueError(f"{exp.source or exp.name}: no clock_advance: block (the pulse, its phases "
+                         "and amplitudes) to run; `triggering.run` runs the experiment alone")
     base = dataclasses.replace(exp, outputs=("events", "summary"), clock_advance=None)
     warm_up(exp.law, method(exp.solver.method))
     wall = time.perf_counter()
@@ -164,7 +199,7 @@ def clock_advance(exp: Experiment, ca: ClockAdvance | None = None, *, branch: bo
     t_cycle = onsets[k] - onsets[k - 1]
     # recurrences of the cycles: from the third event on (the second's runs from the yield)
     mean_rec = float(np.nanmean(ev0["recurrence_s"][2:]))
-    starts = {phi: float(onsets[k - 1] + phi * t_cycle) for phi in ca.phases}
+    starts = {phi: _placed_start(ca.pulse, float(onsets[k - 1] + phi * t_cycle)) for phi in ca.phases}
     t_stop = min(float(onsets[k - 1 + ca.events_after + 1] + mean_rec), sched0.timeline.t_end)
     amps = ca.amplitudes or (_amplitude(ca.pulse),)
     ends = sorted({_pulse_end(ca.pulse, t) for t in starts.values()}) if ca.threshold else []
@@ -210,7 +245,16 @@ def clock_advance(exp: Experiment, ca: ClockAdvance | None = None, *, branch: bo
         t1 = _pulse_end(ca.pulse, t0)
         b, b_peak = _after(ev_base, t0, shared, ca.events_after)
         p, p_peak = _after(ev_p, t0, shared, ca.events_after)
+        _, b_step = _after(ev_base, t0, shared, 1, "onset_step_s")
+        _, p_step = _after(ev_p, t0, shared, 1, "onset_step_s")
         lag = float(p[0] - t0) if len(p) else np.nan
+        # the first event after the pulse: triggered if it starts while the pulse
+        # lasts and earlier than the baseline's by more than the time resolution
+        # of the two onsets (the solver steps that end at them)
+        b_in = bool(len(b) and t0 <= b[0] <= t1)
+        res = float(max(b_step[0] if len(b_step) else 0.0, p_step[0] if len(p_step) else 0.0))
+        lead = float(b[0] - p[0]) if len(b) and len(p) else np.inf
+        trig = bool(np.isfinite(lag) and t0 + lag <= t1 and lead > res)
         for j in range(ca.events_after):
             tb = float(b[j]) if j < len(b) else np.nan
             tp = float(p[j]) if j < len(p) else np.nan
@@ -220,7 +264,7 @@ def clock_advance(exp: Experiment, ca: ClockAdvance | None = None, *, branch: bo
                 "pulse_start_strain": float(tl.strain_at(t0)), "pulse_end_s": t1,
                 "event_after": j + 1, "baseline_onset_s": tb, "perturbed_onset_s": tp,
                 "clock_advance_s": tb - tp, "clock_advance_norm": (tb - tp) / mean_rec,
-                "lag_s": lag, "triggered": bool(np.isfinite(lag) and t0 + lag <= t1),
+                "lag_s": lag, "baseline_in_window": b_in, "time_resolution_s": res, "triggered": trig,
                 "baseline_peak_stress_MPa": float(b_peak[j]) if j < len(b) else np.nan,
                 "perturbed_peak_stress_MPa": float(p_peak[j]) if j < len(p) else np.nan,
                 "status": STATUS_NAMES[status] if status != SUCCESS or j < len(p) else "too few events",
