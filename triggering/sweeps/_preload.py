@@ -9,8 +9,6 @@ their task needs nothing from it, and a plain script would otherwise run
 its own top level again in each of them."""
 import multiprocessing.spawn as _spawn
 
-from .workers import NAME, WITHOUT_MAIN
-
 _prepare = _spawn.prepare
 
 
@@ -21,9 +19,11 @@ def _prepare_worker(data):
     return _prepare(data)
 
 
-_spawn.prepare = _prepare_worker    # in the fork server only: this module is imported nowhere else
-
 try:
+    # (importing the package loads numba: inside the try, for a Ctrl-C meanwhile)
+    from .workers import NAME, WITHOUT_MAIN
+    _spawn.prepare = _prepare_worker    # in the fork server only: this module is imported nowhere else
+
     from . import execute  # noqa: F401  (the module of run_batch, which each task unpickles)
     from ..runner import run
 

@@ -324,7 +324,8 @@ def _pool(n: int, start_timeout_s: float | None = None) -> cf.ProcessPoolExecuto
     cannot start (a worker that dies importing, a fork server that does not
     answer) raises :class:`SweepStartError` before any point is submitted,
     so that it is never recorded as the points' failure."""
-    from .workers import context      # warm workers, forked from a preloaded fork server
+    from .workers import context, start      # warm workers, forked from a preloaded fork server
+    start()
     pool = cf.ProcessPoolExecutor(n, mp_context=context(), initializer=_ignore_sigint)
     try:
         pool.submit(os.getpid).result(timeout=start_timeout_s)

@@ -59,9 +59,22 @@ def start() -> None:
     on (reading the journal, importing pandas) instead of before the first
     point; a no-op without a fork server or when it runs already."""
     ctx = context()
-    if ctx.get_start_method() == "forkserver":
-        from multiprocessing import forkserver
+    if ctx.get_start_method() != "forkserver":
+        return
+    import signal
+    import threading
+    from multiprocessing import forkserver
+    if threading.current_thread() is not threading.main_thread():
         forkserver.ensure_running()
+        return
+    # started ignoring SIGINT, which it keeps through exec: a Ctrl-C (sent to the
+    # whole process group) while it still imports and compiles is the parent's
+    # to report, not a traceback of the server's (its workers ignore it too)
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def refuse_in_bootstrap(what: str) -> None:
