@@ -103,6 +103,12 @@ def _seconds(text: str) -> float:
     return x
 
 
+def _one_line_warnings() -> None:
+    """A warning is one line, `warning: ...`, not Python's source excerpt."""
+    import warnings
+    warnings.formatwarning = lambda message, category, *a, **k: f"warning: {message}\n"
+
+
 def _error(message) -> int:
     print(f"error: {message}", file=sys.stderr)
     return 2
@@ -300,6 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     from .outdir import OutputError
 
     args = _parser().parse_args(argv)
+    _one_line_warnings()
     try:
         return _command(args)
     except (SpecError, OutputError) as exc:

@@ -1,6 +1,7 @@
 """Run one experiment: schedule, integrate, tabulate."""
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -21,6 +22,10 @@ from .solvers.base import (INTERRUPTED, K_IN_EVENT, K_N_ON, L_KIND, ROW_EXT_DOWN
 from .solvers.bound import warm_up
 from .solvers.integration import Integration
 from .solvers.methods import method
+
+
+class UnstableFixedPoint(UserWarning):
+    """A run that reports steady sliding on a fixed point that is unstable."""
 
 
 def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
@@ -162,6 +167,33 @@ def _regime_at(events, extrema, stats, kw, *, forcing_constant, final=False):
     return regime
 
 
+def qualified(regime: Regime | None, exp: Experiment, y, strain: float) -> Regime | None:
+    """What the regime test cannot see: a fixed point that holds only
+    because nothing perturbs it, or no plastic flow at all.  A spring-slider
+    below K_c (rate and state, ``rsf:kc``) started at steady state stays on
+    its unstable fixed point: "steady sliding", not certain, with a
+    warning.  STZ gouge whose plastic strain is below ``settle`` of the
+    imposed strain is loaded elastically: "elastic loading", not certain
+    (a longer drive, or a lower pressure, yields).  ``y``: the state at
+    ``strain``, the drive reached."""
+    if regime is None or regime.name != "steady sliding":
+        return regime
+    if exp.model == "rate-and-state":
+        from .model.rate_state import critical_stiffness
+        kc = critical_stiffness(exp.material, exp.pressure)
+        if kc > 0 and exp.spring.stiffness < kc:
+            why = (f"an unstable fixed point: K = {exp.spring.stiffness:.4g} < K_c = {kc:.4g} MPa/m; "
+                   "started at steady state, nothing perturbs it (any perturbation grows into stick-slip)")
+            return dataclasses.replace(regime, certain=False, reason=why)
+    elif exp.model == "stz" and regime.n_events == 0:
+        plastic = float(y[2])
+        if strain > 0 and abs(plastic) < exp.regime.settle * strain:
+            why = (f"no plastic flow: plastic strain {plastic:.3g} of the imposed {strain:.3g} "
+                   "(the stress still rises elastically)")
+            return dataclasses.replace(regime, name="elastic loading", certain=False, reason=why)
+    return regime
+
+
 def _may_decide(log, kw) -> bool:
     """:func:`~triggering.analysis.regime.may_decide` on the counts of onset
     and extremum rows in ``log``."""
@@ -176,8 +208,9 @@ def classify_now(integ, exp, schedule, forcing_constant: bool) -> Regime | None:
     kw = _regime_inputs(exp, schedule, integ.t, integ.y, integ.carry[K_IN_EVENT] != 0.0)
     if not _may_decide(log, kw):
         return None
-    return _regime_at(*tally(log, exp.law, schedule.timeline, exp.events.min_duration, kw["criteria"],
-                             _row_pressure(schedule)), kw, forcing_constant=forcing_constant)
+    regime = _regime_at(*tally(log, exp.law, schedule.timeline, exp.events.min_duration, kw["criteria"],
+                               _row_pressure(schedule)), kw, forcing_constant=forcing_constant)
+    return qualified(regime, exp, integ.y, float(schedule.strain_at(integ.t)))
 
 
 def _row_pressure(schedule):
@@ -211,6 +244,10 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
         stopped_early = False
     else:
         stopped_early = out.status == SUCCESS and final_strain < schedule.timeline.final_strain
+    regime = qualified(regime, exp, out.y_reached, final_strain)
+    if regime is not None and not regime.certain and regime.reason.startswith("an unstable fixed point"):
+        import warnings
+        warnings.warn(f"{exp.name}: steady sliding on {regime.reason}", UnstableFixedPoint, stacklevel=3)
     message = f"integrated to the final {drive}"
     if stopped_early:
         message = f"stopped at {drive} {final_strain:.6g}: the regime is certain ({regime.reason})"

@@ -42,7 +42,8 @@ from .scan import (ST_BIG_SWINGS, ST_DROP_MEAN, ST_DROP_SPREAD, ST_FINAL_DROP_ME
                    ST_SHRINKING, ST_SWING_DT_SPREAD, ST_SWING_MEAN, ST_SWING_PERIOD, ST_SWING_REL,
                    ST_SWING_SPREAD, ST_SWINGS, regime_statistics)
 
-REGIMES = ("stick-slip", "irregular", "steady sliding", "decaying oscillation")
+# "elastic loading": no plastic flow at all (runner.qualified), not a fixed point
+REGIMES = ("stick-slip", "irregular", "steady sliding", "decaying oscillation", "elastic loading")
 
 
 @dataclass(frozen=True)

@@ -264,6 +264,8 @@ def name_problem(name: str) -> str | None:
 # --- checks -------------------------------------------------------------
 
 def _describe(v: Any) -> str:
+    if isinstance(v, (dict, list)) and not v:
+        return "an empty list" if isinstance(v, list) else "an empty mapping"
     return f"{v!r}" if not isinstance(v, (dict, list)) else type(v).__name__
 
 
@@ -802,9 +804,10 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         near = difflib.get_close_matches(str(model), MODELS, n=1)
         hint = f"; did you mean {near[0]!r}?" if near else ""
         raise ctx.error("model", f"expected one of {', '.join(MODELS)}, got {_describe(model)}{hint}")
+    from .plausible import warn_implausible       # a unit slip runs, with a warning
     if model == "rate-and-state":
         from .load_rate_state import rate_state_experiment
-        return rate_state_experiment(ctx, d)
+        return warn_implausible(rate_state_experiment(ctx, d), ctx.source)
     _foreign_key(ctx, d, "", model, TOP_KEYS)
     _check_keys(ctx, d, TOP_KEYS, "", required=("pressure", "loading"))
     name = _name(ctx, d)
@@ -843,7 +846,7 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         trajectory_every=_trajectory_every(ctx, d.get("trajectory")),
     )
     _check_placement(ctx, exp)
-    return exp
+    return warn_implausible(exp, ctx.source)
 
 
 def _train_total(ctx: _Ctx, exp: Experiment) -> None:
