@@ -41,7 +41,11 @@ def _material(ctx, v: Any) -> RateStateMaterial:
     _check_keys(ctx, d, MATERIAL_KEYS, "material", required=("a", "b", "dc"))
     law = d.get("state_law", "aging")
     if law not in STATE_LAWS:
-        raise ctx.error("material.state_law", f"expected one of {', '.join(STATE_LAWS)}, got {_describe(law)}")
+        import difflib
+        near = difflib.get_close_matches(str(law), STATE_LAWS, n=1, cutoff=0.6)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        raise ctx.error("material.state_law", f"expected one of {', '.join(STATE_LAWS)}, "
+                        f"got {_describe(law)}{hint}")
     reg = d.get("regularized", False)
     if not isinstance(reg, bool):
         raise ctx.error("material.regularized", f"expected true or false, got {_describe(reg)}")
