@@ -199,7 +199,7 @@ def test_clock_advance_of_a_stress_pulse_is_labelled_in_MPa():
         _clock_advance(fig, _stress_clock_table(), {"mean_recurrence_s": 309.7})
     texts = _texts(fig)
     assert len(fig.axes) == 2                              # against phase, against amplitude
-    assert "0.1 MPa" in texts and "0.3 MPa" in texts
+    assert "Hann, 0.1 MPa" in texts and "Hann, 0.3 MPa" in texts      # the kind and the peak
     assert "Peak shear stress perturbation (MPa)" in texts
     assert not any(r"\rho" in t for t in texts), texts    # no rho anywhere
     assert any("310 s" in t for t in texts)                # the recurrence in its own unit

@@ -7,7 +7,10 @@ Reads whatever a run left in OUTDIR and writes PNG figures into
   ``events.csv``): shear stress against strain with the slip onsets
   marked, the vibration intensity rho (a panel of its own, and a shaded
   band over the others, if the run was shaken) and the compactivity chi
-  against strain -- the layout of the paper's Fig. 3(a, b);
+  against strain -- the layout of the paper's Fig. 3(a, b); for rate and
+  state ``stress_displacement.png``: stress and the state theta against
+  the load-point displacement.  The stress axis starts at 0 only when the
+  stress does (from below half its peak);
 * ``clock_advance.png`` (from ``clock_advance.parquet`` or ``.csv``): the
   clock advance of the first event after the pulse, in mean recurrences,
   against the pulse phase, one line per mechanism and amplitude (rho, or
@@ -39,7 +42,8 @@ import math
 from pathlib import Path
 
 FIGURE_DIR = "figures"
-FIGURES = ("stress_strain.png", "clock_advance.png", "threshold.png", "events.png", "ensemble.png")
+FIGURES = ("stress_strain.png", "stress_displacement.png", "clock_advance.png", "threshold.png", "events.png",
+           "ensemble.png")
 DPI = 300
 MIN_EVENTS = 3
 SINGLE_COLUMN, DOUBLE_COLUMN = 3.4, 7.0      # in (Phys. Rev.)
@@ -116,7 +120,9 @@ def report(outdir, *, dpi: int = DPI) -> list[Path]:
     data = _inputs(outdir)
     plots = []
     if data["trajectory"] is not None:
-        plots.append(("stress_strain.png", _stress_strain,
+        # named for what it shows: stress against the drive (strain; load-point displacement)
+        plots.append(("stress_strain.png" if data["law"].drive == "strain" else "stress_displacement.png",
+                      _stress_strain,
                       (data["trajectory"], data["events"], data["law"])))
     if data["clock"] is not None and (data["clock"]["event_after"] == 1).any():
         plots.append(("clock_advance.png", _clock_advance, (data["clock"], data["summary"])))
@@ -321,8 +327,11 @@ def _stress_strain(fig, traj, events, law) -> None:
         ax_s.plot(xo, np.interp(xo, x, s), ls="none", marker="v", ms=2.4, mfc=COLORS[1],
                   mec="none", label=f"slip onset ({len(events)})")
     ax_s.set_ylabel("Shear stress $s$ (MPa)")
-    ax_s.set_ylim(bottom=0.0)
-    ax_s.legend(loc="upper right", ncols=1)
+    # from 0 when the stress comes from near 0 (the first loading, Fig. 3); else the
+    # axis fits the data (a 0.1 MPa velocity-step excursion at 3.3 MPa stays visible)
+    if np.nanmin(s, initial=np.inf) < 0.5 * np.nanmax(s, initial=0.0):
+        ax_s.set_ylim(bottom=0.0)
+    ax_s.legend(loc="best", ncols=1)
 
     if shaken:
         ax_r = axes[1]
@@ -425,12 +434,18 @@ def _unit_of(mechanism: str) -> str:
     return "rho" if mechanism == "vibration" else "MPa"
 
 
-def _amplitude_label(mechanism: str, amplitude: float, several: bool) -> str:
-    """A line's label: rho = 5e-4; 0.05 MPa (prefixed by the mechanism when
-    the figure holds several)."""
+PULSE_KINDS = {"step": "step", "gaussian": "Gaussian", "hann": "Hann", "window": "window",
+               "tukey": "Tukey"}
+
+
+def _amplitude_label(mechanism: str, amplitude: float, several: bool, kind: str | None = None) -> str:
+    """A line's label: the pulse kind and its peak, "Hann, rho = 5e-4",
+    "step, 0.05 MPa" (prefixed by the mechanism when the figure holds
+    several)."""
+    head = (f"{mechanism}, " if several else "") + (f"{PULSE_KINDS.get(kind, kind)}, " if kind else "")
     if mechanism == "vibration":
-        return ("vibration, " if several else "") + _rho_label(amplitude)
-    return (f"{mechanism}, " if several else "") + f"{amplitude:.3g} MPa"
+        return head + _rho_label(amplitude)
+    return head + f"{amplitude:.3g} MPa"
 
 
 def _pick_phases(phases, k: int = 4) -> list[float]:
@@ -452,7 +467,8 @@ def _clock_advance(fig, table, summary) -> None:
     from matplotlib.ticker import NullLocator
 
     first = table[table["event_after"] == 1].sort_values(["mechanism", "amplitude", "phase"])
-    lines = list(dict.fromkeys(zip(first["mechanism"], first["amplitude"])))
+    kinds = first["kind"] if "kind" in first else [None] * len(first)
+    lines = list(dict.fromkeys(zip(first["mechanism"], first["amplitude"], kinds)))
     mechanisms = list(dict.fromkeys(first["mechanism"]))
     units = list(dict.fromkeys(_unit_of(m) for m in mechanisms))
     phases = sorted(first["phase"].unique())
@@ -480,11 +496,13 @@ def _clock_advance(fig, table, summary) -> None:
     if by_phase:
         ax = axes[k]
         k += 1
-        for i, (mech, amp) in enumerate(lines):
+        for i, (mech, amp, kind) in enumerate(lines):
             g = first[(first["mechanism"] == mech) & (first["amplitude"] == amp)]
+            if kind is not None:
+                g = g[g["kind"] == kind]
             draw(ax, g["phase"].to_numpy(float), g["clock_advance_norm"].to_numpy(float),
                  g["triggered"].to_numpy(bool), COLORS[i % len(COLORS)],
-                 markers[mechanisms.index(mech) % len(markers)], _amplitude_label(mech, amp, several))
+                 markers[mechanisms.index(mech) % len(markers)], _amplitude_label(mech, amp, several, kind))
         ax.set_xlabel(r"Pulse phase $\phi$ in the cycle")
         ax.set_xlim(0.0, 1.0)
     for unit in swept:
@@ -524,7 +542,7 @@ def _clock_advance(fig, table, summary) -> None:
     for i, ax in enumerate(axes):
         h, l = ax.get_legend_handles_labels()
         extra = key if i == 0 else []
-        ax.legend(h + extra, l + [e.get_label() for e in extra], loc="lower left", fontsize=6.5)
+        ax.legend(h + extra, l + [e.get_label() for e in extra], loc="best", fontsize=6.5)
     if n > 1:
         for ax, letter in zip(axes, "abcd"):
             _panel_label(ax, letter)

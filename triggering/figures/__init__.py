@@ -79,8 +79,10 @@ def render(n: int, outdir, *, spec_dir=None, dpi: int = 300, data=None) -> Path:
     outdir = Path(outdir)
     name = f"fig{n}.png"
     check_writable(outdir, [name])          # before the computation, which may take a while
+    heading = getattr(mod.load_spec(spec_path(n, spec_dir)), "title", "")   # a bad spec before the runs
     if data is None:
         data = compute(n, spec_dir, workdir=outdir)
     with publish(outdir, "figures", merge=True) as st:
-        save(mod.draw, data, st.file(name), dpi=dpi, title=f"Fig. {n}: {mod.TITLE}")
+        save(mod.draw, data, st.file(name), dpi=dpi, title=f"Fig. {n}: {heading or mod.TITLE}",
+             heading=heading)
     return st.final_path(name)

@@ -27,15 +27,18 @@ class Labels:
     plastic_strain = r"Plastic strain $\gamma^{\mathrm{pl}}$"
 
 
-def save(draw, data, path, *, dpi: int, title: str) -> None:
+def save(draw, data, path, *, dpi: int, title: str, heading: str = "") -> None:
     """Draw ``data`` with ``draw(data, fig)`` on a new figure in the journal
-    style and write it as a PNG to ``path``."""
+    style and write it as a PNG to ``path``; ``heading`` (the figure spec's
+    ``title``), if any, is drawn above the panels."""
     import matplotlib
 
     from .. import __version__
     with matplotlib.rc_context(style(dpi)):
         fig = new_figure()
         draw(data, fig)
+        if heading:
+            fig.suptitle(heading, fontsize=8)
         fig.savefig(path, metadata={"Title": title, "Software": f"triggering {__version__} "
                                                                 f"(matplotlib {matplotlib.__version__})"})
 

@@ -99,8 +99,15 @@ def draw(data: dict, fig) -> None:
 
     from .common import COLORS, DOUBLE_COLUMN, panel_label
 
-    fig.set_size_inches(DOUBLE_COLUMN, 2.7)
-    ax_ca, ax_th = fig.subplots(1, 2)
+    # the threshold panel only if a spec searched for thresholds (no empty panel)
+    searched = [k for k in MECHANISMS if data[k]["threshold"] is not None
+                and (data[k]["threshold"].status == "success").any()]
+    if searched:
+        fig.set_size_inches(DOUBLE_COLUMN, 2.9)
+        ax_ca, ax_th = fig.subplots(1, 2)
+    else:
+        fig.set_size_inches(DOUBLE_COLUMN / 2 + 0.4, 2.9)
+        ax_ca, ax_th = fig.subplots(1, 1), None
     amp = data["amplitude"]
     expected = amp / data["stressing_rate"]
     looks = {"static": (COLORS[0], "s", "step"), "dynamic": (COLORS[1], "o", _transient_label(data["dynamic"]))}
@@ -131,21 +138,20 @@ def draw(data: dict, fig) -> None:
     handles += [Line2D([], [], ls="none", marker="o", color="0.3", ms=3.4),
                 Line2D([], [], ls="none", marker="v", mfc="white", mec="0.3", ms=3.4)]
     labels += ["slip during the pulse", f"below {floor:.1g} s (the solver's resolution)"]
-    ax_ca.legend(handles, labels, loc="center left", fontsize=6.5)
+    ax_ca.legend(handles, labels, loc="best", fontsize=6.5)
 
-    for k in MECHANISMS:
+    for k in searched:
         th = data[k]["threshold"]
-        if th is None:
-            continue
         th = th[th.status == "success"].sort_values("acting_phase")
         color, marker, label = looks[k]
         when = "slip at the step" if k == "static" else "slip while it lasts"
         ax_th.plot(th.acting_phase, th.threshold, color=color, marker=marker, ms=3.4, mfc="white", mec=color,
                    mew=0.8, label=f"{label}: {when}")
-    ax_th.set_ylabel(r"Triggering threshold (MPa)")
-    ax_th.set_ylim(bottom=0.0)
-    ax_th.legend(loc="upper right", fontsize=6.5)
-    for ax, letter in ((ax_ca, "a"), (ax_th, "b")):
+    if ax_th is not None:
+        ax_th.set_ylabel(r"Triggering threshold (MPa)")
+        ax_th.set_ylim(bottom=0.0)
+        ax_th.legend(loc="best", fontsize=6.5)
+    for ax, letter in ((ax_ca, "a"), (ax_th, "b"))[:2 if ax_th is not None else 1]:
         ax.axvline(1.0, color="0.6", lw=0.5, ls=":", zorder=0)
         ax.set_xlabel(r"Phase $\phi$ in the cycle (step: start; transient: peak)")
         ax.set_xlim(0.0, max(1.05, ax.get_xlim()[1]))
@@ -171,5 +177,6 @@ def render(path, outdir, *, dpi: int = 300, data=None) -> Path:
     if data is None:
         data = compute(spec)
     with publish(outdir, "figures", merge=True) as st:
-        save(draw, data, st.file(name), dpi=dpi, title=data.get("title") or TITLE)
+        save(draw, data, st.file(name), dpi=dpi, title=data.get("title") or TITLE,
+             heading=data.get("title") or "")
     return st.final_path(name)
