@@ -83,8 +83,10 @@ def _write_json(path: Path, data: dict) -> None:
 def check_writable(folder: str | Path, names=()) -> None:
     """Raise :class:`OutputError` unless ``folder`` is, or can be created
     as, a folder we can write in, where none of ``names`` is a file of the
-    user's."""
+    user's, and refuse a folder inside the installed package (an output
+    there would be mixed with the source, and lost on reinstall)."""
     folder = Path(folder)
+    _outside_package(folder)
     if folder.exists() or folder.is_symlink():
         if not folder.is_dir():
             raise OutputError(f"{folder}: exists and is not a folder (expected an output folder)")
@@ -99,6 +101,14 @@ def check_writable(folder: str | Path, names=()) -> None:
     if not anc.is_dir():
         raise OutputError(f"{folder}: cannot create it: {anc} is not a folder")
     _probe(anc, f"{folder}: cannot create it: ")
+
+
+def _outside_package(folder: Path) -> None:
+    package = Path(__file__).resolve().parent
+    where = folder.resolve()
+    if where == package or package in where.parents:
+        raise OutputError(f"{folder}: is inside the installed triggering package ({package}); "
+                          "choose an output folder outside it (default: results/<name>)")
 
 
 def _probe(folder: Path, prefix: str = "") -> None:
