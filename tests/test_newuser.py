@@ -288,3 +288,161 @@ def test_a_slip_the_baseline_has_in_the_window_anyway_is_not_triggered():
     assert late["time_resolution_s"] > 0          # the solver step that ends at the onset
     assert not mid["baseline_in_window"]
     assert mid["triggered"] == (mid["lag_s"] <= 16 * 2.0 and mid["clock_advance_s"] > mid["time_resolution_s"])
+
+
+def _rsf_stick_slip(**changes):
+    from triggering.experiment.load import read_yaml
+    d, _ = read_yaml((ROOT / "experiments" / "rate-and-state" / "rsf-stick-slip.yaml").read_text())
+    d.update(changes)
+    return d
+
+
+def test_steady_sliding_below_kc_is_an_unstable_fixed_point_not_certain():
+    """Before: K = K_c/2 started exactly at steady state took 7 steps and
+    was reported steady sliding with regime_certain True."""
+    import triggering
+    spec = _rsf_stick_slip(initial={"velocity": "1 um/s"}, outputs=["regime", "summary"],
+                           loading=[{"velocity": "1 um/s", "until_time": 300}])
+    with pytest.warns(UserWarning, match="unstable fixed point: K = 2500 < K_c = 5000 MPa/m"):
+        s = triggering.run(spec).summary
+    assert s["regime"] == "steady sliding" and s["regime_certain"] is False
+    assert "unstable fixed point" in s["regime_reason"]
+
+
+def test_stz_loaded_elastically_is_not_steady_sliding():
+    """Before: pressure 60000 MPa (no plastic flow at all) was steady sliding."""
+    import triggering
+    with pytest.warns(UserWarning, match="pressure: 60000 MPa is outside the plausible"):
+        s = triggering.run({"pressure": 60000, "loading": [{"shear_rate": 100, "until_strain": 2}],
+                            "outputs": ["summary"]}).summary
+    assert s["regime"] == "elastic loading" and not s["regime_certain"]
+    assert "no plastic flow" in s["regime_reason"] and s["n_events"] == 0
+
+
+@pytest.mark.parametrize("spec, match", [
+    ({"pressure": 20e6, "loading": [{"shear_rate": 100, "until_strain": 2}]},
+     r"pressure: 2e\+07 MPa is outside the plausible 0.1 to 2000 MPa \(a pressure in Pa"),
+    (_rsf_stick_slip(material={"a": 0.005, "b": 0.01, "dc": 5, "v0": "1 um/s", "mu0": 0.6}),
+     r"material.dc: 5 m is outside the plausible 1e-07 to 1 m \(a length in um or mm typed without"),
+], ids=["pressure-in-Pa", "dc-without-unit"])
+def test_implausible_magnitudes_warn_at_load(spec, match):
+    """Before: silence (20e6 'MPa' gave one event with 215 m of slip)."""
+    import triggering
+    with pytest.warns(UserWarning, match=match):
+        triggering.load(spec)
+
+
+def test_no_shipped_spec_is_implausible():
+    import warnings
+
+    from triggering.experiment.plausible import ImplausibleValue
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ImplausibleValue)
+        list(_shipped())
+
+
+def test_the_cli_prints_a_warning_as_one_line(tmp_path):
+    spec = tmp_path / "pa.yaml"
+    spec.write_text("pressure: 20.0e+6\nloading: [{shear_rate: 100, until_strain: 1}]\n")
+    proc = subprocess.run([sys.executable, "-m", "triggering.cli", "validate", str(spec)], cwd=ROOT,
+                          capture_output=True, text=True)
+    assert proc.returncode == 0
+    assert proc.stderr.startswith(f"warning: {spec}: pressure: 2e+07 MPa") and proc.stderr.count("\n") == 1
+
+
+# --- smaller messages --------------------------------------------------------------
+
+RSF = {"model": "rate-and-state", "pressure": 10, "spring": {"stiffness": "1e-3 MPa/um"},
+       "material": {"a": 0.005, "b": 0.01, "dc": "10 um", "v0": "1 um/s", "mu0": 0.6},
+       "loading": [{"velocity": "1 um/s", "until_time": 10}]}
+
+
+@pytest.mark.parametrize("spec, message", [
+    ({"pressure": 50, "loading": []}, "loading: expected a non-empty list, got an empty list"),
+    ({**RSF, "material": {**RSF["material"], "state_law": "ageing"}},
+     "material.state_law: expected one of aging, slip, got 'ageing'; did you mean 'aging'?"),
+    ({**RSF, "loading": [{"velocity": "3 um", "until_time": 10}]},
+     "loading[0].velocity: expected a number in m/s or a quantity with units; '3 um' is not a "
+     "quantity in m/s: it is a [length]"),
+], ids=["empty-list", "ageing", "3-um"])
+def test_messages_say_what_was_given(spec, message):
+    """Before: "got list", no did-you-mean, and "got '3 um' is not a
+    quantity in m/s"."""
+    import triggering
+    with pytest.raises(triggering.SpecError) as exc:
+        triggering.load(spec)
+    assert message in str(exc.value)
+
+
+# --- figures ---------------------------------------------------------------------------
+
+def _legend_texts(fig):
+    return [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+
+
+def test_static_dynamic_without_thresholds_draws_no_empty_panel_and_its_title(tmp_path):
+    """Before: specs without threshold: drew an empty threshold panel (and
+    matplotlib warned of a legend with no artists); the spec's title was
+    only PNG metadata."""
+    import warnings
+
+    import yaml
+
+    from triggering.figures.common import save
+    from triggering.figures.static_dynamic import compute, draw, load_spec
+    for name in ("rsf-static-step", "rsf-dynamic-gaussian"):
+        from triggering.experiment.load import read_yaml
+        d, _ = read_yaml((ROOT / "experiments" / "triggering" / f"{name}.yaml").read_text())
+        d["clock_advance"].pop("threshold")
+        d["clock_advance"]["phase"] = [0.3, 0.7]
+        (tmp_path / f"{name}.yaml").write_text(yaml.safe_dump(d))
+    (tmp_path / "fig.yaml").write_text("figure: static-dynamic\ntitle: my two pulses\n"
+                                       "static: rsf-static-step.yaml\ndynamic: rsf-dynamic-gaussian.yaml\n")
+    data = compute(load_spec(tmp_path / "fig.yaml"))
+    figs = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")           # "No artists with labels found to put in legend"
+        save(lambda d, f: (draw(d, f), figs.append(f)), data, tmp_path / "x.png", dpi=60, title="t",
+             heading=data["title"])
+    fig = figs[0]
+    assert len(fig.axes) == 1 and fig.get_suptitle() == "my two pulses"
+    assert any("Gaussian" in t for t in _legend_texts(fig)) and "step" in _legend_texts(fig)
+
+
+def test_the_clock_advance_legend_names_the_pulse_kind():
+    """Before: "0.05 MPa" only."""
+    import triggering
+    from triggering.report import _clock_advance, _figure
+    res = triggering.clock_advance(_rsf_dynamic([0.3, 0.6]))
+    fig = _figure()
+    _clock_advance(fig, res.table, res.summary)
+    assert "Gaussian, 0.05 MPa" in _legend_texts(fig)
+
+
+def test_rate_and_state_stress_figure_is_named_for_displacement_and_fits_its_data(tmp_path):
+    """Before: stress_strain.png, and a 0-3.3 MPa axis on which the 0.1 MPa
+    velocity-step excursion was invisible."""
+    import triggering
+    from triggering.report import _figure, _inputs, _stress_strain, report
+    res = triggering.run(ROOT / "experiments" / "rate-and-state" / "rsf-velocity-step.yaml")
+    res.write(tmp_path)
+    assert [p.name for p in report(tmp_path)][0] == "stress_displacement.png"
+    data = _inputs(tmp_path)
+    fig = _figure()
+    _stress_strain(fig, data["trajectory"], data["events"], data["law"])
+    lo, hi = fig.axes[0].get_ylim()
+    s = data["trajectory"]["shear_stress_MPa"]
+    assert lo > 0.5 * s.max() and lo <= s.min() and hi >= s.max()
+    assert "displacement" in fig.axes[-1].get_xlabel()
+
+
+def test_an_output_folder_inside_the_installed_package_is_refused(capsys):
+    """Before: `-o` inside the package source tree wrote results among the modules."""
+    import triggering
+    from triggering.cli import main
+    inside = Path(triggering.__file__).parent / "experiment" / "my-results"
+    spec = ROOT / "experiments" / "rate-and-state" / "rsf-velocity-step.yaml"
+    assert main(["run", str(spec), "-o", str(inside)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {inside}: is inside the installed triggering package") and err.count("\n") == 1
+    assert not inside.exists()
