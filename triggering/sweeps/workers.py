@@ -61,20 +61,32 @@ def start() -> None:
     ctx = context()
     if ctx.get_start_method() != "forkserver":
         return
+    import os
     import signal
     import threading
     from multiprocessing import forkserver
-    if threading.current_thread() is not threading.main_thread():
-        forkserver.ensure_running()
-        return
+    from pathlib import Path
+
+    # the server imports this package as the caller did: it starts with its own
+    # sys.path (multiprocessing passes it the caller's but does not apply it),
+    # where another copy (an install, another checkout) may come first
+    root = str(Path(__file__).resolve().parents[2])
+    env = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = root + (os.pathsep + env if env else "")
+    main = threading.current_thread() is threading.main_thread()
     # started ignoring SIGINT, which it keeps through exec: a Ctrl-C (sent to the
     # whole process group) while it still imports and compiles is the parent's
     # to report, not a traceback of the server's (its workers ignore it too)
-    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
         forkserver.ensure_running()
     finally:
-        signal.signal(signal.SIGINT, old)
+        if main:
+            signal.signal(signal.SIGINT, old)
+        if env is None:
+            del os.environ["PYTHONPATH"]
+        else:
+            os.environ["PYTHONPATH"] = env
 
 
 def refuse_in_bootstrap(what: str) -> None:
