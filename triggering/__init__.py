@@ -39,8 +39,9 @@ def __getattr__(name):
         from .experiment.load import SpecError
         return SpecError
     if name == "report":
-        from .report import report
-        return report
+        # the module, callable as its function: importing it rebinds the name anyway
+        import importlib
+        return importlib.import_module(".report", __name__)
     if name == "Experiment":
         from .experiment.spec import Experiment
         return Experiment

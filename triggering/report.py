@@ -37,6 +37,8 @@ backend switch), so ``import triggering`` stays light.
 """
 from __future__ import annotations
 
+import sys
+
 import json
 import math
 from pathlib import Path
@@ -739,3 +741,15 @@ def _ensemble(fig, table) -> None:
            Line2D([], [], ls="none", marker="o", mfc="white", mec="0.3", ms=3.2, label="not triggered")]
     axes[0, 0].legend(h + key[:1], l + [key[0].get_label()], loc="upper left", fontsize=6)
     axes[1, 0].legend(key[1:], [e.get_label() for e in key[1:]], loc="best", fontsize=6)
+
+
+class _CallableModule(type(sys.modules[__name__])):
+    """``triggering.report(outdir)``: the package exports the function under
+    this module's name, and importing the module rebinds that name to it;
+    the module, called, is the function."""
+
+    def __call__(self, outdir, **options):
+        return report(outdir, **options)
+
+
+sys.modules[__name__].__class__ = _CallableModule
