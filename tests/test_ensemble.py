@@ -223,6 +223,39 @@ def test_an_interrupted_ensemble_resumes_with_only_the_missing_points(small, tmp
     assert np.allclose(a["clock_advance_norm"], b["clock_advance_norm"], atol=1e-5)
 
 
+def test_an_ensemble_on_a_dask_cluster_survives_a_killed_worker(small, tmp_path):
+    """Ensembles run on Dask as sweeps do: a real scheduler and two worker
+    processes, one killed (SIGKILL) while it holds a task; its task runs
+    again elsewhere and the table is the local run's (issue 19)."""
+    import os
+    import signal
+    import threading
+    import time
+    distributed = pytest.importorskip("distributed")
+    killed = []
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        pids = client.run(os.getpid)          # worker address -> its process
+
+        def kill_a_busy_worker():
+            deadline = time.time() + 120
+            while time.time() < deadline and not killed:
+                busy = [w for w, tasks in client.processing().items() if tasks and w in pids]
+                if busy:
+                    pid = pids[busy[0]]
+                    os.kill(pid, signal.SIGKILL)
+                    killed.append(pid)
+                time.sleep(0.05)
+        killer = threading.Thread(target=kill_a_busy_worker, daemon=True)
+        killer.start()
+        res = run_sweep(small.sweep, tmp_path, client=client, batch=1, progress=False)
+        killer.join()
+    assert killed and res.complete and (res.table["status"] == "success").all()
+    a, b = res.table, small.table
+    assert list(a["key"]) == list(b["key"]) and list(a["triggered"]) == list(b["triggered"])
+    assert np.allclose(a["clock_advance_norm"], b["clock_advance_norm"], atol=1e-5)
+
+
 def test_outputs_run_each_point_to_the_end_with_its_summary(tmp_path):
     """With outputs, a point runs to the end of the loading: its row has a
     plain sweep row's columns, equal to those of the point run on its own."""
