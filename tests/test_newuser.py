@@ -3,6 +3,7 @@
 as written, one API shape, honest labels and messages."""
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 import sys
@@ -172,16 +173,25 @@ def test_the_point_timeout_is_an_option_of_the_cli():
 SPECS = sorted(p for p in (ROOT / "experiments").rglob("*.yaml") if "\nfigure:" not in "\n" + p.read_text())
 
 
+@functools.lru_cache(maxsize=1)
 def _shipped():
-    """(file, experiment) of every shipped experiment; a sweep's first points."""
+    """(file, experiment) of every shipped experiment (a sweep's first
+    points), and the implausible-value warnings loading them gave: loaded
+    once (the records are read with ObsPy, the sweeps expanded)."""
+    import warnings
+
     from triggering.experiment.load import load
+    from triggering.experiment.plausible import ImplausibleValue
     from triggering.sweeps import load_sweep
-    for f in SPECS:
-        if "\nsweep:" in "\n" + f.read_text():
-            for p in load_sweep(f).points[:2]:
-                yield f, p.experiment
-        else:
-            yield f, load(f)
+    out = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ImplausibleValue)
+        for f in SPECS:
+            if "\nsweep:" in "\n" + f.read_text():
+                out += [(f, p.experiment) for p in load_sweep(f).points[:2]]
+            else:
+                out.append((f, load(f)))
+    return out, [str(w.message) for w in caught if issubclass(w.category, ImplausibleValue)]
 
 
 def _written(exp) -> str:
@@ -198,7 +208,7 @@ def test_every_shipped_spec_as_written_loads_back_to_the_same_experiment(tmp_pat
 
     from triggering.experiment.load import parse
     noisy = re.compile(r"\.\d*(?:0{6,}[1-9]|9{6,})")      # 1.9999999999999998e-05
-    for f, exp in _shipped():
+    for f, exp in _shipped()[0]:
         text = _written(exp)
         back = parse(text, f"{f.name} as written", tmp_path)       # from another folder
         assert back == exp, f
@@ -333,12 +343,7 @@ def test_implausible_magnitudes_warn_at_load(spec, match):
 
 
 def test_no_shipped_spec_is_implausible():
-    import warnings
-
-    from triggering.experiment.plausible import ImplausibleValue
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", ImplausibleValue)
-        list(_shipped())
+    assert _shipped()[1] == []
 
 
 def test_the_cli_prints_a_warning_as_one_line(tmp_path):
