@@ -12,7 +12,6 @@ import numpy as np
 from .analysis.events import sampled, tally
 from .analysis.regime import Regime, RegimeCriteria, classify, classify_final, may_decide
 from .analysis.scan import ST_MEAN_DROP, ST_MEAN_RECURRENCE
-from .experiment.load import load
 from .experiment.schedule import build_schedule, build_timeline
 from .experiment.spec import Experiment
 from .results import RunResult
