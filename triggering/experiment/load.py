@@ -269,6 +269,8 @@ def name_problem(name: str) -> str | None:
 # --- checks -------------------------------------------------------------
 
 def _describe(v: Any) -> str:
+    if isinstance(v, (dict, list)) and not v:
+        return "an empty list" if isinstance(v, list) else "an empty mapping"
     return f"{v!r}" if not isinstance(v, (dict, list)) else type(v).__name__
 
 
@@ -304,7 +306,7 @@ def _number(ctx: _Ctx, d: dict, k: str, key: str, *, unit: str = "", default=Non
             v = units.to_canonical(v, unit if unit in CANONICAL_UNITS else "")
         except ValueError as exc:
             raise ctx.error(f"{key}.{k}" if key else k, f"expected a number{' in ' + unit if unit else ''} "
-                            f"or a quantity with units, got {exc}") from None
+                            f"or a quantity with units; {exc}") from None
     # a plain int or float within its bounds (most values): no message built
     t = type(v)
     if ((t is float or (t is int and -2 ** 63 < v < 2 ** 63)) and math.isfinite(v)
@@ -699,7 +701,8 @@ def _solver(ctx: _Ctx, v: Any) -> SolverOptions:
     return SolverOptions(
         method=method,
         rtol=rtol,
-        atol=_number(ctx, d, "atol", "solver", lo=0.0, lo_open=True, default=1e-3 * rtol),
+        # rounded as if typed: 1e-3 * 1e-8 is 1.0000000000000001e-11, noise in a written spec
+        atol=_number(ctx, d, "atol", "solver", lo=0.0, lo_open=True, default=float(f"{1e-3 * rtol:.15g}")),
         max_steps=_number(ctx, d, "max_steps", "solver", lo=1, hi=MAX_INTEGER, integer=True,
                           default=2_000_000),
         max_step=_number(ctx, d, "max_step", "solver", unit="s", lo=0.0, lo_open=True),
@@ -797,6 +800,7 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         near = difflib.get_close_matches(str(model), known, n=1)
         hint = f"; did you mean {near[0]!r}?" if near else ""
         raise ctx.error("model", f"expected one of {', '.join(known)}, got {_describe(model)}{hint}")
+    from .plausible import warn_implausible       # a unit slip runs, with a warning
     spec = law_spec(model)
     _foreign_key(ctx, d, "", model, spec.top_keys)
     _check_keys(ctx, d, spec.top_keys, "", required=spec.required)
@@ -815,7 +819,7 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         trajectory_every=_trajectory_every(ctx, d.get("trajectory")),
     )
     _check_placement(ctx, exp)
-    return exp
+    return warn_implausible(exp, ctx.source)
 
 
 def _train_total(ctx: _Ctx, exp: Experiment) -> None:

@@ -103,8 +103,10 @@ def read_sections(ctx, d: dict, pressure: float, loading: tuple) -> dict:
 
 
 def write_sections(exp) -> dict:
-    material = {"preset": exp.material_name.split(" ")[0]}
-    material.update({f.name: getattr(exp.material, f.name) for f in fields(exp.material)})
+    # the label is "preset", "preset (changes)" or either + ", frictionless"
+    material = {"preset": exp.material_name.split(" ")[0].rstrip(",")}
+    material.update({f.name: getattr(exp.material, f.name) for f in fields(exp.material)
+                     if exp.friction or f.name != "xi0"})      # friction: false says xi0 = 0
     return {"material": material, "friction": exp.friction, "initial": asdict(exp.initial)}
 
 
