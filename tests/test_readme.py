@@ -85,3 +85,16 @@ def test_the_tables_name_real_commands_and_links():
         assert (ROOT / path).is_file(), target
         if anchor:
             assert path == "docs/guide.md" and anchor in slugs, target
+
+
+def test_the_more_commands_run(tour, monkeypatch, capsys):
+    """The inline commands of the tour's "More" paragraph (the fit is run
+    by tests/test_fitting.py::test_readme_fit_command)."""
+    from triggering.cli import main
+    monkeypatch.chdir(tour)
+    more = README.split("**More**")[1].split("\n\n")[0]
+    commands = re.findall(r"`(triggering [^`]+)`", more.replace("\n", " "))
+    assert len(commands) == 3, commands
+    for c in commands:
+        if not c.startswith("triggering fit "):
+            assert main(shlex.split(c)[1:] + ["-q"]) == 0, c
