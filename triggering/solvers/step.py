@@ -35,10 +35,13 @@ stages need df/dt too: :func:`_dfdt`, a central difference in t with step
 
 The law comes in as the addresses of its callbacks (``fun``, ``obs``,
 ``sw``, ``obsw``, ``jump``: int64 values, :mod:`.calls`), so these
-functions are ordinary compiled functions, each compiled once for every
-law and every method that uses it; only the arithmetic kernels of a step
-(LU, dense output, norms, the controller's pieces) are ``inline``, where
-a call would cost more than their work.
+functions compile once for every law.  What runs at every step
+(:func:`finish_step`, the Jacobian and domain checks, the arithmetic of
+LU, dense output and the controller) is ``inline``: a call passes its
+arrays' reference counts through atomic operations, which cost a quarter
+of a rate-and-state step when finish_step was a call.  What runs only at
+a crossing, a kink or a jump (:func:`_bracket`, :func:`_enters`,
+:func:`jump_crossing`) is an ordinary compiled call, compiled once.
 """
 from __future__ import annotations
 
@@ -220,7 +223,7 @@ def _traj_row(traj, ntraj, t, y, g):
     return traj, ntraj + 1
 
 
-@njit(error_model="numpy")
+@njit(inline="always")
 def _dfdt(fun, t, y, P, F, ws, tscale, fp, fm, J, ft, stats):
     """df/dt by a central difference (J is only read, never written, with
     want_jac=False)."""
@@ -299,7 +302,7 @@ def step_guard(stats, max_steps, t, t1, h, n_domain):
     return SUCCESS, h, False
 
 
-@njit(error_model="numpy")
+@njit(inline="always")
 def jacobian_at(fun, t, y, P, F, ws, f0, J, stats):
     """f and its Jacobian at (t, y); False outside the domain."""
     ok = rates_at(fun, t, y, P, F, ws, f0, J, True)
@@ -308,7 +311,7 @@ def jacobian_at(fun, t, y, P, F, ws, f0, J, stats):
     return ok
 
 
-@njit(error_model="numpy")
+@njit(inline="always")
 def interval_branch(obs, sw, t, y, P, F, ws):
     """At the start of an interval: the branch ws[WS_BRANCH] (the sign of
     ``sw``, 0 where it is NaN).  Returns obs there."""
@@ -320,7 +323,7 @@ def interval_branch(obs, sw, t, y, P, F, ws):
     return scalar_at(obs, t, y, P, F)
 
 
-@njit(error_model="numpy")
+@njit(inline="always")
 def interval_start(fun, obs, sw, t, y, P, F, ws, f0, J, stats):
     """:func:`interval_branch`, then f and its Jacobian.  Returns (ok,
     obs), ok False outside the domain."""
@@ -339,7 +342,7 @@ def err_norm(e, y, ynew, atol, rtol):
     return math.sqrt(err / n)
 
 
-@njit(error_model="numpy")
+@njit(inline="always")
 def outside(obsw, t, h, ynew, P, F, err, ok, n_domain, stats):
     """obs at the step's end, which doubles as the domain check of the new
     point (NaN outside), and whether the step left the domain (``ok``
@@ -399,7 +402,7 @@ def _enters(fun, sw, tc, yc, P, F, ws, side, f, z, J, stats):
     return (d > 0.0) == (side > 0.0)
 
 
-@njit(error_model="numpy")
+@njit(inline="always")
 def finish_step(fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new, ws, thr, carry,
                 store, traj, ntraj, log, nlog, stats, work, J, n_switch, n_accepted_here, hnew, reject,
                 hmax):
