@@ -384,8 +384,8 @@ def _separator(path: Path) -> str:
 
 def _segments(drive: Drive, model: str) -> list[dict]:
     """The record's drive as the spec's loading segments."""
-    from ..experiment.spec import LOADING_KEYS
-    rate = LOADING_KEYS[model][0]
+    from ..laws import spec
+    rate = spec(model).loading_keys[0]
     return [{rate: float(v), "until_time": float(t)} for v, t in zip(drive.rates, drive.knots[1:])]
 
 
