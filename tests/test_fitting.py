@@ -127,6 +127,28 @@ def test_stz_recovery(tmp_path):
     assert abs(res.rms / 2e-3 - 1) < 0.15
 
 
+def test_cns_recovery(tmp_path):
+    """The third law too: QDYN's CNS velocity step (from its steady state at
+    10 um/s, then 15 um/s), its granular-flow parameters a_tilde and mu_star
+    fitted back from its own run with noise."""
+    import triggering
+    cns = yaml.safe_load((ROOT / "experiments" / "cns" / "cns-velocity-step.yaml").read_text())
+    cns = {**cns, "name": "cns-step", "initial": None,
+           "loading": cns["loading"][:2], "outputs": ["trajectory"]}
+    cns.pop("initial")
+    data = synthetic(cns, 0.5, 2e-4, seed=7)
+    data.to_csv(tmp_path / "cns.csv", index=False)
+    spec = {**cns, "material": {**cns["material"], "a_tilde": 0.017, "mu_star": 0.42},
+            "fit": {"data": {"file": str(tmp_path / "cns.csv"), "time_offset": 0}, "detrend": "none",
+                    "parameters": {"material.a_tilde": [0.005, 0.05], "material.mu_star": [0.3, 0.5]}}}
+    res = triggering.fit(spec)
+    p = res.parameters
+    for key, value in {"material.a_tilde": 0.02, "material.mu_star": 0.4}.items():
+        assert abs(p.loc[key, "value"] - value) < 2 * p.loc[key, "std_error"], p
+        assert p.loc[key, "std_error"] < 0.05 * value
+    assert abs(res.rms / 2e-4 - 1) < 0.15
+
+
 def _radau_mu(spec: dict, tq: np.ndarray) -> np.ndarray:
     """mu(t) of a rate-and-state spec without radiation damping, own
     formulation: state (mu, ln theta), V from the friction law, scipy Radau

@@ -70,7 +70,9 @@ def _kind_and_keys(ctx, d: dict, key: str, model: str) -> str:
                 raise ctx.error(f"{key}.{k}", "a step is a permanent change from its start: it has no "
                                 f"{k}; use kind: window for a change that ends")
     from ..laws import MODELS, spec
-    if not spec(model).places_by_drive:
+    # a law's schema says whether it places by its drive; the seismicity-rate
+    # model has no drive (time only)
+    if model not in MODELS or not spec(model).places_by_drive:
         for k in _STRAIN_KEYS:
             if k in d:
                 by = " and ".join(m for m in MODELS if spec(m).places_by_drive)
