@@ -104,7 +104,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="start a Dask LocalCluster of N worker processes and run on it")
     sw.add_argument("--retry-failed", action="store_true", help="rerun points that failed before")
     sw.add_argument("--batch", type=_int_in(1, 1_000_000), help="points per task (default: automatic)")
-    sw.add_argument("--point-timeout", type=_seconds, metavar="SECONDS", default=None,
+    sw.add_argument("--point-timeout", type=_timeout_seconds, metavar="SECONDS", default=None,
                     help="the bound on a point's time: a task not back in time runs again point by "
                     "point, a point late twice is recorded as failed; 0: no bound (default 600)")
     sw.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
@@ -120,7 +120,7 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _seconds(text: str) -> float:
+def _timeout_seconds(text: str) -> float:
     """A time bound in seconds: a number >= 0 (argparse's type)."""
     import math
     try:
