@@ -189,6 +189,9 @@ def _shipped():
         for f in SPECS:
             if "\nsweep:" in "\n" + f.read_text():
                 out += [(f, p.experiment) for p in load_sweep(f).points[:2]]
+            elif "\nfit:" in "\n" + f.read_text():      # the experiment a fit starts from
+                from triggering.fitting.spec import load_fit
+                out.append((f, load_fit(f).experiment))
             else:
                 out.append((f, load(f)))
     return out, [str(w.message) for w in caught if issubclass(w.category, ImplausibleValue)]
@@ -212,8 +215,9 @@ def test_every_shipped_spec_as_written_loads_back_to_the_same_experiment(tmp_pat
         text = _written(exp)
         back = parse(text, f"{f.name} as written", tmp_path)       # from another folder
         assert back == exp, f
-        assert back.material_name == exp.material_name or exp.model != "stz", f
-        if "\nsweep:" not in "\n" + f.read_text():     # a sweep's grid values are as computed
+        assert exp.model != "stz" or back.material_name == exp.material_name, f
+        # a sweep's grid values and a fit's drive segments (from its record) are as computed
+        if not any(b in "\n" + f.read_text() for b in ("\nsweep:", "\nfit:")):
             assert not [ln for ln in text.splitlines() if noisy.search(ln)], (f, text)
 
 
@@ -226,6 +230,11 @@ def test_validate_prints_specs_that_load_back_to_the_same_experiment(capsys, tmp
     assert len(docs) == len(plain)
     for f, doc in zip(plain, docs):
         header, _, text = doc.partition("\n")
+        if "\nfit:" in "\n" + f.read_text():           # a fit prints the experiment it starts from
+            from triggering.fitting.spec import load_fit
+            assert header.startswith(f"{f}: valid fit of ")
+            assert parse(text, "validated", tmp_path) == load_fit(f).experiment, f
+            continue
         assert header == f"{f}: valid"
         assert parse(text, "validated", tmp_path) == load(f), f
 

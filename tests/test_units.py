@@ -1,5 +1,7 @@
 """Quantities with units in specs (triggering.experiment.units): the cached
-conversion against pint itself, to the bit, and the same messages."""
+conversion against pint itself (rounded, as the reader rounds every
+converted value, to the 15 significant digits of a typed decimal), to the
+bit, and the same messages."""
 from __future__ import annotations
 
 import random
@@ -19,9 +21,10 @@ CANONICAL = ["MPa", "1/s", "s", "m", "m/s", "MPa/m", "MPa*s/m", ""]
 
 
 def _pint(number: float, unit_text: str, unit: str) -> float:
-    """What the spec reader must return: pint's conversion, uncached."""
+    """What the spec reader must return: pint's conversion, uncached, to 15
+    significant digits (no binary noise of a unit's factor in a written spec)."""
     u = "1" + unit_text if unit_text.startswith("/") else unit_text
-    return float(UREG.Quantity(number, u).to(unit or "dimensionless").magnitude)
+    return float(f"{float(UREG.Quantity(number, u).to(unit or 'dimensionless').magnitude):.15g}")
 
 
 def _bits(x: float) -> bytes:
@@ -61,9 +64,10 @@ def test_offset_and_logarithmic_units_are_not_a_factor():
 
 
 @pytest.mark.parametrize("text, unit, message", [
-    ("60 m/s", "MPa", "'60 m/s' is not a quantity in MPa (DimensionalityError)"),
+    ("60 m/s", "MPa", "'60 m/s' is not a quantity in MPa: it is a [length] / [time] (DimensionalityError)"),
     ("1 foo", "s", "'1 foo' is not a quantity in s (UndefinedUnitError)"),
-    ("3 degC", "", "'3 degC' is not a quantity in dimensionless units (DimensionalityError)"),
+    ("3 degC", "", "'3 degC' is not a quantity in dimensionless units: it is a [temperature] "
+                   "(DimensionalityError)"),
     ("1__0 MPa", "MPa", "'1__0 MPa' is not a quantity in MPa (ValueError)"),
     ("sixty", "MPa", "'sixty' is not a number followed by a unit such as MPa"),
     ("10**10**10 MPa", "MPa", "'10**10**10 MPa' is not a number followed by a unit such as MPa"),

@@ -362,7 +362,10 @@ def to_dict(exp: Experiment) -> dict:
     """The experiment as a spec mapping that :func:`.load.from_dict` reads
     back to an equal experiment: every default made explicit ("as run").
     The law's own sections are its schema's
-    (:attr:`triggering.model.base.SpecSchema.write`)."""
+    (:attr:`triggering.model.base.SpecSchema.write`).  A spec of another
+    kind (``model: seismicity-rate``) writes itself."""
+    if not isinstance(exp, Experiment):
+        return exp.to_dict()
     from dataclasses import asdict
 
     rate, rate_end, until = exp.loading_keys

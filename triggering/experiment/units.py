@@ -60,8 +60,15 @@ def to_canonical(text: str, unit: str) -> float:
         units = "1" + units
     factor = _factor(units or "dimensionless", unit if unit not in ("", "1") else "dimensionless")
     if factor is not None and "_" not in number:      # "1__0" is pint's ValueError, below
-        return float(number) * factor
+        return _typed(float(number) * factor)
     return _convert(text, number, units, unit)
+
+
+def _typed(x: float) -> float:
+    """x to the 15 significant digits a value typed in decimal has: a unit's
+    factor leaves binary noise ("20 um" -> 1.9999999999999998e-05), which a
+    written spec would show."""
+    return float(f"{x:.15g}")
 
 
 def _convert(text: str, number: str, units: str, unit: str) -> float:
@@ -73,9 +80,7 @@ def _convert(text: str, number: str, units: str, unit: str) -> float:
     except Exception as exc:   # pint raises several unrelated types
         raise ValueError(f"{text!r} is not a quantity in {unit or 'dimensionless units'}"
                          f"{_dimension(q) if 'q' in locals() else ''} ({exc.__class__.__name__})") from None
-    # a unit's factor leaves binary noise ("20 um" -> 1.9999999999999998e-05); a
-    # value typed in decimal has at most 15 significant digits that mean anything
-    return float(f"{x:.15g}")
+    return _typed(x)
 
 
 def _dimension(q) -> str:
