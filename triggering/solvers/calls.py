@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 from llvmlite import ir
 from numba import carray, cfunc, njit, types
+from numba.core import cgutils
 from numba.core.registry import CPUDispatcher
 from numba.core.extending import _Intrinsic
 from numba.extending import intrinsic
@@ -114,7 +115,9 @@ def obsw_at(typingctx, addr, t, y, P, F):
         a, tt, *arrs = args
         ptrs = [_data(context, builder, ty, v) for ty, v in zip(signature.args[2:], arrs)]
         nF = _length(context, builder, signature.args[4], arrs[2])
-        out = builder.alloca(_DBL)
+        # in the function's entry block: an alloca where the call is (in a
+        # step loop) would take stack at every step until the kernel returns
+        out = cgutils.alloca_once(builder, _DBL)
         fp = _pointer(builder, a, _DBL, [_DBL, _PDBL, _PDBL, _PDBL, _I64, _PDBL])
         g = builder.call(fp, [tt, *ptrs, nF, out])
         return context.make_tuple(builder, signature.return_type, [g, builder.load(out)])
