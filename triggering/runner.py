@@ -37,6 +37,9 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
     runs (from a second thread) and at the end; a Ctrl-C then stops the
     kernel at its next step (KeyboardInterrupt)."""
     exp = _as_experiment(spec)
+    if exp.population is not None:
+        from .population.run import run_population
+        return run_population(exp)
     m = method(exp.solver.method)
     early = exp.stops_when_classified and m.resumable
     chunks = ()

@@ -28,6 +28,7 @@ class Limits:
     breakpoints: int = 200_000         # of the integrator: segment ends, pulse joints, record samples, chunks
     sweep_points: int = 20_000         # points of a sweep
     clock_points: int = 2_000          # perturbed runs of a clock advance (phases x rhos)
+    population: int = 1_000_000        # faults of a population
 
     def exceeded(self, name: str, what: str, got) -> str:
         """The message for ``got`` beyond cap ``name``."""

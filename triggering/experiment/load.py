@@ -796,6 +796,12 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
               base: Path | None = None, limits: Limits | None = None) -> Experiment:
     ctx = _Ctx(source, lines or {}, base, limits)
     d = _mapping(ctx, data, "")
+    if "population" in d:
+        # a population of the spec's fault: the fault first, then the block against it
+        block = d["population"]
+        exp = from_dict({k: v for k, v in d.items() if k != "population"}, source, lines, base, limits)
+        from ..population.spec import population_block
+        return dataclasses.replace(exp, population=population_block(ctx, block, exp))
     model = d.get("model", "stz")
     if model not in MODELS:
         near = difflib.get_close_matches(str(model), MODELS, n=1)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import Any
 from dataclasses import dataclass, field
 
 from ..model.parameters import Material
@@ -283,6 +284,8 @@ class Experiment:
     outputs: tuple[str, ...] = DEFAULT_OUTPUTS
     friction: bool = True
     source: str | None = field(default=None, compare=False)
+    # a population of faults of this law (triggering.population.spec.Population)
+    population: Any = None
 
     def wants(self, output: str) -> bool:
         return output in self.outputs

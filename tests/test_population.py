@@ -1,0 +1,182 @@
+"""Populations of rate-and-state faults (``population:``): one fault's first
+onset after a stress step against an independent scipy Radau solution; the
+cumulative count of a population after a step of x = dtau/(a sigma) = 2
+against Dieterich (1994); bad blocks refused at load with their key.
+
+One process, one compiled population kernel (Rodas, the default); the
+populations are small (a few hundred faults, under a second warm)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.special import lambertw
+
+import triggering
+from triggering.experiment.limits import Limits
+from triggering.experiment.load import SpecError, from_dict
+from triggering.population.run import build_schedule_for, dieterich_count, dieterich_velocity, inputs
+
+A, B, DC, V0, MU0 = 0.005, 0.01, 1e-5, 1e-6, 0.6
+SIGMA, K, ETA, VLP = 10.0, 1e3, 5.0, 1e-6          # MPa, MPa/m, MPa s/m, m/s
+TAU_DOT = K * VLP                                    # 1e-3 MPa/s
+T_A = A * SIGMA / TAU_DOT                            # 50 s
+H = B / DC - K / SIGMA                               # 900 /m
+STEP_T, X = 1.0, 2.0                                 # the step at 1 s, dtau = 2 a sigma
+ON = 100.0
+
+
+def _spec(size, ttf, until, rtol=1e-6, **pop):
+    return dict(
+        name="pop", model="rate-and-state",
+        material=dict(a=A, b=B, dc=DC, v0=V0, mu0=MU0), pressure=SIGMA,
+        spring=dict(stiffness=K, radiation_damping=ETA),
+        loading=[dict(velocity=VLP, until_time=until)],
+        stress=[dict(kind="step", component="shear", amplitude=X * A * SIGMA, start_time=STEP_T)],
+        events=dict(on=ON, off=2), solver=dict(method="rodas", rtol=rtol),
+        population=dict(size=size, seed=3, events_per_slider=1,
+                        initial=dict(kind="dieterich", time_to_failure={"uniform": list(ttf)}), **pop))
+
+
+def _reference_onset(mu0, theta0):
+    """The first time V reaches ON V_lp: the spring-slider written here with
+    theta (not its log) as the state, V from the balance mu = f(V, theta) +
+    (eta/sigma) V through Lambert's W, scipy Radau at rtol 1e-12, the step
+    applied to mu = tau/sigma between two solves."""
+    e = ETA / SIGMA
+
+    def velocity(mu, theta):
+        s = (mu - MU0 - B * math.log(V0 * theta / DC)) / A
+        # a x + e V0 e^x = a s  <=>  V = (a/e) W((e V0/a) e^s)
+        return A / e * float(lambertw(e * V0 / A * math.exp(s)).real)
+
+    def rhs(t, y):
+        v = velocity(y[0], y[1])
+        return [K / SIGMA * (VLP - v), 1.0 - v * y[1] / DC]
+
+    def onset(t, y):
+        return velocity(y[0], y[1]) - ON * VLP
+    onset.terminal, onset.direction = True, 1
+    kw = dict(method="Radau", rtol=1e-12, atol=[1e-14, 1e-12 * theta0], events=onset)
+    a = solve_ivp(rhs, (0.0, STEP_T), [mu0, theta0], **kw)
+    assert a.status == 0
+    y = a.y[:, -1] + [X * A, 0.0]                  # mu jumps by dtau/sigma
+    b = solve_ivp(rhs, (STEP_T, 1e4), y, **kw)
+    assert b.status == 1
+    return float(b.t_events[0][0])
+
+
+@pytest.fixture(scope="module")
+def step_population():
+    """600 faults, times to instability regular on [0, 6 t_a] (r t_a = 100),
+    through 3 t_a after the step."""
+    return triggering.run(_spec(600, (0.0, 6 * T_A), STEP_T + 3 * T_A))
+
+
+def test_first_onset_matches_radau():
+    exp = from_dict(_spec(4, (30.0, 200.0), 400.0, rtol=1e-10))
+    res = triggering.run(exp)
+    ev = res.events
+    assert len(ev) == 4 and (ev["onset_time_s"] > STEP_T).all()
+    Y0 = inputs(exp, res.schedule).Y0
+    for k, t_on in zip(ev["slider"], ev["onset_time_s"]):
+        theta0 = DC / V0 * math.exp(Y0[k, 1])
+        ref = _reference_onset(Y0[k, 0], theta0)
+        # relative to the time after the step (the stricter measure)
+        assert abs(t_on - ref) <= 1e-5 * (ref - STEP_T), (k, t_on, ref)
+
+
+def test_dieterich_velocity_is_the_time_to_instability():
+    """The generator inverts t_f = t_a ln(1 + tau_dot/(H sigma V))."""
+    t_f = np.array([1.0, 50.0, 300.0])
+    v = dieterich_velocity(t_f, A, H, SIGMA, TAU_DOT)
+    np.testing.assert_allclose(T_A * np.log1p(TAU_DOT / (H * SIGMA * v)), t_f, rtol=1e-13)
+
+
+def test_count_after_step_follows_dieterich(step_population):
+    res = step_population
+    ev = res.events
+    assert res.summary["failed_faults"] == {}
+    assert (np.diff(ev["onset_time_s"]) >= 0).all() and set(ev.columns) >= {"slider", "onset_time_s"}
+    assert ev["slider"].is_unique                          # events_per_slider: 1
+    t = ev["onset_time_s"].to_numpy() - STEP_T
+    r = 600 / (6 * T_A)
+    before = np.count_nonzero(t <= 0)
+    assert abs(before - r * STEP_T) <= 1                    # the background rate before the step
+    for tt in (0.3 * T_A, T_A, 2 * T_A, 3 * T_A - 1):
+        n = np.count_nonzero((t > 0) & (t <= tt))
+        expect = float(dieterich_count(tt, r, T_A, X))
+        # measured departure: under 0.5 % (one fault in 150-500: the regular
+        # spacing's rounding; the aging law's 1 - V theta/Dc at omega = 1000)
+        assert abs(n - expect) <= 0.01 * expect, (tt, n, expect)
+
+
+def test_rate_table_has_theory_and_intervals(step_population):
+    rt = step_population.rate
+    assert list(rt.columns[:6]) == ["bin_start_s", "bin_end_s", "count", "rate_per_s", "rate_ci_low",
+                                    "rate_ci_high"]
+    assert rt["count"].sum() == len(step_population.events)
+    assert ((rt["rate_ci_low"] <= rt["rate_per_s"]) & (rt["rate_per_s"] <= rt["rate_ci_high"])).all()
+    # the theory's count over the bins is Dieterich's integral, and within the intervals mostly
+    inside = (rt["rate_ci_low"] <= rt["rate_theory_per_s"]) & (rt["rate_theory_per_s"] <= rt["rate_ci_high"])
+    assert inside.mean() >= 0.8
+
+
+@pytest.mark.parametrize("change, key, words", [
+    (lambda p: p.pop("events_per_slider"), "population.events_per_slider", "stop rule"),
+    (lambda p: p.update(size=2_000_000), "population.size", "--limit population=N"),
+    (lambda p: p.update(vary={"material.chi0": {"normal": [1, 0.1]}}), "population.vary.material.chi0",
+     "no parameter"),
+    (lambda p: p.update(vary={"material.a": {"gamma": [1, 2]}}), "population.vary.material.a", "normal"),
+    (lambda p: p["initial"].update(spacing="even"), "population.initial.spacing", "regular or random"),
+])
+def test_bad_blocks_refused_with_key(change, key, words):
+    d = _spec(10, (0, 100), 100)
+    change(d["population"])
+    with pytest.raises(SpecError) as e:
+        from_dict(d)
+    assert e.value.key == key and words in str(e.value) and "\n" not in str(e.value)
+
+
+def test_h_nonpositive_refused_with_why():
+    d = _spec(10, (0, 100), 100)
+    d["spring"]["stiffness"] = 2 * B * SIGMA / DC
+    with pytest.raises(SpecError, match="never nucleates") as e:
+        from_dict(d)
+    assert e.value.key == "population.initial.kind"
+
+
+def test_dieterich_needs_a_rate_state_law():
+    d = dict(name="p", pressure=50, loading=[dict(shear_rate=1e-4, until_strain=1)],
+             population=dict(size=3, events_per_slider=1,
+                             initial=dict(kind="dieterich", time_to_failure={"uniform": [0, 1]})))
+    with pytest.raises(SpecError, match="no such parameters") as e:
+        from_dict(d)
+    assert e.value.key == "population.initial.kind"
+
+
+def test_size_cap_raised_by_limits():
+    d = _spec(2_000_000, (0, 100), 100)
+    assert from_dict(d, limits=Limits(population=2_000_000)).population.size == 2_000_000
+
+
+def test_table_initial(tmp_path):
+    (tmp_path / "s.csv").write_text("velocity_m_s\n1e-9\n")
+    d = _spec(1, (0, 1), 100)
+    d["population"]["initial"] = {"table": "s.csv"}
+    with pytest.raises(SpecError, match="lacks the column") as e:
+        from_dict(d, base=tmp_path)
+    assert e.value.key == "population.initial.table"
+    # a table of the generator's own states gives the generator's run
+    exp = from_dict(_spec(3, (20.0, 60.0), 100.0))
+    Y0 = inputs(exp, build_schedule_for(exp)).Y0
+    v = dieterich_velocity(20.0 + (np.arange(3) + 0.5) * 40.0 / 3, A, H, SIGMA, TAU_DOT)
+    np.savetxt(tmp_path / "t.csv", np.c_[v, DC / V0 * np.exp(Y0[:, 1])], delimiter=",",
+               header="velocity_m_s,theta_s", comments="", fmt="%.17g")
+    d = _spec(3, (0, 1), 100.0)
+    d["population"]["initial"] = {"table": "t.csv"}
+    a = triggering.run(exp).events
+    b = triggering.run(from_dict(d, base=tmp_path)).events
+    np.testing.assert_allclose(b["onset_time_s"], a["onset_time_s"], rtol=1e-12)

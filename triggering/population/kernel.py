@@ -1,0 +1,128 @@
+"""The compiled population kernel: many faults of one law through one
+breakpoint table, in one call.
+
+One compiled function per integration method (as :mod:`triggering.solvers.bound`
+compiles one kernel per method), for every law: the law comes in as the
+array of its callbacks' addresses.  It loops over the faults, each with its
+own initial state and its own values of the varied parameter slots, on the
+shared table (forcing, stress steps, thresholds), and runs the method's
+interval integrator row by row exactly as
+:func:`triggering.solvers.step.table_integrator` does, with one addition:
+a fault stops at the end of the first row where it has had ``n_stop``
+onsets (``carry[K_N_ON]``) and is out of its last event, so a population
+never integrates what its catalog does not use.  Its crossing log is
+appended to one flat log (``offsets`` delimit the faults), which the
+catalog pass reads fault by fault.
+
+The kernel holds the GIL for no part of its work (``nogil``): a driver
+runs shards of faults in threads, one per core, with no copy and no second
+compilation.
+"""
+from __future__ import annotations
+
+import types
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from ..solvers import dop853, radau5, rodas
+from ..solvers.base import (K_H, K_IN_EVENT, K_MAX_OBS, K_MAX_Y0, K_MIN_Y0, K_N_ON, K_T, N_CARRY,
+                            ROW_SEGMENT_END, ROW_START, SUCCESS)
+from ..solvers.calls import (FN_JUMP, FN_OBS, FN_OBSW, FN_RATES, FN_SW, compiled_sources,
+                             jump_at, scalar_at, sources_digest)
+from ..solvers.step import _log_row, jump_crossing
+
+# the interval integrator and its scratch allocator of each compiled integrator
+_PARTS = {"rodas": (rodas.integrate, rodas._scratch), "radau5": (radau5.integrate, radau5._scratch),
+          "dop853": (dop853.integrate, dop853._scratch)}
+
+INTEGRATE = NEW_SCRATCH = None     # bound per method in _make (placeholders, never compiled)
+
+
+def _make(digest: str, name: str, integrate, new_scratch):
+
+    def population(fn, tab, t_edges, Fs, Ps, thr, tscale, Y0, slots, values, ws0, rtol, atol, hmax,
+                   max_steps, n_stop, lo, hi, log, offsets, status, t_reached, Y_end, stats):
+        """Faults lo .. hi-1: fault k starts from Y0[k] with Ps's slots
+        ``slots`` set to values[k] in every row.  Writes its log rows to
+        ``log`` from offsets[k - lo] to offsets[k - lo + 1] (log grows: the
+        (possibly new) log is returned with its fill count), its status,
+        time and state reached; ``stats`` sums the counters."""
+        if len(digest) == 0 or len(name) == 0:     # never true: both in the cache key
+            stats[0] = -1
+        rates, obs, jump, sw, obsw = fn[FN_RATES], fn[FN_OBS], fn[FN_JUMP], fn[FN_SW], fn[FN_OBSW]
+        n = Y0.shape[1]
+        nrow = Fs.shape[0]
+        P = np.empty_like(Ps)
+        y = np.empty(n)
+        ws = np.empty_like(ws0)
+        carry = np.empty(N_CARRY)
+        scratch = NEW_SCRATCH(n, tab)
+        nlog = 0
+        traj = np.empty((1, n + 2))
+        for k in range(lo, hi):
+            offsets[k - lo] = nlog
+            for i in range(nrow):
+                for j in range(Ps.shape[1]):
+                    P[i, j] = Ps[i, j]
+                for j in range(slots.shape[0]):
+                    P[i, slots[j]] = values[k, j]
+            for j in range(n):
+                y[j] = Y0[k, j]
+            for j in range(ws.shape[0]):
+                ws[j] = ws0[j]
+            carry[K_IN_EVENT] = 0.0
+            carry[K_MAX_Y0] = -np.inf
+            carry[K_MIN_Y0] = np.inf
+            carry[K_MAX_OBS] = -np.inf
+            carry[K_H] = 0.0
+            carry[K_T] = t_edges[0]
+            carry[K_N_ON] = 0.0
+            t = t_edges[0]
+            log, nlog = _log_row(log, nlog, ROW_START, t, y, scalar_at(obs, t, y, P[0], Fs[0]), carry)
+            st = SUCCESS
+            for i in range(nrow):
+                if i > 0 and jump_at(jump, y, P[i - 1], P[i]):
+                    carry[K_MAX_Y0] = y[0]
+                    carry[K_MIN_Y0] = y[0]
+                    log, nlog, traj, _ = jump_crossing(obs, t, y, P[i], Fs[i], thr[i, 0], thr[i, 1],
+                                                       carry, False, traj, 0, log, nlog)
+                st, t, traj, _, log, nlog = INTEGRATE(
+                    rates, obs, sw, obsw, tab, t_edges[i], t_edges[i + 1], y, P[i], Fs[i], tscale[i],
+                    ws, rtol, atol, hmax, max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, False,
+                    traj, 0, log, nlog, stats, scratch)
+                log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, scalar_at(obs, t, y, P[i], Fs[i]),
+                                     carry)
+                if st != SUCCESS:
+                    break
+                if carry[K_N_ON] >= n_stop and carry[K_IN_EVENT] == 0.0:
+                    break
+            status[k - lo] = st
+            t_reached[k - lo] = t
+            for j in range(n):
+                Y_end[k - lo, j] = y[j]
+        offsets[hi - lo] = nlog
+        return log, nlog
+
+    scope = dict(globals(), INTEGRATE=integrate, NEW_SCRATCH=new_scratch)
+    # the integrator and allocator go in through the globals, not the
+    # closure, which numba's cache key pickles (see bound._make_kernel)
+    f = types.FunctionType(population.__code__, scope, name, None, population.__closure__)
+    f.__qualname__ = name
+    return njit(cache=True, error_model="numpy", nogil=True)(f)
+
+
+_KERNELS: dict = {}
+
+
+def population_kernel(method):
+    """The cached population kernel of ``method`` (a compiled
+    :class:`~triggering.solvers.methods.Method`)."""
+    key = method.integrator
+    if key not in _KERNELS:
+        integrate, new_scratch = _PARTS[key]
+        digest = sources_digest(compiled_sources(integrate, new_scratch, _log_row, jump_crossing)
+                                + [Path(__file__).resolve()])
+        _KERNELS[key] = _make(digest, f"population_{key}", integrate, new_scratch)
+    return _KERNELS[key]

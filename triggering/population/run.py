@@ -1,0 +1,246 @@
+"""Run a population: initial states, the batched kernel on every core, the
+merged catalog and its rate.
+
+Physics (the generators) is in :func:`dieterich_velocity` and
+:func:`dieterich_count`; numerics (shards, the kernel) in :func:`integrate`.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import rate_state as rs
+from ..solvers.base import L_KIND, ROW_ON, STATUS_NAMES, SUCCESS, log_width
+from .kernel import population_kernel
+from .spec import DieterichInitial, nucleation_h
+
+# parameter slots of the rate-and-state row a population varies
+_RS_SLOTS = {"material.a": rs.R_A, "material.b": rs.R_B, "material.dc": rs.R_DC,
+             "material.v0": rs.R_V0, "material.mu0": rs.R_MU0, "spring.stiffness": rs.R_K_OVER_SIGMA,
+             "spring.radiation_damping": rs.R_ETA_OVER_SIGMA}
+# where a fault is checked against its stop rule: this many rows over the run
+CHECKS = 16
+
+
+def dieterich_velocity(t_f, a, h, sigma, tau_dot):
+    """The slip speed V (m/s) of a fault whose time to instability under
+    constant stressing tau_dot (MPa/s) is t_f (s), from Dieterich (1992,
+    Tectonophysics 211, 115, eq. 13 with the aging law's no-healing limit):
+    t_f = t_a ln(1 + tau_dot/(H sigma V)), t_a = a sigma/tau_dot, H = b/Dc - K/sigma."""
+    t_a = a * sigma / tau_dot
+    return tau_dot / (h * sigma * np.expm1(np.asarray(t_f) / t_a))
+
+
+def dieterich_count(t, r, t_a, x):
+    """The cumulative count N(t) = r t_a ln(1 + e^x (e^{t/t_a} - 1)) after a
+    stress step x = dtau/(A sigma) at t = 0 on a population of background
+    rate r (Dieterich 1994, JGR 99, 2601, eq. 12 integrated); without
+    cancellation for t << t_a."""
+    t = np.asarray(t, dtype=float)
+    return r * t_a * np.log1p(math.exp(x) * np.expm1(t / t_a))
+
+
+def dieterich_rate(t, r, t_a, x):
+    """R(t) = r / (1 + (e^{-x} - 1) e^{-t/t_a}) (Dieterich 1994, eq. 12)."""
+    t = np.asarray(t, dtype=float)
+    return r / (1.0 + math.expm1(-x) * np.exp(-t / t_a))
+
+
+@dataclass
+class PopulationInputs:
+    """What the kernel takes beside the table: one row per fault."""
+    Y0: np.ndarray            # (size, n) initial states
+    slots: np.ndarray         # varied slots of the parameter row
+    values: np.ndarray        # (size, len(slots)) their values per fault
+
+
+def inputs(exp, schedule) -> PopulationInputs:
+    """Initial states and parameter values of ``exp``'s population, seeded."""
+    pop = exp.population
+    rng = np.random.default_rng(pop.seed)
+    P0 = schedule.table.P[0]
+    keys = [k for k, _ in pop.vary]
+    values = {k: d.draw(rng, pop.size) for k, d in pop.vary}
+    ini = pop.initial
+    if not isinstance(ini, DieterichInitial):
+        for c, v in ini.columns.items():
+            k = c.replace("_", ".", 1)
+            if k in _RS_SLOTS:
+                values[k] = v
+                keys.append(k) if k not in keys else None
+    sigma = exp.pressure
+
+    def param(key):     # per fault, in the spec's units
+        if key in values:
+            return values[key]
+        sec, name = key.split(".")
+        return np.full(pop.size, getattr(exp.material if sec == "material" else exp.spring, name))
+
+    a, b, dc, v0, mu0 = (param(f"material.{k}") for k in ("a", "b", "dc", "v0", "mu0"))
+    k_spring, eta = param("spring.stiffness"), param("spring.radiation_damping")
+    for name, v, lo in (("material.a", a, 0), ("material.dc", dc, 0), ("material.v0", v0, 0),
+                        ("spring.stiffness", k_spring, 0)):
+        if not (v > lo).all():
+            raise ValueError(f"population.vary.{name}: drew {v.min():.4g} <= 0 (a {name} must be > 0): "
+                             "narrow the distribution")
+    if isinstance(ini, DieterichInitial):
+        v_lp = exp.loading[0].rate
+        tau_dot = k_spring * v_lp
+        h = nucleation_h(b, dc, k_spring, sigma)
+        if not (h > 0).all():
+            raise ValueError("population.vary: some faults drew H = b/Dc - K/sigma <= 0 (they never "
+                             "nucleate); narrow the distributions of b, dc or the stiffness")
+        t_f = ini.time_to_failure.draw(rng, pop.size, regular=ini.spacing == "regular")
+        vel = dieterich_velocity(t_f, a, h, sigma, tau_dot)
+        theta = ini.omega * dc / vel
+    else:
+        vel, theta = ini.columns["velocity_m_s"], ini.columns["theta_s"]
+    # rsf:friction (or rsf:regularized) and rsf:balance give mu
+    psi = np.log(v0 * theta / dc)
+    if exp.material.regularized:
+        f = a * np.arcsinh(vel / (2 * v0) * np.exp((mu0 + b * psi) / a))
+    else:
+        f = mu0 + a * np.log(vel / v0) + b * psi
+    Y0 = np.zeros((pop.size, 4))
+    Y0[:, 0] = f + eta / sigma * vel
+    Y0[:, 1] = psi
+    slot_vals = []
+    slots = []
+    for k in keys:
+        v = values[k]
+        if k == "spring.stiffness" or k == "spring.radiation_damping":
+            v = v / sigma
+        slots.append(_RS_SLOTS[k])
+        slot_vals.append(v)
+    vals = np.ascontiguousarray(np.stack(slot_vals, axis=1) if slots else np.zeros((pop.size, 0)))
+    return PopulationInputs(np.ascontiguousarray(Y0), np.array(slots, dtype=np.int64), vals)
+
+
+def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
+    """All faults through ``schedule.table``: ``threads`` shards run the
+    kernel at once (it releases the GIL).  Returns (log, offsets, status,
+    t_reached, Y_end, stats) with the shards' logs joined."""
+    from concurrent.futures import ThreadPoolExecutor
+    law = exp.law
+    kern = population_kernel(method)
+    tb = schedule.table
+    fn = law.callbacks.addresses
+    tab = method.tableau.as_tuple()
+    o = exp.solver
+    atol = np.ascontiguousarray(np.broadcast_to(o.atol_value * law.atol_scale(exp), (law.n,)), dtype=float)
+    hmax = math.inf if o.max_step is None else float(o.max_step)
+    size = inp.Y0.shape[0]
+    edges = np.linspace(0, size, max(1, min(threads, size)) + 1).astype(int)
+
+    def shard(lo, hi):
+        log = np.empty((max(16, 8 * (hi - lo)), log_width(law.n)))
+        offsets = np.zeros(hi - lo + 1, dtype=np.int64)
+        status = np.zeros(hi - lo, dtype=np.int64)
+        t_reached = np.zeros(hi - lo)
+        Y_end = np.zeros((hi - lo, law.n))
+        stats = np.zeros(9, dtype=np.int64)
+        log, nlog = kern(fn, tab, tb.t_edges, tb.F, tb.P, tb.thresholds, tb.tscale, inp.Y0, inp.slots,
+                         inp.values, law.new_workspace(), float(o.rtol), atol, hmax, int(o.max_steps),
+                         float(exp.population.events_per_slider), lo, hi, log, offsets, status,
+                         t_reached, Y_end, stats)
+        return log[:nlog], offsets, status, t_reached, Y_end, stats
+
+    if len(edges) == 2:
+        parts = [shard(0, size)]
+    else:
+        with ThreadPoolExecutor(len(edges) - 1) as pool:
+            parts = list(pool.map(shard, edges[:-1], edges[1:]))
+    base = np.cumsum([0] + [len(p[0]) for p in parts])
+    offsets = np.concatenate([p[1][:-1] + b for p, b in zip(parts, base)] + [[base[-1]]])
+    return (np.concatenate([p[0] for p in parts]), offsets, np.concatenate([p[2] for p in parts]),
+            np.concatenate([p[3] for p in parts]), np.concatenate([p[4] for p in parts]),
+            sum(p[5] for p in parts))
+
+
+def build_schedule_for(exp):
+    """The shared breakpoint table, with :data:`CHECKS` rows over the run
+    where a fault is tested against its stop rule."""
+    from ..experiment.schedule import build_schedule, build_timeline
+    tl = build_timeline(exp)
+    checks = np.linspace(tl.t[0], tl.t_end, CHECKS + 1)[1:-1]
+    return build_schedule(exp, extra_times=checks, timeline=tl)
+
+
+def run_population(exp, *, threads: int = 2):
+    """The :class:`PopulationResult` of ``exp`` (an experiment with a
+    ``population``)."""
+    from ..analysis.events import tally
+    from ..runner import _criteria, _row_pressure
+    from ..solvers.bound import warm_up
+    from ..solvers.methods import method as method_of
+
+    m = method_of(exp.solver.method)
+    if not m.compiled:
+        raise ValueError(f"solver.method: a population runs a compiled method (rodas, radau5, dop853), "
+                         f"not {exp.solver.method}")
+    schedule = build_schedule_for(exp)
+    tl = schedule.timeline
+    warm_up(exp.law, m)
+    inp = inputs(exp, schedule)
+    wall = time.perf_counter()
+    log, offsets, status, t_reached, Y_end, stats = integrate(exp, schedule, inp, m, threads)
+    wall_kernel = time.perf_counter() - wall
+    law = exp.law
+    crit, pres = _criteria(exp.regime), _row_pressure(schedule)
+    cols: dict = {}
+    n_ev = np.zeros(len(status), dtype=np.int64)
+    kinds = log[:, L_KIND]
+    for k in np.flatnonzero(np.add.reduceat(kinds == ROW_ON, offsets[:-1]) > 0):
+        ev = tally(log[offsets[k]:offsets[k + 1]], law, tl, exp.events.min_duration, crit, pres)[0]
+        n = len(ev["event"])
+        n_ev[k] = n
+        for c, v in ev.items():
+            cols.setdefault(c, []).append(v)
+        cols.setdefault("slider", []).append(np.full(n, k, dtype=np.int64))
+    events = {c: np.concatenate(v) for c, v in cols.items()} if cols else {}
+    wall = time.perf_counter() - wall
+    return PopulationResult(exp, schedule, events, status, t_reached, Y_end, n_ev,
+                            {"wall_time_s": wall, "kernel_wall_time_s": wall_kernel,
+                             "steps_accepted": int(stats[0]), "steps_rejected": int(stats[1])})
+
+
+class PopulationResult:
+    """A population's outcome: ``.events`` (the merged catalog: a single
+    run's columns and ``slider``, sorted by onset), ``.rate`` (counts and
+    rates in time bins, with Garwood intervals and, where the law allows, the
+    Dieterich (1994) rate of a stress step) and ``.summary``."""
+
+    def __init__(self, exp, schedule, event_columns, status, t_reached, Y_end, n_events, timing):
+        self.experiment, self.schedule = exp, schedule
+        self.event_columns = event_columns
+        self.status, self.t_reached, self.y_reached, self.n_events = status, t_reached, Y_end, n_events
+        self.timing = timing
+
+    @property
+    def events(self):
+        import pandas as pd
+        if "_events" not in self.__dict__:
+            df = pd.DataFrame(self.event_columns)
+            if len(df):
+                df = df.sort_values("onset_time_s", kind="stable").reset_index(drop=True)
+                df["event"] = np.arange(len(df))
+            self.__dict__["_events"] = df
+        return self.__dict__["_events"]
+
+    @property
+    def rate(self):
+        from .rate import rate_with_theory
+        return rate_with_theory(self)
+
+    @property
+    def summary(self) -> dict:
+        bad = self.status != SUCCESS
+        return {"name": self.experiment.name, "model": self.experiment.model, "size": len(self.status),
+                "n_events": int(self.n_events.sum()),
+                "faults_with_events": int(np.count_nonzero(self.n_events)),
+                "failed_faults": {STATUS_NAMES[int(s)]: int(np.count_nonzero(self.status == s))
+                                  for s in np.unique(self.status[bad])},
+                **self.timing}

@@ -1,0 +1,227 @@
+"""The ``population:`` block of a spec, read and checked once, at load::
+
+    population:
+      size: 10000
+      seed: 1
+      initial: {kind: dieterich, time_to_failure: {uniform: [0, 2e6 s]}, spacing: regular, omega: 1000}
+      #   or {table: sliders.csv}  (velocity_m_s, theta_s; a parameter column overrides it per fault)
+      vary: {material.a: {normal: [0.01, 0.001]}, material.dc: {lognormal: [10 um, 0.5]}}
+      events_per_slider: 1       # stop a fault after its first N events
+
+Every fault shares the spec's loading, stress history and event thresholds.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+POP_KEYS = ("size", "seed", "initial", "vary", "events_per_slider", "rate")
+DISTRIBUTIONS = ("normal", "lognormal", "uniform")
+# the parameters a rate-and-state fault may vary: the spec's key -> (section, field)
+RS_VARY = ("material.a", "material.b", "material.dc", "material.v0", "material.mu0",
+           "spring.stiffness", "spring.radiation_damping")
+
+
+@dataclass(frozen=True)
+class Distribution:
+    kind: str                  # one of DISTRIBUTIONS
+    params: tuple[float, float]  # normal: mean, sd; lognormal: median, sigma of ln; uniform: lo, hi
+
+    def draw(self, rng, size: int, regular: bool = False):
+        import numpy as np
+        p, q = self.params
+        if self.kind == "uniform":
+            if regular:        # t_i = lo + (i + 1/2)(hi - lo)/N
+                return p + (np.arange(size) + 0.5) * (q - p) / size
+            return rng.uniform(p, q, size)
+        if self.kind == "normal":
+            return rng.normal(p, q, size)
+        return p * np.exp(rng.normal(0.0, q, size))
+
+
+@dataclass(frozen=True)
+class DieterichInitial:
+    """Faults in the nucleation regime with times to instability drawn from
+    ``time_to_failure`` (Dieterich 1992)."""
+    time_to_failure: Distribution
+    spacing: str = "regular"
+    omega: float = 1000.0
+
+
+@dataclass(frozen=True)
+class TableInitial:
+    file: str
+    columns: dict              # column name -> numpy array (one row per fault)
+
+
+@dataclass(frozen=True)
+class RateBins:
+    bins: int = 50
+    log: bool = False
+
+
+@dataclass(frozen=True)
+class Population:
+    size: int
+    seed: int
+    initial: DieterichInitial | TableInitial
+    vary: tuple[tuple[str, Distribution], ...] = ()
+    events_per_slider: int = 1
+    rate: RateBins = RateBins()
+
+
+def _distribution(ctx, v: Any, key: str, unit: str = "") -> Distribution:
+    from ..experiment.load import _describe, _mapping
+    from ..experiment.units import to_canonical
+    d = _mapping(ctx, v, key)
+    if len(d) != 1 or next(iter(d)) not in DISTRIBUTIONS:
+        raise ctx.error(key, f"expected one of {{normal: [mean, sd]}}, {{lognormal: [median, sigma]}}, "
+                        f"{{uniform: [low, high]}}, got {_describe(v)}")
+    kind, p = next(iter(d.items()))
+    if not (isinstance(p, list) and len(p) == 2):
+        raise ctx.error(f"{key}.{kind}", f"expected two values [..., ...], got {_describe(p)}")
+    vals = []
+    for i, x in enumerate(p):
+        try:
+            vals.append(float(x) if isinstance(x, (int, float)) and not isinstance(x, bool)
+                        else to_canonical(str(x), unit))
+        except Exception as exc:     # a unit error: one line with the key
+            raise ctx.error(f"{key}.{kind}", f"expected a number{' in ' + unit if unit else ''}, "
+                            f"got {_describe(x)} ({exc})") from None
+    a, b = vals
+    if not all(math.isfinite(x) for x in vals):
+        raise ctx.error(f"{key}.{kind}", f"expected finite values, got {p}")
+    if kind == "uniform" and not b > a:
+        raise ctx.error(f"{key}.{kind}", f"expected low < high, got [{a:g}, {b:g}]")
+    if kind in ("normal", "lognormal") and not b >= 0:
+        raise ctx.error(f"{key}.{kind}", f"expected a spread >= 0, got {b:g}")
+    if kind == "lognormal" and not a > 0:
+        raise ctx.error(f"{key}.{kind}", f"expected a median > 0, got {a:g}")
+    return Distribution(kind, (a, b))
+
+
+def _table(ctx, d: dict, model: str) -> TableInitial:
+    import numpy as np
+    import pandas as pd
+    from ..experiment.load import _check_keys
+    _check_keys(ctx, d, ("table",), "population.initial")
+    f = d["table"]
+    if not isinstance(f, str):
+        raise ctx.error("population.initial.table", f"expected a CSV file name, got {f!r}")
+    path = Path(f) if Path(f).is_absolute() else ctx.base / f
+    try:
+        df = pd.read_csv(path)
+    except (OSError, ValueError) as exc:
+        raise ctx.error("population.initial.table", f"cannot read {path}: {exc}".splitlines()[0]) from None
+    need = ("velocity_m_s", "theta_s") if model == "rate-and-state" else ("mu", "chi")
+    missing = [c for c in need if c not in df.columns]
+    if missing:
+        raise ctx.error("population.initial.table", f"{path.name} lacks the column(s) "
+                        f"{', '.join(missing)} (a {model} fault needs {', '.join(need)}; has "
+                        f"{', '.join(map(str, df.columns))})")
+    allowed = set(need) | ({k.replace('.', '_') for k in RS_VARY} if model == "rate-and-state" else set())
+    extra = [c for c in df.columns if c not in allowed]
+    if extra:
+        raise ctx.error("population.initial.table", f"{path.name}: unknown column(s) {', '.join(extra)} "
+                        f"(expected {', '.join(sorted(allowed))})")
+    cols = {c: df[c].to_numpy(dtype=float) for c in df.columns}
+    for c, v in cols.items():
+        if not (np.isfinite(v).all() and (v > 0).all() if c in ("velocity_m_s", "theta_s")
+                else np.isfinite(v).all()):
+            raise ctx.error("population.initial.table", f"{path.name}: column {c} must be finite"
+                            f"{' and > 0' if c in ('velocity_m_s', 'theta_s') else ''}")
+    return TableInitial(str(path), cols)
+
+
+def population_block(ctx, v: Any, exp) -> Population:
+    """The :class:`Population` of a spec's ``population`` mapping ``v``,
+    checked against the experiment ``exp`` it runs (its law's parameters)."""
+    from ..experiment.load import _check_keys, _describe, _mapping, _number
+    d = _mapping(ctx, v, "population")
+    _check_keys(ctx, d, POP_KEYS, "population", required=("size", "initial"))
+    size = _number(ctx, d, "size", "population", lo=1.0, required=True)
+    if not float(size).is_integer():
+        raise ctx.error("population.size", f"expected a whole number of faults, got {size:g}")
+    cap = ctx.limits.population
+    if size > cap:
+        raise ctx.error("population.size", f"expected at most {cap:,} faults, got {int(size):,} (the cap "
+                        "limits.population; raise it with --limit population=N on the command line, "
+                        "or limits=Limits(population=N) from Python)")
+    seed = d.get("seed", 0)
+    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+        raise ctx.error("population.seed", f"expected a whole number >= 0, got {_describe(seed)}")
+    n_stop = d.get("events_per_slider")
+    if n_stop is None:
+        raise ctx.error("population.events_per_slider", "required key is missing: a population needs a "
+                        "stop rule (stop each fault after its first N events), or its faults would run "
+                        "to the end of the loading, cycle after cycle")
+    if not (isinstance(n_stop, int) and not isinstance(n_stop, bool) and n_stop >= 1):
+        raise ctx.error("population.events_per_slider", f"expected a whole number >= 1, got "
+                        f"{_describe(n_stop)}")
+    ini = _mapping(ctx, d["initial"], "population.initial")
+    if "table" in ini:
+        initial = _table(ctx, ini, exp.model)
+        if len(next(iter(initial.columns.values()))) != int(size):
+            raise ctx.error("population.initial.table", f"{Path(initial.file).name} has "
+                            f"{len(next(iter(initial.columns.values())))} rows, population.size is "
+                            f"{int(size)}")
+    else:
+        kind = ini.get("kind")
+        if kind != "dieterich":
+            raise ctx.error("population.initial.kind", f"expected dieterich (or initial: {{table: "
+                            f"file.csv}}), got {_describe(kind)}")
+        if exp.model != "rate-and-state":
+            raise ctx.error("population.initial.kind", f"kind dieterich sets rate-and-state faults "
+                            f"(a, b, Dc, K); the {exp.model} law has no such parameters")
+        _check_keys(ctx, ini, ("kind", "time_to_failure", "spacing", "omega"), "population.initial",
+                    required=("time_to_failure",))
+        ttf = _distribution(ctx, ini["time_to_failure"], "population.initial.time_to_failure", "s")
+        if ttf.kind != "uniform" or ttf.params[0] < 0:
+            raise ctx.error("population.initial.time_to_failure", "expected {uniform: [t_min, t_max]} "
+                            "with t_min >= 0 s")
+        spacing = ini.get("spacing", "regular")
+        if spacing not in ("regular", "random"):
+            raise ctx.error("population.initial.spacing", f"expected regular or random, got "
+                            f"{_describe(spacing)}")
+        omega = _number(ctx, ini, "omega", "population.initial", lo=1.0, lo_open=True, default=1000.0)
+        initial = DieterichInitial(ttf, spacing, omega)
+        _check_nucleation(ctx, exp)
+    vary = []
+    for k, spec in (_mapping(ctx, d.get("vary") or {}, "population.vary")).items():
+        if exp.model != "rate-and-state" or k not in RS_VARY:
+            raise ctx.error(f"population.vary.{k}", f"the {exp.model} law has no parameter {k!r} a "
+                            f"population can vary" + (f" (expected one of {', '.join(RS_VARY)})"
+                                                      if exp.model == "rate-and-state" else ""))
+        unit = {"material.dc": "m", "material.v0": "m/s", "spring.stiffness": "MPa/m",
+                "spring.radiation_damping": "MPa*s/m"}.get(k, "")
+        vary.append((k, _distribution(ctx, spec, f"population.vary.{k}", unit)))
+    if vary and len({s.pressure for s in exp.loading}) > 1 and any(k.startswith("spring") for k, _ in vary):
+        raise ctx.error("population.vary", "a varied spring needs one normal stress in every loading "
+                        "segment (the law's row holds K/sigma)")
+    r = _mapping(ctx, d.get("rate") or {}, "population.rate")
+    _check_keys(ctx, r, ("bins", "log"), "population.rate")
+    bins = r.get("bins", 50)
+    if not (isinstance(bins, int) and not isinstance(bins, bool) and bins >= 1):
+        raise ctx.error("population.rate.bins", f"expected a whole number >= 1, got {_describe(bins)}")
+    if not isinstance(r.get("log", False), bool):
+        raise ctx.error("population.rate.log", f"expected true or false, got {_describe(r['log'])}")
+    return Population(int(size), seed, initial, tuple(vary), n_stop, RateBins(bins, r.get("log", False)))
+
+
+def _check_nucleation(ctx, exp) -> None:
+    """H = b/Dc - K/sigma > 0: the fault weakens faster with slip than the
+    spring unloads it, the condition of Dieterich's (1992) nucleation
+    solution; with H <= 0 no time to instability exists."""
+    m = exp.material
+    h = nucleation_h(m.b, m.dc, exp.spring.stiffness, exp.pressure)
+    if not h > 0:
+        raise ctx.error("population.initial.kind", f"kind dieterich needs H = b/Dc - K/sigma > 0, got "
+                        f"{h:.4g} /m: the spring is at least as stiff as the fault's weakening "
+                        f"(K >= b sigma/Dc), so a fault never nucleates and has no time to instability")
+
+
+def nucleation_h(b: float, dc: float, stiffness: float, sigma: float) -> float:
+    """H = b/Dc - K/sigma (1/m) of Dieterich (1992, Tectonophysics 211, 115)."""
+    return b / dc - stiffness / sigma
