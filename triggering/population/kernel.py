@@ -6,11 +6,13 @@ compiles one kernel per method), for every law: the law comes in as the
 array of its callbacks' addresses.  It loops over the faults, each with its
 own initial state and its own values of the varied parameter slots, on the
 shared table (forcing, stress steps, thresholds), and runs the method's
-interval integrator row by row exactly as
+interval integrator row by row as
 :func:`triggering.solvers.step.table_integrator` does, with one addition:
-a fault stops at the end of the first row where it has had ``n_stop``
-onsets (``carry[K_N_ON]``) and is out of its last event, so a population
-never integrates what its catalog does not use.  Its crossing log is
+a fault stops within :data:`SLICE` steps of its ``n_stop``-th onset
+(``carry[K_N_ON]``, read between slices of a row: the integrator's step
+budget ends each slice), so a population never integrates what its
+catalog does not use (the last event's end is not reached: its end, slip
+and duration are empty).  Its crossing log is
 appended to one flat log (``offsets`` delimit the faults), which the
 catalog pass reads fault by fault.
 
@@ -27,8 +29,8 @@ import numpy as np
 from numba import njit
 
 from ..solvers import dop853, radau5, rodas
-from ..solvers.base import (K_H, K_IN_EVENT, K_MAX_OBS, K_MAX_Y0, K_MIN_Y0, K_N_ON, K_T, N_CARRY,
-                            ROW_SEGMENT_END, ROW_START, SUCCESS)
+from ..solvers.base import (K_H, K_IN_EVENT, K_MAX_OBS, K_MAX_Y0, K_MIN_Y0, K_N_ON, K_T, MAX_STEPS,
+                            N_CARRY, ROW_SEGMENT_END, ROW_START, S_ACCEPTED, S_REJECTED, SUCCESS)
 from ..solvers.calls import (FN_JUMP, FN_OBS, FN_OBSW, FN_RATES, FN_SW, compiled_sources,
                              jump_at, scalar_at, sources_digest)
 from ..solvers.step import _log_row, jump_crossing
@@ -36,6 +38,9 @@ from ..solvers.step import _log_row, jump_crossing
 # the interval integrator and its scratch allocator of each compiled integrator
 _PARTS = {"rodas": (rodas.integrate, rodas._scratch), "radau5": (radau5.integrate, radau5._scratch),
           "dop853": (dop853.integrate, dop853._scratch)}
+
+# a fault's onset count is checked every this many steps
+SLICE = 4
 
 INTEGRATE = NEW_SCRATCH = None     # bound per method in _make (placeholders, never compiled)
 
@@ -59,6 +64,7 @@ def _make(digest: str, name: str, integrate, new_scratch):
         ws = np.empty_like(ws0)
         carry = np.empty(N_CARRY)
         scratch = NEW_SCRATCH(n, tab)
+        fstats = np.zeros_like(stats)
         nlog = 0
         traj = np.empty((1, n + 2))
         for k in range(lo, hi):
@@ -82,22 +88,39 @@ def _make(digest: str, name: str, integrate, new_scratch):
             t = t_edges[0]
             log, nlog = _log_row(log, nlog, ROW_START, t, y, scalar_at(obs, t, y, P[0], Fs[0]), carry)
             st = SUCCESS
+            for j in range(fstats.shape[0]):
+                fstats[j] = 0
+            done = False
             for i in range(nrow):
                 if i > 0 and jump_at(jump, y, P[i - 1], P[i]):
                     carry[K_MAX_Y0] = y[0]
                     carry[K_MIN_Y0] = y[0]
                     log, nlog, traj, _ = jump_crossing(obs, t, y, P[i], Fs[i], thr[i, 0], thr[i, 1],
                                                        carry, False, traj, 0, log, nlog)
-                st, t, traj, _, log, nlog = INTEGRATE(
-                    rates, obs, sw, obsw, tab, t_edges[i], t_edges[i + 1], y, P[i], Fs[i], tscale[i],
-                    ws, rtol, atol, hmax, max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, False,
-                    traj, 0, log, nlog, stats, scratch)
-                log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, scalar_at(obs, t, y, P[i], Fs[i]),
-                                     carry)
+                    done = carry[K_N_ON] >= n_stop
+                # the row in slices of SLICE steps (the integrator's budget
+                # counts this fault's steps): between two, the onset count
+                t = t_edges[i]
+                while not done:
+                    used = fstats[S_ACCEPTED] + fstats[S_REJECTED]
+                    budget = min(max_steps, used + SLICE)
+                    st, t, traj, _, log, nlog = INTEGRATE(
+                        rates, obs, sw, obsw, tab, t, t_edges[i + 1], y, P[i], Fs[i], tscale[i],
+                        ws, rtol, atol, hmax, budget, thr[i, 0], thr[i, 1], thr[i, 2], carry, False,
+                        traj, 0, log, nlog, fstats, scratch)
+                    done = carry[K_N_ON] >= n_stop
+                    if st == MAX_STEPS and budget < max_steps:
+                        st = SUCCESS
+                        continue
+                    break
                 if st != SUCCESS:
                     break
-                if carry[K_N_ON] >= n_stop and carry[K_IN_EVENT] == 0.0:
+                log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, scalar_at(obs, t, y, P[i], Fs[i]),
+                                     carry)
+                if done:
                     break
+            for j in range(fstats.shape[0]):
+                stats[j] += fstats[j]
             status[k - lo] = st
             t_reached[k - lo] = t
             for j in range(n):

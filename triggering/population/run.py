@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import rate_state as rs
-from ..solvers.base import L_KIND, ROW_ON, STATUS_NAMES, SUCCESS, log_width
+from ..solvers.base import L_KIND, L_T, ROW_ON, STATUS_NAMES, SUCCESS, log_width
 from .kernel import population_kernel
 from .spec import DieterichInitial, nucleation_h
 
@@ -21,8 +21,6 @@ from .spec import DieterichInitial, nucleation_h
 _RS_SLOTS = {"material.a": rs.R_A, "material.b": rs.R_B, "material.dc": rs.R_DC,
              "material.v0": rs.R_V0, "material.mu0": rs.R_MU0, "spring.stiffness": rs.R_K_OVER_SIGMA,
              "spring.radiation_damping": rs.R_ETA_OVER_SIGMA}
-# where a fault is checked against its stop rule: this many rows over the run
-CHECKS = 16
 
 
 def dieterich_velocity(t_f, a, h, sigma, tau_dot):
@@ -161,19 +159,14 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
 
 
 def build_schedule_for(exp):
-    """The shared breakpoint table, with :data:`CHECKS` rows over the run
-    where a fault is tested against its stop rule."""
-    from ..experiment.schedule import build_schedule, build_timeline
-    tl = build_timeline(exp)
-    checks = np.linspace(tl.t[0], tl.t_end, CHECKS + 1)[1:-1]
-    return build_schedule(exp, extra_times=checks, timeline=tl)
+    """The shared breakpoint table (the single run's)."""
+    from ..experiment.schedule import build_schedule
+    return build_schedule(exp)
 
 
 def run_population(exp, *, threads: int = 2):
     """The :class:`PopulationResult` of ``exp`` (an experiment with a
     ``population``)."""
-    from ..analysis.events import tally
-    from ..runner import _criteria, _row_pressure
     from ..solvers.bound import warm_up
     from ..solvers.methods import method as method_of
 
@@ -182,29 +175,56 @@ def run_population(exp, *, threads: int = 2):
         raise ValueError(f"solver.method: a population runs a compiled method (rodas, radau5, dop853), "
                          f"not {exp.solver.method}")
     schedule = build_schedule_for(exp)
-    tl = schedule.timeline
     warm_up(exp.law, m)
     inp = inputs(exp, schedule)
     wall = time.perf_counter()
     log, offsets, status, t_reached, Y_end, stats = integrate(exp, schedule, inp, m, threads)
     wall_kernel = time.perf_counter() - wall
+    events, n_ev = catalog(log, offsets, exp, schedule)
+    wall = time.perf_counter() - wall
+    return PopulationResult(exp, schedule, events, status, t_reached, Y_end, n_ev,
+                            {"wall_time_s": wall, "kernel_wall_time_s": wall_kernel,
+                             "steps_accepted": int(stats[0]), "steps_rejected": int(stats[1])})
+
+
+# what a cut event (stopped at its onset by the stop rule) has not reached
+CUT_COLUMNS = ("min_stress_MPa", "stress_drop_MPa", "stress_drop_over_p")
+
+
+def catalog(log, offsets, exp, schedule):
+    """The merged catalog of the flat log (a single run's columns and
+    ``slider``) and the number of events per fault.  The pressure and drive
+    of every row are computed once for all faults; the compiled catalog
+    pass (:func:`~triggering.analysis.events._tally`) runs per fault with
+    an onset.  An event without an end (the stop rule cut it at its onset)
+    has no stress drop, minimum stress or peak rate (they would be those of
+    the few steps after the onset)."""
+    from ..analysis.events import _NO_SEGMENTS, _tally
+    from ..runner import _criteria
     law = exp.law
-    crit, pres = _criteria(exp.regime), _row_pressure(schedule)
+    crit = _criteria(exp.regime)
+    t = log[:, L_T]
+    p = np.ascontiguousarray(schedule.pressure_at(t), dtype=float)
+    drive = np.ascontiguousarray(schedule.timeline.strain_at(t), dtype=float)
+    n_fault = len(offsets) - 1
+    n_ev = np.zeros(n_fault, dtype=np.int64)
     cols: dict = {}
-    n_ev = np.zeros(len(status), dtype=np.int64)
-    kinds = log[:, L_KIND]
-    for k in np.flatnonzero(np.add.reduceat(kinds == ROW_ON, offsets[:-1]) > 0):
-        ev = tally(log[offsets[k]:offsets[k + 1]], law, tl, exp.events.min_duration, crit, pres)[0]
+    has = np.add.reduceat((log[:, L_KIND] == ROW_ON).astype(np.int64), offsets[:-1]) > 0 \
+        if len(log) else np.zeros(n_fault, dtype=bool)
+    for k in np.flatnonzero(has):
+        a, b = offsets[k], offsets[k + 1]
+        ev = _tally(log[a:b], law, p[a:b], drive[a:b], _NO_SEGMENTS, exp.events.min_duration, crit)[0]
         n = len(ev["event"])
         n_ev[k] = n
         for c, v in ev.items():
             cols.setdefault(c, []).append(v)
         cols.setdefault("slider", []).append(np.full(n, k, dtype=np.int64))
     events = {c: np.concatenate(v) for c, v in cols.items()} if cols else {}
-    wall = time.perf_counter() - wall
-    return PopulationResult(exp, schedule, events, status, t_reached, Y_end, n_ev,
-                            {"wall_time_s": wall, "kernel_wall_time_s": wall_kernel,
-                             "steps_accepted": int(stats[0]), "steps_rejected": int(stats[1])})
+    if events:
+        cut = ~np.isfinite(events["end_time_s"])
+        for c in (*CUT_COLUMNS, law.peak_rate_column):
+            events[c] = np.where(cut, np.nan, events[c])
+    return events, n_ev
 
 
 class PopulationResult:
