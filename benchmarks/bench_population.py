@@ -160,7 +160,7 @@ def main() -> None:
     lines += [f"| {a} | {b:.3f} | {c} |" for a, b, c in rows]
     lines += ["", f"- LSODA / kernel: {ratio1:.0f}x on one thread, {ratio2:.0f}x on two (target >= 100x)"
               f" {'PASS' if ratio1 >= 100 else 'FAIL'} (one thread)",
-              f"- kernel steps per fault: {steps:.0f} accepted (to the event's end and the next check row)",
+              f"- kernel steps per fault: {steps:.0f} accepted (to within 4 steps after the onset)",
               f"- onsets of the LSODA subsample against the kernel's: max |dt| / (t - t_step) = {dev:.2e}"
               f" ({int(both.sum())} of {len(pick)} with an onset in both)",
               f"- events: {r.summary['n_events']:,} of {n:,} faults; failed faults: "

@@ -108,8 +108,10 @@ def test_count_after_step_follows_dieterich(step_population):
     for tt in (0.3 * T_A, T_A, 2 * T_A, 3 * T_A - 1):
         n = np.count_nonzero((t > 0) & (t <= tt))
         expect = float(dieterich_count(tt, r, T_A, X))
-        # measured departure: under 0.5 % (one fault in 150-500: the regular
-        # spacing's rounding; the aging law's 1 - V theta/Dc at omega = 1000)
+        # measured: n - N within -0.71 .. -0.49 events (0.9 % at 0.1 t_a, 0.1 % at
+        # 3 t_a): the regular spacing's rounding (up to half a fault), and each
+        # onset (V = 100 V_lp) 0.034-0.055 s before Dieterich's instability
+        # (V -> inf; t_a tau_dot/(H sigma V_on) = 0.056 s), a lead of ~0.1 fault
         assert abs(n - expect) <= 0.01 * expect, (tt, n, expect)
 
 
@@ -180,3 +182,24 @@ def test_table_initial(tmp_path):
     a = triggering.run(exp).events
     b = triggering.run(from_dict(d, base=tmp_path)).events
     np.testing.assert_allclose(b["onset_time_s"], a["onset_time_s"], rtol=1e-12)
+
+
+def test_cli_run_writes_catalog_and_rate(tmp_path, capsys):
+    import json
+
+    import pandas as pd
+    import yaml
+
+    from triggering.cli import main
+    (tmp_path / "p.yaml").write_text(yaml.safe_dump(_spec(20, (0.0, 100.0), 60.0)))
+    assert main(["run", str(tmp_path / "p.yaml"), "-o", str(tmp_path / "out")]) == 0
+    ev = pd.read_csv(tmp_path / "out" / "events.csv")
+    rate = pd.read_csv(tmp_path / "out" / "rate.csv")
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert len(ev) == s["n_events"] == rate["count"].sum() > 0 and "slider" in ev
+    d = _spec(20, (0.0, 100.0), 60.0)
+    d["population"]["size"] = 2_000_000
+    (tmp_path / "big.yaml").write_text(yaml.safe_dump(d))
+    assert main(["run", str(tmp_path / "big.yaml"), "-o", str(tmp_path / "o2")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "population.size" in err and "--limit population=N" in err and "\n" not in err

@@ -273,6 +273,21 @@ def _first_line(exc) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
+def _population(exp, outdir: Path, quiet: bool) -> int:
+    """``triggering run`` of a spec with a ``population``: events.csv (the
+    merged catalog), rate.csv and summary.json."""
+    from .outdir import check_writable
+    from .population.run import PopulationResult, run_population
+    check_writable(outdir, PopulationResult.OUTPUT_NAMES)
+    res = run_population(exp)
+    res.write(outdir)
+    s = res.summary
+    if not quiet or s["failed_faults"]:
+        print(f"{exp.name}: {s['size']} faults, {s['n_events']} events, failed: "
+              f"{s['failed_faults'] or 'none'} ({s['wall_time_s']:.2f} s)")
+    return 1 if s["failed_faults"] else 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """The command line; bad input (a spec, an option, an output folder) is
     one line on stderr and exit code 2."""
@@ -333,6 +348,8 @@ def _command(args) -> int:
         from .paired import ClockAdvanceResult
         check_writable(outdir, ClockAdvanceResult.OUTPUT_NAMES)     # before the runs
         return _clock_advance(exp, outdir, args.quiet)
+    if exp.population is not None:
+        return _population(exp, outdir, args.quiet)
     from .results import output_names
     from .runner import run
 

@@ -239,6 +239,21 @@ class PopulationResult:
         self.status, self.t_reached, self.y_reached, self.n_events = status, t_reached, Y_end, n_events
         self.timing = timing
 
+    OUTPUT_NAMES = ("events.csv", "rate.csv", "summary.json")
+
+    def write(self, outdir) -> list:
+        """events.csv, rate.csv, summary.json into ``outdir``, staged and
+        committed whole (:func:`triggering.outdir.publish`)."""
+        import json
+
+        from ..outdir import publish
+        from ..results import RUN_CLEARS, RUN_SLOT
+        with publish(outdir, RUN_SLOT, clears=RUN_CLEARS) as st:
+            self.events.to_csv(st.file("events.csv"), index=False)
+            self.rate.to_csv(st.file("rate.csv"), index=False)
+            st.file("summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
+        return [st.final_path(n) for n in st.names]
+
     @property
     def events(self):
         import pandas as pd
