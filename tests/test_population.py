@@ -15,6 +15,8 @@ from scipy.integrate import solve_ivp
 from scipy.special import lambertw
 
 import triggering
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 from triggering.experiment.limits import Limits
 from triggering.experiment.load import SpecError, from_dict
 from triggering.population.run import build_schedule_for, dieterich_count, dieterich_velocity, inputs
@@ -203,3 +205,28 @@ def test_cli_run_writes_catalog_and_rate(tmp_path, capsys):
     assert main(["run", str(tmp_path / "big.yaml"), "-o", str(tmp_path / "o2")]) == 2
     err = capsys.readouterr().err.strip()
     assert "population.size" in err and "--limit population=N" in err and "\n" not in err
+
+
+def test_stz_population_from_a_table_equals_single_runs(tmp_path):
+    """STZ faults from a table of (mu, chi): each fault's catalog is the
+    single run's from the same initial state (same kernel path, another
+    driver: the population's slices and per-fault parameters)."""
+    from triggering.experiment.load import load
+    src = load(ROOT / "experiments" / "paper" / "fig3-frictional-60MPa.yaml")
+    base = dict(name="stz-pop", material="angular-quartz-sand", friction=True, pressure=60,
+                loading=[dict(shear_rate=100, until_strain=2)], solver=dict(method="rodas", rtol=1e-8),
+                outputs=["events", "summary"])
+    states = [(1e-4, 0.18), (0.05, 0.2), (0.2, 0.19)]
+    (tmp_path / "s.csv").write_text("mu,chi\n" + "".join(f"{m},{c}\n" for m, c in states))
+    pop = triggering.run(from_dict({**base, "population": dict(size=3, events_per_slider=2,
+                                                              initial={"table": "s.csv"})},
+                                   base=tmp_path))
+    assert src.material.xi0 > 0 and pop.summary["failed_faults"] == {}
+    for k, (m, c) in enumerate(states):
+        one = triggering.run({**base, "initial": {"mu": m, "chi": c}}).events
+        got = pop.events[pop.events["slider"] == k]
+        assert len(got) == 2 and len(one) >= 2
+        np.testing.assert_allclose(got["onset_time_s"], one["onset_time_s"][:2], rtol=1e-6)
+        # the first event ended before the stop: complete, as in the single run
+        np.testing.assert_allclose(got["stress_drop_MPa"].iloc[0], one["stress_drop_MPa"].iloc[0],
+                                   rtol=1e-6)

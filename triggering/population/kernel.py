@@ -8,7 +8,7 @@ own initial state and its own values of the varied parameter slots, on the
 shared table (forcing, stress steps, thresholds), and runs the method's
 interval integrator row by row as
 :func:`triggering.solvers.step.table_integrator` does, with one addition:
-a fault stops within :data:`SLICE` steps of its ``n_stop``-th onset
+a fault stops within ``slice_steps`` steps of its ``n_stop``-th onset
 (``carry[K_N_ON]``, read between slices of a row: the integrator's step
 budget ends each slice), so a population never integrates what its
 catalog does not use (the last event's end is not reached: its end, slip
@@ -39,16 +39,13 @@ from ..solvers.step import _log_row, jump_crossing
 _PARTS = {"rodas": (rodas.integrate, rodas._scratch), "radau5": (radau5.integrate, radau5._scratch),
           "dop853": (dop853.integrate, dop853._scratch)}
 
-# a fault's onset count is checked every this many steps
-SLICE = 4
-
 INTEGRATE = NEW_SCRATCH = None     # bound per method in _make (placeholders, never compiled)
 
 
 def _make(digest: str, name: str, integrate, new_scratch):
 
     def population(fn, tab, t_edges, Fs, Ps, thr, tscale, Y0, slots, values, ws0, rtol, atol, hmax,
-                   max_steps, n_stop, lo, hi, log, offsets, status, t_reached, Y_end, stats):
+                   max_steps, n_stop, slice_steps, lo, hi, log, offsets, status, t_reached, Y_end, stats):
         """Faults lo .. hi-1: fault k starts from Y0[k] with Ps's slots
         ``slots`` set to values[k] in every row.  Writes its log rows to
         ``log`` from offsets[k - lo] to offsets[k - lo + 1] (log grows: the
@@ -98,12 +95,12 @@ def _make(digest: str, name: str, integrate, new_scratch):
                     log, nlog, traj, _ = jump_crossing(obs, t, y, P[i], Fs[i], thr[i, 0], thr[i, 1],
                                                        carry, False, traj, 0, log, nlog)
                     done = carry[K_N_ON] >= n_stop
-                # the row in slices of SLICE steps (the integrator's budget
-                # counts this fault's steps): between two, the onset count
+                # the row in slices of slice_steps steps (the integrator's
+                # budget counts this fault's steps): between two, the onset count
                 t = t_edges[i]
                 while not done:
                     used = fstats[S_ACCEPTED] + fstats[S_REJECTED]
-                    budget = min(max_steps, used + SLICE)
+                    budget = min(max_steps, used + slice_steps)
                     st, t, traj, _, log, nlog = INTEGRATE(
                         rates, obs, sw, obsw, tab, t, t_edges[i + 1], y, P[i], Fs[i], tscale[i],
                         ws, rtol, atol, hmax, budget, thr[i, 0], thr[i, 1], thr[i, 2], carry, False,

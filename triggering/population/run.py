@@ -58,8 +58,15 @@ class PopulationInputs:
 def inputs(exp, schedule) -> PopulationInputs:
     """Initial states and parameter values of ``exp``'s population, seeded."""
     pop = exp.population
+    if exp.model != "rate-and-state":
+        # a table of the law's own initial keys (STZ: mu, chi), nothing varied (refused at load)
+        Y0 = np.tile(exp.law.initial_state(exp), (pop.size, 1))
+        for j, name in enumerate(exp.law.state_names):
+            if name in pop.initial.columns:
+                Y0[:, j] = pop.initial.columns[name]
+        return PopulationInputs(np.ascontiguousarray(Y0), np.zeros(0, dtype=np.int64),
+                                np.zeros((pop.size, 0)))
     rng = np.random.default_rng(pop.seed)
-    P0 = schedule.table.P[0]
     keys = [k for k, _ in pop.vary]
     values = {k: d.draw(rng, pop.size) for k, d in pop.vary}
     ini = pop.initial
@@ -142,8 +149,8 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
         stats = np.zeros(9, dtype=np.int64)
         log, nlog = kern(fn, tab, tb.t_edges, tb.F, tb.P, tb.thresholds, tb.tscale, inp.Y0, inp.slots,
                          inp.values, law.new_workspace(), float(o.rtol), atol, hmax, int(o.max_steps),
-                         float(exp.population.events_per_slider), lo, hi, log, offsets, status,
-                         t_reached, Y_end, stats)
+                         float(exp.population.events_per_slider), slice_steps(law), lo, hi, log,
+                         offsets, status, t_reached, Y_end, stats)
         return log[:nlog], offsets, status, t_reached, Y_end, stats
 
     if len(edges) == 2:
@@ -158,10 +165,31 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
             sum(p[5] for p in parts))
 
 
+# a smooth law's fault is checked against its stop rule every SLICE steps
+SLICE = 4
+# a law with a switching function (STZ's yield surface) is integrated row by
+# row (each integrator call restarts its guard against chattering along the
+# surface, which slices of a few steps would defeat), on CHECKS extra rows
+CHECKS = 16
+
+
+def smooth(law) -> bool:
+    """The law has no switching function (its ``switch`` is a no_switch)."""
+    return getattr(getattr(law.switch, "py_func", law.switch), "__name__", "") == "no_switch"
+
+
+def slice_steps(law) -> int:
+    return SLICE if smooth(law) else 2 ** 62
+
+
 def build_schedule_for(exp):
-    """The shared breakpoint table (the single run's)."""
-    from ..experiment.schedule import build_schedule
-    return build_schedule(exp)
+    """The shared breakpoint table: the single run's, and for a law with a
+    switching function :data:`CHECKS` rows where faults test the stop rule."""
+    from ..experiment.schedule import build_schedule, build_timeline
+    if smooth(exp.law):
+        return build_schedule(exp)
+    tl = build_timeline(exp)
+    return build_schedule(exp, extra_times=np.linspace(tl.t[0], tl.t_end, CHECKS + 1)[1:-1], timeline=tl)
 
 
 def run_population(exp, *, threads: int = 2):
