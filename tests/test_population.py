@@ -230,3 +230,27 @@ def test_stz_population_from_a_table_equals_single_runs(tmp_path):
         # the first event ended before the stop: complete, as in the single run
         np.testing.assert_allclose(got["stress_drop_MPa"].iloc[0], one["stress_drop_MPa"].iloc[0],
                                    rtol=1e-6)
+
+
+def test_varied_faults_equal_single_runs_with_their_parameters():
+    """vary: each fault runs with its own drawn a and Dc: its onset is the
+    single run's with those parameters and its initial state."""
+    d = _spec(3, (20.0, 80.0), 150.0, rtol=1e-8,
+              vary={"material.a": {"normal": [A, 2e-4]}, "material.dc": {"lognormal": ["10 um", 0.1]}})
+    exp = from_dict(d)
+    pop = triggering.run(exp)
+    inp = inputs(exp, build_schedule_for(exp))
+    a, dc = inp.values[:, 0], inp.values[:, 1]
+    assert len(set(a)) == 3 and len(set(dc)) == 3
+    for k in range(3):
+        one = _spec(1, (0, 1), 150.0, rtol=1e-8)
+        del one["population"]
+        one["material"].update(a=float(a[k]), dc=float(dc[k]))
+        theta = dc[k] / V0 * math.exp(inp.Y0[k, 1])
+        e = ETA / SIGMA     # V from mu: the balance, as the reference of the first test
+        s = (inp.Y0[k, 0] - MU0 - B * inp.Y0[k, 1]) / a[k]
+        v = a[k] / e * float(lambertw(e * V0 / a[k] * math.exp(s)).real)
+        one["initial"] = {"velocity": v, "theta": theta}
+        ref = triggering.run(one).events["onset_time_s"].iloc[0]
+        got = pop.events.loc[pop.events["slider"] == k, "onset_time_s"].iloc[0]
+        assert abs(got - ref) <= 1e-6 * (ref - STEP_T), (k, got, ref)
