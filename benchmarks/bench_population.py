@@ -140,10 +140,20 @@ def main() -> None:
     Y0 = inputs(exp, build_schedule_for(exp)).Y0
     rng = np.random.default_rng(7)
     pick = np.sort(rng.choice(n, size=min(args.sample, n), replace=False))
-    t = time.perf_counter()
-    ref = np.array([lsoda_onset(Y0[k, 0], Y0[k, 1], atol[:2]) for k in pick])
-    t_lsoda = (time.perf_counter() - t) / len(pick)
-    rows.append((f"scipy LSODA per fault (mean of {len(pick)} seeded faults), extrapolated to {n:,}",
+    # each fault best of --repeat, as the kernel's runs (a shared machine's load comes and goes)
+    ref, t_each = [], []
+    for k in pick:
+        ts = []
+        for _ in range(args.repeat):
+            t = time.perf_counter()
+            on = lsoda_onset(Y0[k, 0], Y0[k, 1], atol[:2])
+            ts.append(time.perf_counter() - t)
+        ref.append(on)
+        t_each.append(min(ts))
+    ref = np.array(ref)
+    t_lsoda = float(np.mean(t_each))
+    rows.append((f"scipy LSODA per fault (mean over {len(pick)} seeded faults of each one's best of "
+                 f"{args.repeat}), extrapolated to {n:,}",
                  t_lsoda * n, f"{1e3 * t_lsoda:.2f} ms a fault"))
     ev = r.events.set_index("slider")["onset_time_s"]
     ours = np.array([ev.get(k, math.nan) for k in pick])
