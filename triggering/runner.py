@@ -42,12 +42,16 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
     kernel at its next step (KeyboardInterrupt).
 
     A ``model: seismicity-rate`` spec integrates no law: its result is a
-    :class:`~triggering.seismicity.run.SeismicityRateResult`."""
+    :class:`~triggering.seismicity.run.SeismicityRateResult`; a spec with a
+    ``population:`` block, a :class:`~triggering.population.run.PopulationResult`."""
     from .seismicity.spec import SeismicityExperiment
     exp = spec if isinstance(spec, SeismicityExperiment) else _as_experiment(spec)
     if isinstance(exp, SeismicityExperiment):     # a rate from the stress history: nothing to integrate
         from .seismicity.run import run_seismicity_rate
         return run_seismicity_rate(exp)
+    if exp.population is not None:
+        from .population.run import run_population
+        return run_population(exp)
     m = method(exp.solver.method)
     early = exp.stops_when_classified and m.resumable
     chunks = ()
