@@ -62,6 +62,7 @@ print(json.dumps(out))
 
 def export(rev: str, into: Path) -> Path:
     """The tree of ``rev`` (package, experiments, data) in ``into``."""
+    into.mkdir(parents=True)
     tar = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "triggering", "experiments", "data"],
                          check=True, capture_output=True).stdout
     subprocess.run(["tar", "-x", "-C", str(into)], input=tar, check=True)
