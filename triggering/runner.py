@@ -50,7 +50,7 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
         warm_up(exp.law, m)
     wall = time.perf_counter()
     if not m.resumable:
-        out = radau.solve(exp.law, exp.law.initial_state(exp), schedule.table, **_solver_options(exp))
+        out = radau.solve(exp.law, schedule.initial_state(exp), schedule.table, **_solver_options(exp))
         regime = None
     else:
         integ = start(exp, schedule)
@@ -76,7 +76,7 @@ def _sample_times(exp: Experiment, t_end: float) -> np.ndarray | None:
 def start(exp: Experiment, schedule) -> Integration:
     """An integration of ``exp`` on ``schedule`` with its compiled method
     (Rodas, Radau5), not yet advanced."""
-    return Integration(exp.law, method(exp.solver.method), exp.law.initial_state(exp), schedule.table,
+    return Integration(exp.law, method(exp.solver.method), schedule.initial_state(exp), schedule.table,
                        **_solver_options(exp))
 
 

@@ -252,12 +252,15 @@ class Schedule:
     """The timeline and the breakpoint table; with stress perturbations
     (issue 12), the static steps (``shear_steps``, ``normal_steps``: their
     times and running sums in MPa, see :func:`.stress.steps_before`) and
-    the components perturbed (``stress_components``)."""
+    the components perturbed (``stress_components``); ``end_jumps``:
+    sampled forcing (records, tables) starts or ends inside the run with a
+    nonzero value, a jump there (issue 21)."""
     timeline: Timeline
     table: IntervalTable
     shear_steps: tuple = (_NONE, _NONE)
     normal_steps: tuple = (_NONE, _NONE)
     stress_components: frozenset = frozenset()
+    end_jumps: bool = False         # sampled forcing jumps at its first or last sample
 
     def strain_at(self, t):
         return self.timeline.strain_at(t)
@@ -266,8 +269,32 @@ class Schedule:
         return self.timeline.time_at(strain)
 
     def rho_at(self, t) -> np.ndarray:
+        """rho at times t; a repeated time (the second row at a jump, as in
+        :meth:`pressure_at`) reads the interval that starts there."""
         t = np.asarray(t, dtype=float)
-        return _rho_series(t, self.table.interval_of(t), self.table.F)
+        return _rho_series(np.atleast_1d(t), np.atleast_1d(self._rows(t)), self.table.F).reshape(t.shape)
+
+    def _rows(self, t: np.ndarray, after=None) -> np.ndarray:
+        """The interval of each time of ``t``: the one a breakpoint ends,
+        the one it starts where ``after`` (or, by default, where a time
+        repeats: the second row at a jump)."""
+        idx = self.table.interval_of(t)
+        if after is None:
+            after = _repeated(t)
+        if after is not None:
+            idx = np.where(after, self.table.interval_of(t, ends=False), idx)
+        return idx
+
+    def initial_state(self, exp) -> np.ndarray:
+        """``exp``'s initial state with whatever perturbation there is at
+        t = 0 applied (a step at 0, a record, table or pulse already under
+        way): the law's jump from the unperturbed row to the first.  The
+        run starts after that jump; the trajectory's first row shows it."""
+        law = exp.law
+        y = law.initial_state(exp)
+        if self.stress_components:
+            law.jump(y, law.pack(exp, float(self.timeline.pressure[0])), self.table.P[0])
+        return y
 
     def row_at(self, t: float) -> int:
         """Index of the breakpoint at time t (the interval starting there)."""
@@ -304,9 +331,11 @@ class Schedule:
 
     @functools.cached_property
     def jumps(self) -> bool:
-        """The state may jump at a breakpoint (pressure or stress steps)."""
+        """The state may jump at a breakpoint (pressure or stress steps, the
+        ends of sampled forcing)."""
         return bool(len(self.shear_steps[0]) or len(self.normal_steps[0])
-                    or np.any(self.timeline.pressure[1:] != self.timeline.pressure[:-1]))
+                    or np.any(self.timeline.pressure[1:] != self.timeline.pressure[:-1])
+                    or self.end_jumps)
 
     def stress_perturbation_at(self, t) -> tuple[np.ndarray, np.ndarray]:
         """(shear, normal) stress perturbation (MPa) at times t: the steps
@@ -315,9 +344,13 @@ class Schedule:
         t = np.asarray(t, dtype=float)
         if not self.stress_components:
             return np.zeros(t.shape), np.zeros(t.shape)
-        tau, sig = _stress_series(np.atleast_1d(t), np.atleast_1d(self.table.interval_of(t)),
-                                  self.table.F)
-        after = _repeated(t)          # the second row at a jump's time: after it (pressure_at)
+        # the second row at a jump's time is after it (pressure_at), and so
+        # is the run's start: jumps at t = 0 are in the initial state
+        after = _repeated(t)
+        start = t == self.table.t_edges[0]
+        if np.any(start):
+            after = start if after is None else after | start
+        tau, sig = _stress_series(np.atleast_1d(t), np.atleast_1d(self._rows(t, after)), self.table.F)
         tau = tau + steps_before(t.ravel(), *self.shear_steps, after)
         sig = sig + steps_before(t.ravel(), *self.normal_steps, after)
         return tau.reshape(t.shape), sig.reshape(t.shape)
@@ -410,12 +443,38 @@ def build_schedule(exp: Experiment, extra_times=(), timeline: Timeline | None = 
         *_records(rec_t, rec_rho, rec_inv_ct), float(exp.events.on), float(exp.events.off),
         placed.pulse_array() if placed else _NO_PULSES,
         *_records([r[0] for r in srec], [r[1] for r in srec], [r[2] for r in srec]))
+    # sampled forcing jumps at its first and last samples (issue 21): flag those rows
+    ends = [j for tr, rr in zip(rec_t, rec_rho) for j in _end_jumps(tr, rr, t_end)]
+    ends += [j for r in srec for j in _end_jumps(r[0], r[1], t_end)]
+    if ends:
+        P = P.copy()
+        P[_rows_starting(bp, [j[0] for j in ends]), exp.law.stress_slots[3]] = 1.0
     if placed is None:
-        return Schedule(tl, AssembledTable(bp, F, P, thr, tscale))
+        return Schedule(tl, AssembledTable(bp, F, P, thr, tscale), end_jumps=bool(ends))
     shear, normal = placed.step_arrays("shear"), placed.step_arrays("normal")
     P = _stress_rows(exp, tl, bp, F, P, shear, normal, placed)
     return Schedule(tl, AssembledTable(bp, F, P, thr, tscale), shear, normal,
-                    frozenset(placed.components))
+                    frozenset(placed.components), bool(ends))
+
+
+def _end_jumps(t: np.ndarray, v: np.ndarray, t_end: float) -> list[tuple[float, float]]:
+    """(time, jump) of a sampled forcing (times ``t``, values ``v``) at its
+    first and last samples where they fall inside the run (0, t_end): up by
+    its first value, down by its last.  One that starts at or before 0 is
+    in the initial state (:meth:`Schedule.initial_state`)."""
+    out = []
+    if 0.0 < t[0] < t_end and v[0] != 0.0:
+        out.append((float(t[0]), float(v[0])))
+    if 0.0 < t[-1] < t_end and v[-1] != 0.0:
+        out.append((float(t[-1]), -float(v[-1])))
+    return out
+
+
+def _rows_starting(bp: np.ndarray, times) -> np.ndarray:
+    """The interval that starts at each of ``times`` (breakpoints, or
+    within round-off of one it was merged with)."""
+    mid = 0.5 * (bp[:-1] + bp[1:])
+    return np.minimum(np.searchsorted(mid, np.asarray(times, dtype=float)), len(mid) - 1)
 
 
 class AssembledTable(IntervalTable):
@@ -443,16 +502,19 @@ def _records(times, values, codes):
 
 def _stress_rows(exp, tl, bp, F, P, shear, normal, placed) -> np.ndarray:
     """The parameter rows with the static stress: normal steps change the
-    row's pressure (packed anew), and the law's stress slots get the sum of
-    the shear steps and the transient normal stress at each interval's
-    start (what its ``jump`` needs).  Refuses a normal stress that could
-    reach zero (a bound: the steps, the records' ends and every negative
-    pulse overlapping an interval at its peak)."""
-    from .stress import steps_before
+    row's pressure (packed anew), and the law's stress slots get the static
+    shear stress (the steps, the jumps of sampled stress at its ends, and
+    the transient shear at t = 0, which the initial state takes), the
+    transient normal stress at each interval's start and its jump there
+    (what ``jump`` needs).  Refuses a normal stress that could reach zero
+    (a bound: the steps, the records' ends and every negative pulse
+    overlapping an interval at its peak)."""
+    from .stress import COMPONENT_CODE, steps_before
     law = exp.law
     a, b = bp[:-1], bp[1:]
     mid = 0.5 * (a + b)
-    i_tau, i_sig = law.stress_slots
+    i_tau, i_sig, i_sig_jump, i_flag = law.stress_slots
+    flags = P[:, i_flag].copy()
     P = P.copy()
     pressure = tl.pressure_at(mid)
     if len(normal[0]):
@@ -463,11 +525,21 @@ def _stress_rows(exp, tl, bp, F, P, shear, normal, placed) -> np.ndarray:
                 packed[pr] = law.pack(exp, pr)
             if pr > 0:
                 P[k] = packed[pr]
-    P[:, i_tau] = steps_before(mid, *shear)
     idx = np.arange(len(a))
+    tau_a, sig_a = _stress_series(a, idx, F)
+    # the ends of sampled stress: jumps of its value, which the rates do not carry
+    ends = {c: sorted(j for t, v, code in placed.records if code == COMPONENT_CODE[c]
+                      for j in _end_jumps(t, v, float(bp[-1])))
+            for c in ("shear", "normal")}
+    ends_t = np.array([j[0] for j in ends["shear"]], dtype=float)
+    P[:, i_tau] = (tau_a[0] + steps_before(mid, *shear)
+                   + steps_before(mid, ends_t, np.cumsum([j[1] for j in ends["shear"]])))
+    P[:, i_flag] = flags
     if "normal" in placed.components:
-        sig_a = _stress_series(a, idx, F)[1]
         P[:, i_sig] = sig_a
+        P[0, i_sig_jump] = sig_a[0]        # the initial state takes what is there at t = 0
+        for t, v in ends["normal"]:
+            P[_rows_starting(bp, [t])[0], i_sig_jump] += v
         floor = pressure + _normal_floor(F, b - a)
         k = int(np.argmin(floor))
         if not floor[k] > 0:

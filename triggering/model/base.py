@@ -57,10 +57,12 @@ class Law:
     * ``example() -> (y, P, F)``: a valid state, parameter row and forcing
       row (a kernel is compiled or loaded by a call on them).
 
-    ``stress_slots``: the indices in the parameter row of the sum of the
-    shear stress steps so far and of the transient normal stress
-    perturbation at the interval's start (MPa), which the schedule writes
-    and ``jump`` reads (stress perturbations, :mod:`.forcing`).
+    ``stress_slots``: the indices in the parameter row of the static shear
+    stress so far (the steps, and the jumps of sampled forcing at its
+    ends), of the transient normal stress perturbation at the interval's
+    start and of its jump there (MPa), and of the flag that sampled forcing
+    jumps there, which the schedule writes and ``jump`` reads (stress
+    perturbations, :mod:`.forcing`; issue 21).
     """
     name: str
     description: str
@@ -71,7 +73,7 @@ class Law:
     obsw: Any
     jump: Any
     elastic_index: int
-    stress_slots: tuple[int, int]
+    stress_slots: tuple[int, int, int, int]
     new_workspace: Callable[[], np.ndarray]
     pack: Callable[..., np.ndarray]
     initial_state: Callable[..., np.ndarray]

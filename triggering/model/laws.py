@@ -17,7 +17,8 @@ from . import stz
 from .base import Law
 from .forcing import forcing_row
 from .names import NAMES
-from .parameters import I_G_OVER_P, I_SIGMA_EXT0, I_TAU_STEPS, Material
+from .parameters import (I_FORCING_JUMP, I_G_OVER_P, I_SIGMA_EXT0, I_SIGMA_EXT_JUMP, I_TAU_STEPS,
+                         Material)
 from .parameters import pack as stz_pack
 
 
@@ -41,7 +42,7 @@ STZ = Law(
     rates=stz.stz_rates, obs=stz.event_rate, switch=stz.yield_switch,
     obsw=stz.event_rate_and_switch, jump=stz.pressure_jump,
     elastic_index=I_G_OVER_P,
-    stress_slots=(I_TAU_STEPS, I_SIGMA_EXT0),
+    stress_slots=(I_TAU_STEPS, I_SIGMA_EXT0, I_SIGMA_EXT_JUMP, I_FORCING_JUMP),
     new_workspace=stz.new_workspace,
     pack=lambda exp, pressure: stz_pack(exp.material, pressure),
     initial_state=lambda exp: np.array([exp.initial.mu, exp.initial.chi, 0.0]),
@@ -92,7 +93,7 @@ RATE_STATE = Law(
     rates=rs.rate_state_rates, obs=rs.slip_rate, switch=rs.no_switch, obsw=rs.slip_rate_no_switch,
     jump=rs.stress_jump,
     elastic_index=rs.R_K_OVER_SIGMA,
-    stress_slots=(rs.R_TAU_STEPS, rs.R_SIGMA_EXT0),
+    stress_slots=(rs.R_TAU_STEPS, rs.R_SIGMA_EXT0, rs.R_SIGMA_EXT_JUMP, rs.R_FORCING_JUMP),
     new_workspace=rs.new_workspace,
     pack=lambda exp, pressure: rs.pack(exp.material, exp.spring, pressure),
     initial_state=_rs_initial,

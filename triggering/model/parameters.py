@@ -101,11 +101,15 @@ def inertial_time(material: Material, pressure_mpa: float) -> float:
 
 
 # Index of each packed value in the parameter array handed to the compiled core.
-# I_TAU_STEPS: the sum of the shear stress steps applied so far (MPa) and
-# I_SIGMA_EXT0: the transient normal stress perturbation at the interval's
-# start (MPa); both written by the schedule, read by the state jump.
+# Written by the schedule, read by the state jump (MPa): I_TAU_STEPS, the
+# static shear stress so far (the steps, and the jumps of sampled forcing at
+# its ends); I_SIGMA_EXT0, the transient normal stress perturbation at the
+# interval's start, and I_SIGMA_EXT_JUMP, its jump there (sampled forcing
+# starting or ending); I_FORCING_JUMP, nonzero where any sampled forcing
+# (rho too) jumps at the interval's start.
 (I_TAU, I_G_OVER_P, I_R0, I_EPS0, I_K_T, I_EPS1, I_A0, I_MU1, I_MU2, I_XI0, I_TAU_F,
- I_CHI0, I_CHI1, I_CHIA, I_A, I_Q0, I_PRESSURE, I_TAU_STEPS, I_SIGMA_EXT0, N_PARAMS) = range(20)
+ I_CHI0, I_CHI1, I_CHIA, I_A, I_Q0, I_PRESSURE, I_TAU_STEPS, I_SIGMA_EXT0, I_SIGMA_EXT_JUMP,
+ I_FORCING_JUMP, N_PARAMS) = range(22)
 
 
 def pack(material: Material, pressure_mpa: float) -> np.ndarray:
@@ -133,4 +137,6 @@ def pack(material: Material, pressure_mpa: float) -> np.ndarray:
     P[I_PRESSURE] = pressure_mpa
     P[I_TAU_STEPS] = 0.0
     P[I_SIGMA_EXT0] = 0.0
+    P[I_SIGMA_EXT_JUMP] = 0.0
+    P[I_FORCING_JUMP] = 0.0
     return P

@@ -82,11 +82,13 @@ from numba import njit
 from .forcing import FT_STRESS, forcing_at, stress_perturbation
 
 # Packed parameter row.
-# R_TAU_STEPS, R_SIGMA_EXT0: the sum of the shear stress steps so far and
-# the transient normal perturbation at the interval's start (MPa), written
-# by the schedule for the state jump.
+# Written by the schedule for the state jump (MPa), as STZ's I_* slots
+# (:mod:`.parameters`): R_TAU_STEPS, the static shear stress so far (steps,
+# and the jumps of sampled forcing at its ends); R_SIGMA_EXT0, the
+# transient normal perturbation at the interval's start, R_SIGMA_EXT_JUMP
+# its jump there; R_FORCING_JUMP, nonzero where sampled forcing jumps there.
 (R_A, R_B, R_DC, R_V0, R_MU0, R_K_OVER_SIGMA, R_ETA_OVER_SIGMA, R_SIGMA, R_SLIP_LAW, R_REGULARIZED,
- R_ALPHA_OVER_B, R_TAU_STEPS, R_SIGMA_EXT0, N_RS_PARAMS) = range(14)
+ R_ALPHA_OVER_B, R_TAU_STEPS, R_SIGMA_EXT0, R_SIGMA_EXT_JUMP, R_FORCING_JUMP, N_RS_PARAMS) = range(16)
 STATE_LAWS = ("aging", "slip")
 
 
@@ -160,6 +162,8 @@ def pack(material: RateStateMaterial, spring: Spring, sigma: float) -> np.ndarra
     P[R_ALPHA_OVER_B] = material.alpha / material.b if material.alpha > 0 else 0.0
     P[R_TAU_STEPS] = 0.0
     P[R_SIGMA_EXT0] = 0.0
+    P[R_SIGMA_EXT_JUMP] = 0.0
+    P[R_FORCING_JUMP] = 0.0
     return P
 
 
@@ -398,16 +402,20 @@ def slip_rate_no_switch(t, y, P, F):
 @njit(cache=True, error_model="numpy")
 def stress_jump(y, P_old, P_new):
     """State map where sigma or the static shear stress steps between
-    intervals (a loading normal-stress step; a stress step): tau plus the
+    intervals (a loading normal-stress step; a stress step; a sampled
+    stress starting or ending with a nonzero value, issue 21): tau plus the
     shear step carries over (so mu = tau/sigma jumps), theta jumps by
     (sigma_old/sigma_new)^(alpha/b) (rsf:ld integrated across the step;
     continuous at alpha = 0), and V follows from rsf:balance.  sigma
-    includes the transient normal perturbation there (itself continuous)."""
+    includes the transient normal perturbation on each side
+    (``R_SIGMA_EXT0`` after the jump, less ``R_SIGMA_EXT_JUMP`` before).
+    True also where only ``R_FORCING_JUMP`` is set (state unchanged)."""
     d_tau = P_new[R_TAU_STEPS] - P_old[R_TAU_STEPS]
-    if P_new[R_SIGMA] == P_old[R_SIGMA] and d_tau == 0.0:
-        return False
+    d_sig = P_new[R_SIGMA_EXT_JUMP]
+    if P_new[R_SIGMA] == P_old[R_SIGMA] and d_tau == 0.0 and d_sig == 0.0:
+        return P_new[R_FORCING_JUMP] != 0.0
     sig = P_new[R_SIGMA_EXT0]
-    s_old = P_old[R_SIGMA] + sig
+    s_old = P_old[R_SIGMA] + sig - d_sig
     s_new = P_new[R_SIGMA] + sig
     y[0] = (y[0] * s_old + d_tau) / s_new
     if P_new[R_ALPHA_OVER_B] != 0.0:

@@ -42,8 +42,8 @@ from numba import njit
 
 from .forcing import FT_STRESS, forcing_at, forcing_row, stress_perturbation
 from .parameters import (I_A, I_A0, I_CHI0, I_CHI1, I_CHIA, I_EPS0, I_EPS1, I_G_OVER_P,
-                         I_K_T, I_MU1, I_MU2, I_PRESSURE, I_Q0, I_R0, I_SIGMA_EXT0, I_TAU,
-                         I_TAU_F, I_TAU_STEPS, I_XI0)
+                         I_FORCING_JUMP, I_K_T, I_MU1, I_MU2, I_PRESSURE, I_Q0, I_R0,
+                         I_SIGMA_EXT0, I_SIGMA_EXT_JUMP, I_TAU, I_TAU_F, I_TAU_STEPS, I_XI0)
 
 _SMALLEST_S = 1e-300
 
@@ -438,14 +438,20 @@ def pack_forcing(shear_rate: float, rho: float = 0.0, chi_tilde: float = 0.2) ->
 @njit(cache=True, error_model="numpy")
 def pressure_jump(y, P_old, P_new):
     """State map where the pressure or the static shear stress steps between
-    intervals (a loading pressure step, a stress step of issue 12): the
+    intervals (a loading pressure step, a stress step of issue 12, a
+    sampled stress starting or ending with a nonzero value, issue 21): the
     elastically stored shear stress s = mu p does not jump except by the
     shear step, so mu does (our reading; the paper keeps p fixed); chi and
     the plastic strain are continuous.  p includes the transient normal
-    perturbation there (itself continuous)."""
+    perturbation on each side (``I_SIGMA_EXT0`` after the jump, less
+    ``I_SIGMA_EXT_JUMP`` before it).  Returns True also where only the
+    forcing jumps (``I_FORCING_JUMP``: rho of a record's first or last
+    sample), the state unchanged: the integrator then checks the event
+    thresholds and stores the row after the jump."""
     d_tau = P_new[I_TAU_STEPS] - P_old[I_TAU_STEPS]
-    if P_new[I_PRESSURE] == P_old[I_PRESSURE] and d_tau == 0.0:
-        return False
+    d_sig = P_new[I_SIGMA_EXT_JUMP]
+    if P_new[I_PRESSURE] == P_old[I_PRESSURE] and d_tau == 0.0 and d_sig == 0.0:
+        return P_new[I_FORCING_JUMP] != 0.0
     sig = P_new[I_SIGMA_EXT0]
-    y[0] = (y[0] * (P_old[I_PRESSURE] + sig) + d_tau) / (P_new[I_PRESSURE] + sig)
+    y[0] = (y[0] * (P_old[I_PRESSURE] + sig - d_sig) + d_tau) / (P_new[I_PRESSURE] + sig)
     return True
