@@ -642,9 +642,9 @@ def _clock_stress(ctx: _Ctx, d: dict, key: str, model: str):
     from .load_stress import stress_entry
     sd = _mapping(ctx, d["stress"], f"{key}.stress")
     kinds = ("step", "window", "hann", "tukey", "gaussian")
-    if sd.get("kind") == "waveform":
-        raise ctx.error(f"{key}.stress.kind", f"expected one of {', '.join(kinds)} (a record is placed "
-                        "by a sweep over its arrival, not by phase), got 'waveform'")
+    if sd.get("kind") in ("waveform", "table"):
+        raise ctx.error(f"{key}.stress.kind", f"expected one of {', '.join(kinds)} (a record or a table "
+                        f"has its own times, not a phase), got {sd.get('kind')!r}")
     for k in ("start_time", "start_strain", "end_time", "end_strain", "center_time", "center_strain", "count", "period"):
         if k in sd:
             raise ctx.error(f"{key}.stress.{k}", "the start is set by the phase; give the pulse's shape only")

@@ -7,6 +7,7 @@
       - {kind: waveform, component: shear, file: data/IU.ULN.00.LH1.2015-07-18.mseed,
          response: data/IU.ULN.00.LH1.xml, bandpass: [0.01, 0.1], mapping: plane-wave,
          shear_modulus: 30 GPa, shear_wave_speed: 3.5 km/s, start_time: 1700}
+      - {kind: table, component: shear, file: coulomb.csv}    # time_s, stress_MPa
 
 Amplitudes in MPa (any pressure unit), signed: positive shear loads the
 fault, positive normal clamps it.  Placement as for ``vibration`` (by time;
@@ -17,7 +18,7 @@ from __future__ import annotations
 import difflib
 from typing import Any
 
-from .spec import MAPPINGS, STRESS_COMPONENTS, STRESS_KINDS, StressPulse, StressWaveform
+from .spec import MAPPINGS, STRESS_COMPONENTS, STRESS_KINDS, StressPulse, StressTable, StressWaveform
 
 _PLACE = ("start_time", "start_strain", "end_time", "end_strain", "duration", "count", "period")
 STRESS_KEYS = {
@@ -29,13 +30,15 @@ STRESS_KEYS = {
     "waveform": ("component", "file", "seed_id", "response", "bandpass", "units", "mapping",
                  "shear_modulus", "shear_wave_speed", "p_wave_speed", "lame_lambda",
                  "amplitude_peak", "time_scale", "start_time", "start_strain"),
+    "table": ("component", "file"),
 }
 # the keys that place by the drive: STZ's total strain only
 _STRAIN_KEYS = ("start_strain", "end_strain", "center_strain")
 
 
 def stress_list(ctx, v: Any, model: str) -> tuple:
-    """The ``stress`` list: :class:`StressPulse` and :class:`StressWaveform`."""
+    """The ``stress`` list: :class:`StressPulse`, :class:`StressWaveform`
+    and :class:`StressTable`."""
     from .load import _list, _mapping
     if v is None:
         return ()
@@ -43,7 +46,7 @@ def stress_list(ctx, v: Any, model: str) -> tuple:
     for i, item in enumerate(_list(ctx, v, "stress", allow_empty=True)):
         key = f"stress[{i}]"
         p = stress_entry(ctx, _mapping(ctx, item, key), key, model)
-        if p.kind == "waveform" or p.amplitude != 0:
+        if p.kind in ("waveform", "table") or p.amplitude != 0:
             out.append(p)   # amplitude 0 is no perturbation (a sweep's zero point): no terms at all
     return tuple(out)
 
@@ -85,6 +88,8 @@ def stress_entry(ctx, d: dict, key: str, model: str):
     component = _choice(ctx, d, "component", key, STRESS_COMPONENTS)
     if kind == "waveform":
         return _stress_waveform(ctx, d, key, component)
+    if kind == "table":
+        return _stress_table(ctx, d, key, component)
     amplitude = _number(ctx, d, "amplitude", key, unit="MPa", required=True)
     return StressPulse(kind=kind, component=component, amplitude=amplitude,
                        **_placement(ctx, d, key, kind))
@@ -120,3 +125,17 @@ def _stress_waveform(ctx, d: dict, key: str, component: str) -> StressWaveform:
         amplitude_peak=_number(ctx, d, "amplitude_peak", key, unit="MPa"))
     _read_now(ctx, key, read_velocity_record, w)
     return w
+
+
+def _stress_table(ctx, d: dict, key: str, component: str) -> StressTable:
+    """A ``kind: table`` entry: its file (relative to the spec's folder)
+    read and checked now (:func:`.stress.read_stress_table`), so that a bad
+    table is refused at validation with the key."""
+    from .load import _path
+    from .stress import StressTableError, read_stress_table
+    table = StressTable(file=_path(ctx, d, "file", key, required=True), component=component)
+    try:
+        read_stress_table(table.file)
+    except StressTableError as exc:
+        raise ctx.error(f"{key}.file", str(exc)) from None
+    return table

@@ -21,7 +21,7 @@ LOADING_KEYS = {"stz": ("shear_rate", "shear_rate_end", "until_strain"),
 OUTPUTS = ("trajectory", "events", "summary", "regime", "statistics")
 DEFAULT_OUTPUTS = ("trajectory", "events", "summary")
 PULSE_KINDS = ("window", "hann", "tukey", "gaussian", "waveform")
-STRESS_KINDS = ("step", "window", "hann", "tukey", "gaussian", "waveform")
+STRESS_KINDS = ("step", "window", "hann", "tukey", "gaussian", "waveform", "table")
 STRESS_COMPONENTS = ("shear", "normal")
 MAPPINGS = ("plane-wave",)
 METHODS = ("rodas", "rodas4", "rodas5p", "radau5", "dop853", "scipy-radau")   # rodas = rodas4
@@ -185,6 +185,19 @@ class StressWaveform:
 
 
 @dataclass(frozen=True)
+class StressTable:
+    """A stress history read from a CSV file (``component`` shear or
+    normal): columns ``time_s`` (the run's clock, s, increasing) and
+    ``stress_MPa``; linear between its samples and zero outside them, the
+    values at its first and last sample applied as jumps of the state, as
+    for a record (:mod:`.stress`).  A Coulomb stress history from another
+    code, for instance."""
+    file: str
+    component: str
+    kind: str = "table"
+
+
+@dataclass(frozen=True)
 class SolverOptions:
     method: str = "rodas"
     rtol: float = 1e-6
@@ -275,7 +288,7 @@ class Experiment:
     trajectory_every: float | None = None
     vibration: tuple[Pulse | WaveformPulse, ...] = ()
     # stress perturbations (both laws); empty: the kernels skip their terms
-    stress: tuple[StressPulse | StressWaveform, ...] = ()
+    stress: tuple[StressPulse | StressWaveform | StressTable, ...] = ()
     solver: SolverOptions = SolverOptions()
     events: EventOptions = EventOptions()
     regime: RegimeOptions = RegimeOptions()

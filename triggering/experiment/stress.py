@@ -18,19 +18,40 @@ What each kind becomes:
 * ``hann``, ``tukey``, ``gaussian``: analytic pulses in the forcing rows
   (:func:`triggering.model.forcing.stress_perturbation`), with the same
   breakpoints as the vibration pulses of the same shape;
-* ``waveform``: a record's stress (:func:`record_stress`), linear between
-  its samples, every sample a breakpoint.
+* ``waveform``: a record's stress (:func:`record_stress`), and ``table``:
+  a stress history from a CSV file (:func:`read_stress_table`); both
+  linear between their samples, every sample a breakpoint, and zero
+  outside them.
+
+Forcing read from samples (these records and tables, and STZ's rho
+records) starts and ends with the values of its first and last samples,
+whatever they are (a filtered record is not exactly zero at its ends; a
+table is what its author wrote).  The rule (issue 21; docs/choices.md):
+those jumps are applied as state jumps at their breakpoints, as a step
+is.  A shear jump adds to the static shear stress of the parameter rows
+(the shear transient enters the equations only through its rate, so a jump
+of its value would otherwise be lost), a normal jump goes to the row's
+normal-jump slot (the law's ``jump`` maps the state with sigma on both
+sides), and any jump sets the row's forcing-jump flag: the integrator
+checks the event thresholds there and the trajectory holds two rows, the
+second after it.  What the run reports is then what it applied.  Whatever
+is nonzero at t = 0 (a record or table that starts before the run, a pulse
+overlapping its start, a step at 0) is applied to the initial state
+(:meth:`.schedule.Schedule.initial_state`).
 """
 from __future__ import annotations
 
 import functools
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..model.forcing import COMPONENT_NORMAL, COMPONENT_SHEAR
-from .spec import StressWaveform
+from .spec import StressTable, StressWaveform
+
+TABLE_COLUMNS = ("time_s", "stress_MPa")
 
 COMPONENT_CODE = {"shear": COMPONENT_SHEAR, "normal": COMPONENT_NORMAL}
 
@@ -42,9 +63,9 @@ class StressPlacement:
     ``steps``: (time, component code, amplitude MPa) of every jump;
     ``pulses``: one row per analytic pulse (kind, start, end, amplitude,
     shape, component code, time scale); ``records``: (times, stress MPa,
-    component code) of every sampled record; ``spans``: (key, start, end,
-    component) of every entry, to name the one at fault; ``cuts``: the
-    breakpoints they need."""
+    component code) of every sampled record and table; ``spans``: (key,
+    start, end, component) of every entry, to name the one at fault;
+    ``cuts``: the breakpoints they need."""
     steps: list = field(default_factory=list)
     pulses: list = field(default_factory=list)
     records: list = field(default_factory=list)
@@ -76,6 +97,50 @@ def steps_before(t, step_t: np.ndarray, step_sum: np.ndarray, after=None) -> np.
     if after is not None:
         k = np.where(after, np.searchsorted(step_t, t, side="right"), k)
     return np.r_[0.0, step_sum][k]
+
+
+class StressTableError(ValueError):
+    """A ``kind: table`` file that cannot be used (the message names it)."""
+
+
+@functools.lru_cache(maxsize=32)
+def read_stress_table(file: str) -> tuple[np.ndarray, np.ndarray]:
+    """Times (s) and stress (MPa) of a ``kind: table`` CSV file: columns
+    ``time_s`` and ``stress_MPa`` (others ignored), at least two rows,
+    times strictly increasing, every value finite.  Memoised (validation
+    and the run read the same file).  Raises :class:`StressTableError`."""
+    import pandas as pd
+
+    name = os.path.basename(file)
+    try:
+        df = pd.read_csv(file)
+    except Exception as exc:   # pandas raises ParserError, UnicodeDecodeError, EmptyDataError ...
+        raise StressTableError(f"expected a CSV table with columns {', '.join(TABLE_COLUMNS)}, could "
+                               f"not read {name}: {exc}") from None
+    missing = [c for c in TABLE_COLUMNS if c not in df.columns]
+    if missing:
+        raise StressTableError(f"{name} has no column {', '.join(missing)}; expected columns "
+                               f"{', '.join(TABLE_COLUMNS)}, found {', '.join(map(str, df.columns)) or 'none'}")
+    cols = []
+    for c in TABLE_COLUMNS:
+        x = pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float)
+        bad = np.flatnonzero(~np.isfinite(x))
+        if bad.size:
+            raise StressTableError(f"{name}: expected finite numbers in column {c}, row {bad[0] + 1} "
+                                   f"holds {df[c].iloc[bad[0]]!r} ({bad.size} such rows)")
+        cols.append(x)
+    t, s = cols
+    if t.size < 2:
+        raise StressTableError(f"{name}: expected at least 2 rows (a history linear between its "
+                               f"samples), got {t.size}")
+    k = np.flatnonzero(np.diff(t) <= 0)
+    if k.size:
+        i = int(k[0])
+        what = "repeats" if t[i + 1] == t[i] else "goes back to"
+        raise StressTableError(f"{name}: expected strictly increasing time_s, row {i + 2} {what} "
+                               f"{t[i + 1]:.9g} s after {t[i]:.9g} s (sort the rows, one per time)")
+    t.flags.writeable = s.flags.writeable = False     # shared by the memo
+    return t, s
 
 
 @functools.lru_cache(maxsize=32)
@@ -113,8 +178,11 @@ def place_stress(stress, tl, t_end: float) -> StressPlacement:
     for i, p in enumerate(stress):
         key = f"stress[{i}]"
         code = COMPONENT_CODE[p.component]
-        if isinstance(p, StressWaveform):
-            t, s = record_stress(p, _start(p, tl, key))
+        if isinstance(p, (StressWaveform, StressTable)):
+            if isinstance(p, StressWaveform):
+                t, s = record_stress(p, _start(p, tl, key))
+            else:
+                t, s = read_stress_table(p.file)
             out.records.append((t, s, code))
             out.cuts.append(t[(t > 0) & (t < t_end)])
             out.spans.append((key, float(t[0]), float(t[-1]), p.component))
