@@ -47,7 +47,11 @@ Definitions (the columns of a point's row):
   (ObsPy's processing, :func:`~triggering.experiment.waveform.read_velocity`),
   ``peak_stress_MPa`` the peak |stress perturbation| of the stress records,
   ``peak_rho`` the peak rho of the vibration records (NaN where the point
-  has no record of that mechanism).
+  has no record of that mechanism): each over the samples the run applies,
+  those inside its loading once placed (issue 21: a record is linear
+  between its samples and its end values are applied as jumps, so the
+  samples' peak is the applied one; the part after the loading's end is
+  not applied and not counted).
 
 A point computes what it needs: its branch stops a mean recurrence after
 the later of the baseline's slip and t95 (further, a recurrence at a time,
@@ -173,6 +177,26 @@ class Forcing:
     peak_rho: float
     window: tuple[float, float]     # strong-motion window, offsets from the first record's start
     starts: tuple[float, ...]       # each record's first sample, offsets likewise
+    # per record: sample offsets (model s, from the first record's start), |v|
+    # (m/s), and |stress| (MPa) or rho: what :meth:`applied_peaks` reads
+    samples: tuple = ()
+
+    def applied_peaks(self, start: float, t_end: float) -> tuple[float, float, float]:
+        """(PGV, peak stress, peak rho) over the samples inside [0, t_end]
+        with the records' first sample at ``start``: what the run applies
+        (NaN for a mechanism it does not have, or none of whose samples
+        fall inside)."""
+        pgv, stress, rho = math.nan, math.nan, math.nan
+        for sec, t, v, f in self.samples:
+            m = (start + t >= 0.0) & (start + t <= t_end)
+            if not m.any():
+                continue
+            pgv = float(np.nanmax([pgv, np.max(v[m])]))
+            if sec == "stress":
+                stress = float(np.nanmax([stress, np.max(f[m])]))
+            else:
+                rho = float(np.nanmax([rho, np.max(f[m])]))
+        return pgv, stress, rho
 
 
 def _window(t: np.ndarray, f: np.ndarray, fractions) -> tuple[float, float]:
@@ -198,6 +222,7 @@ def forcing(exp: Experiment, tl, fractions=DEFAULT_WINDOW) -> Forcing:
     starts = [_start(p, tl, f"{sec}[{i}]") for sec, i, p in entries]
     t0 = min(starts)
     pgv, stress, rho, ids, lo, hi = 0.0, math.nan, math.nan, [], math.inf, -math.inf
+    samples = []
     for (sec, i, p), s0 in zip(entries, starts):
         v = read_velocity_record(p.file, p.seed_id, p.response, p.bandpass, p.units)
         pgv = max(pgv, peak_ground_velocity(v.velocity))
@@ -211,10 +236,11 @@ def forcing(exp: Experiment, tl, fractions=DEFAULT_WINDOW) -> Forcing:
             read_record(p.file, p.seed_id, p.response, p.bandpass, p.units)
             t, f = record_rho(at0, tl, f"{sec}[{i}]")
             rho = float(np.nanmax([rho, np.max(f)]))
+        samples.append((sec, t + (s0 - t0), np.abs(v.velocity), np.abs(f)))
         a, b = _window(t, f, fractions)
         lo, hi = min(lo, s0 - t0 + a), max(hi, s0 - t0 + b)
     return Forcing(mechanism(entries), " + ".join(ids), pgv, stress, rho, (lo, hi),
-                   tuple(s - t0 for s in starts))
+                   tuple(s - t0 for s in starts), tuple(samples))
 
 
 def placed(exp: Experiment, start: float, f: Forcing) -> Experiment:
@@ -363,10 +389,11 @@ def _run_group(ensemble: Ensemble, key: str, group: list) -> list[dict]:
     for t0, p, exp, f, onset_p, steps, summary, status, wall in results:
         arrival, end = t0 + f.window[0], t0 + f.window[1]
         tb = _first_after(onsets_b, t0)
+        pgv, peak_stress, peak_rho = f.applied_peaks(t0, tl.t_end)
         row = {"point": p.index, "key": p.key, **_cells(p.values),
                "status": status, "message": "",
-               "mechanism": f.mechanism, "record": f.record, "pgv_m_s": f.pgv_m_s,
-               "peak_stress_MPa": f.peak_stress_MPa, "peak_rho": f.peak_rho,
+               "mechanism": f.mechanism, "record": f.record, "pgv_m_s": pgv,
+               "peak_stress_MPa": peak_stress, "peak_rho": peak_rho,
                "record_start_s": t0, "arrival_s": arrival, "strong_motion_end_s": end,
                "arrival_phase": _phase_of(onsets_b, arrival),
                "baseline_onset_s": tb, "perturbed_onset_s": onset_p,
