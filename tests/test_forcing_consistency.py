@@ -575,3 +575,36 @@ def test_a_bad_table_is_one_line_naming_the_file_and_the_key(case, csv, words, t
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("error: "), err
         assert ": stress[0].file: " in err[0] and "coulomb.csv" in err[0] and words in err[0], err
+
+
+# --- what the ensemble table calls the peaks ----------------------------------
+
+def test_ensemble_peaks_are_those_of_the_samples_applied():
+    """A record cut by the loading's end: its PGV, peak stress and peak rho
+    are those of the samples inside the run (the ones it applies, the ends
+    being jumps), not of the whole record.  IU.ULN (1 Hz, 0.01-0.1 Hz) at
+    t = 0 on a 1,500 s run: its surface waves, the peak at 1,970 s, are
+    after the end."""
+    from triggering.experiment.load import from_dict
+    from triggering.experiment.schedule import build_timeline
+    from triggering.experiment.stress import read_velocity_record, record_stress
+    from triggering.sweeps.ensemble import forcing
+
+    src = dict(file=str(ULN), response=str(ULN_XML), bandpass=[0.01, 0.1], start_time=0.0)
+    d = _rs_spec([dict(kind="waveform", component="shear", amplitude_peak=0.1, **src)], 1500.0)
+    exp = from_dict(d)
+    tl = build_timeline(exp)
+    f = forcing(exp, tl)
+    pgv, stress, rho = f.applied_peaks(0.0, tl.t_end)
+    v = read_velocity_record(str(ULN), None, str(ULN_XML), (0.01, 0.1), None).velocity
+    t, s = record_stress(exp.stress[0], 0.0)
+    inside = t <= 1500.0
+    assert pgv == np.max(np.abs(v[inside])) and stress == np.max(np.abs(s[inside])) and math.isnan(rho)
+    # the whole record's peak, 0.1 MPa, is not applied
+    assert f.peak_stress_MPa == pytest.approx(0.1, rel=1e-12) and stress < 0.5 * f.peak_stress_MPa
+    # the run reports the same peak
+    r = triggering.run(d)
+    assert float(np.max(np.abs(r.trajectory.shear_stress_perturbation_MPa))) == pytest.approx(stress, rel=1e-12)
+    # placed earlier, its peak is inside; earlier still, before the run's start
+    assert f.applied_peaks(-1000.0, tl.t_end)[1] == pytest.approx(0.1, rel=1e-12)
+    assert f.applied_peaks(-2100.0, tl.t_end)[1] < 0.1
