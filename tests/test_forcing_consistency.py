@@ -566,6 +566,18 @@ BAD_TABLES = [
 ]
 
 
+def test_a_table_that_would_unclamp_the_fault_names_its_file(tmp_path, capsys):
+    """A normal-stress table reaching -sigma: refused before running, with
+    the table's key (rate and state at 10 MPa, STZ at 60)."""
+    from triggering.cli import main
+    for model, low in (("rate-and-state", -10.0), ("stz", -60.0)):
+        path = _spec_with_table(tmp_path, model, f"time_s,stress_MPa\n0,0\n1e-3,{low}\n")
+        path.write_text(path.read_text().replace("component: shear", "component: normal"))
+        assert main(["validate", str(path)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and ": stress[0].file: " in err[0] and "could fall to" in err[0], err
+
+
 @pytest.mark.parametrize("case, csv, words", BAD_TABLES, ids=[b[0] for b in BAD_TABLES])
 def test_a_bad_table_is_one_line_naming_the_file_and_the_key(case, csv, words, tmp_path, capsys):
     from triggering.cli import main

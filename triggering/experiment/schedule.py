@@ -547,11 +547,23 @@ def _stress_rows(exp, tl, bp, F, P, shear, normal, placed) -> np.ndarray:
             key = next((key for key, t0, t1, c in placed.spans if c == "normal" and t0 <= b[k]
                         and t1 >= t_bad), "stress")
             loading = float(tl.pressure_at(mid[k]))
-            raise ScheduleError(f"{key}.amplitude" if key != "stress" else key,
+            raise ScheduleError(_amplitude_key(exp, key),
                                 f"the normal stress could fall to {floor[k]:.6g} MPa near t = "
                                 f"{t_bad:.9g} s ({loading:.6g} MPa of the loading, "
                                 f"{floor[k] - loading:+.6g} MPa of perturbations); expected it to stay > 0")
     return P
+
+
+def _amplitude_key(exp, key: str) -> str:
+    """The key that sets the size of the stress entry ``key`` (stress[i])."""
+    if key == "stress":
+        return key
+    p = exp.stress[int(key[len("stress["):-1])]
+    if p.kind == "table":
+        return f"{key}.file"
+    if p.kind == "waveform":
+        return f"{key}.{'amplitude_peak' if p.amplitude_peak is not None else 'shear_modulus'}"
+    return f"{key}.amplitude"
 
 
 @njit(cache=True)
