@@ -217,7 +217,7 @@ def bind() -> Law:
         rates=cns.cns_rates, obs=cns.slip_rate, switch=cns.no_switch, obsw=cns.slip_rate_no_switch,
         jump=cns.stress_jump,
         elastic_index=cns.C_K_OVER_SIGMA,
-        stress_slots=(cns.C_TAU_STEPS, cns.C_SIGMA_EXT0),
+        stress_slots=(cns.C_TAU_STEPS, cns.C_SIGMA_EXT0, cns.C_SIGMA_EXT_JUMP, cns.C_FORCING_JUMP),
         new_workspace=cns.new_workspace,
         pack=lambda exp, pressure: cns.pack(exp.material, exp.spring, pressure),
         initial_state=_initial_state,

@@ -211,7 +211,7 @@ def bind() -> Law:
         rates=rs.rate_state_rates, obs=rs.slip_rate, switch=rs.no_switch, obsw=rs.slip_rate_no_switch,
         jump=rs.stress_jump,
         elastic_index=rs.R_K_OVER_SIGMA,
-        stress_slots=(rs.R_TAU_STEPS, rs.R_SIGMA_EXT0),
+        stress_slots=(rs.R_TAU_STEPS, rs.R_SIGMA_EXT0, rs.R_SIGMA_EXT_JUMP, rs.R_FORCING_JUMP),
         new_workspace=rs.new_workspace,
         pack=lambda exp, pressure: rs.pack(exp.material, exp.spring, pressure),
         initial_state=_initial_state,

@@ -22,7 +22,8 @@ from typing import Any
 import numpy as np
 
 from ..model.base import Law, Names, SpecSchema
-from ..model.parameters import I_G_OVER_P, I_SIGMA_EXT0, I_TAU_STEPS, PRESETS, Material
+from ..model.parameters import (I_FORCING_JUMP, I_G_OVER_P, I_SIGMA_EXT0, I_SIGMA_EXT_JUMP, I_TAU_STEPS,
+                                PRESETS, Material)
 from ..model.parameters import pack as stz_pack
 
 DEFAULT_PRESET = "angular-quartz-sand"
@@ -158,7 +159,7 @@ def bind() -> Law:
         rates=stz.stz_rates, obs=stz.event_rate, switch=stz.yield_switch,
         obsw=stz.event_rate_and_switch, jump=stz.pressure_jump,
         elastic_index=I_G_OVER_P,
-        stress_slots=(I_TAU_STEPS, I_SIGMA_EXT0),
+        stress_slots=(I_TAU_STEPS, I_SIGMA_EXT0, I_SIGMA_EXT_JUMP, I_FORCING_JUMP),
         new_workspace=stz.new_workspace,
         pack=lambda exp, pressure: stz_pack(exp.material, pressure),
         initial_state=lambda exp: np.array([exp.initial.mu, exp.initial.chi, 0.0]),

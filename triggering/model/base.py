@@ -132,10 +132,12 @@ class Law:
     Compiled (signatures in :mod:`triggering.solvers.base`): ``rates``
     (``fun``), ``obs``, ``switch`` (``sw``), ``obsw``, ``jump``.
 
-    ``stress_slots``: the indices in the parameter row of the sum of the
-    shear stress steps so far and of the transient normal stress
-    perturbation at the interval's start (MPa), which the schedule writes
-    and ``jump`` reads (stress perturbations, :mod:`.forcing`).
+    ``stress_slots``: the indices in the parameter row of the static shear
+    stress so far (the steps, and the jumps of sampled forcing at its
+    ends), of the transient normal stress perturbation at the interval's
+    start and of its jump there (MPa), and of the flag that sampled forcing
+    jumps there, which the schedule writes and ``jump`` reads (stress
+    perturbations, :mod:`.forcing`; issue 21).
     """
     name: str
     description: str
@@ -146,7 +148,7 @@ class Law:
     obsw: Any
     jump: Any
     elastic_index: int
-    stress_slots: tuple[int, int]
+    stress_slots: tuple[int, int, int, int]
     new_workspace: NewWorkspace
     pack: Pack
     initial_state: InitialState
@@ -181,9 +183,9 @@ class Law:
         if cb is None:
             from ..solvers.calls import Callbacks
 
-            y, P, _ = self.example()
+            y = self.example()[0]
             cb = Callbacks(self.name, self.rates, self.obs, self.switch, self.obsw, self.jump,
-                           n=len(y), n_params=len(P), n_ws=len(self.new_workspace()))
+                           n=len(y), n_ws=len(self.new_workspace()))
             object.__setattr__(self, "_callbacks", cb)
         return cb
 

@@ -81,11 +81,13 @@ from numba import njit
 from .forcing import FT_STRESS, forcing_at, stress_perturbation
 
 # Packed parameter row; the creep mechanisms from C_CREEP0, (A, n, m) each.
-# C_TAU_STEPS, C_SIGMA_EXT0: the sum of the shear stress steps so far and the
-# transient normal perturbation at the interval's start (MPa), written by the
-# schedule for the state jump.
+# Written by the schedule for the state jump (MPa), as the other laws' slots:
+# C_TAU_STEPS, the static shear stress so far (steps, and the jumps of
+# sampled forcing at its ends); C_SIGMA_EXT0, the transient normal
+# perturbation at the interval's start, C_SIGMA_EXT_JUMP its jump there;
+# C_FORCING_JUMP, nonzero where sampled forcing jumps there (issue 21).
 (C_A_TILDE, C_MU_STAR, C_GDOT_STAR, C_H, C_PHI_C, C_PHI_0, C_THICKNESS, C_K_OVER_SIGMA, C_ETA, C_SIGMA,
- C_TAU_STEPS, C_SIGMA_EXT0, C_N_CREEP, C_CREEP0) = range(14)
+ C_TAU_STEPS, C_SIGMA_EXT0, C_SIGMA_EXT_JUMP, C_FORCING_JUMP, C_N_CREEP, C_CREEP0) = range(16)
 CREEP_STRIDE = 3
 # cns:balance is solved to this relative precision of tau (the round-off of
 # the stresses it balances)
@@ -380,15 +382,19 @@ def slip_rate_no_switch(t, y, P, F):
 @njit(cache=True, error_model="numpy")
 def stress_jump(y, P_old, P_new):
     """State map where sigma or the static shear stress steps between
-    intervals: the applied shear stress plus the step carries over (mu =
-    tau_s/sigma jumps), the porosity is continuous, and V follows from
-    cns:balance at the new stresses.  sigma includes the transient normal
-    perturbation there (itself continuous)."""
+    intervals (a loading step; a stress step; a sampled stress starting or
+    ending with a nonzero value): the applied shear stress plus the step
+    carries over (mu = tau_s/sigma jumps), the porosity is continuous, and
+    V follows from cns:balance at the new stresses.  sigma includes the
+    transient normal perturbation on each side (``C_SIGMA_EXT0`` after the
+    jump, less ``C_SIGMA_EXT_JUMP`` before).  True also where only
+    ``C_FORCING_JUMP`` is set (state unchanged)."""
     d_tau = P_new[C_TAU_STEPS] - P_old[C_TAU_STEPS]
-    if P_new[C_SIGMA] == P_old[C_SIGMA] and d_tau == 0.0:
-        return False
+    d_sig = P_new[C_SIGMA_EXT_JUMP]
+    if P_new[C_SIGMA] == P_old[C_SIGMA] and d_tau == 0.0 and d_sig == 0.0:
+        return P_new[C_FORCING_JUMP] != 0.0
     sig = P_new[C_SIGMA_EXT0]
-    y[0] = (y[0] * (P_old[C_SIGMA] + sig) + d_tau) / (P_new[C_SIGMA] + sig)
+    y[0] = (y[0] * (P_old[C_SIGMA] + sig - d_sig) + d_tau) / (P_new[C_SIGMA] + sig)
     return True
 
 

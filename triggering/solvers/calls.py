@@ -13,13 +13,15 @@ that inlines them is compiled once per law and method).
 
 The C signatures (every array a pointer to contiguous float64 data; a
 law's own sizes, n unknowns, its parameter row and its workspace, are
-constants of its callbacks; the forcing row's length ``nF`` is passed)::
+constants of its callbacks; the lengths of the parameter row ``nP`` (a
+law may pack a variable number of terms: CNS's creep mechanisms) and of
+the forcing row ``nF`` are passed)::
 
-    rates(t, y*, P*, F*, nF, ws*, f*, J*, want_jac) -> int64   (1: ok, 0: outside the domain)
-    obs(t, y*, P*, F*, nF) -> float64
-    sw(t, y*, P*, F*, nF) -> float64
-    obsw(t, y*, P*, F*, nF, sw_out*) -> float64                (obs; sw written to sw_out[0])
-    jump(y*, P_old*, P_new*) -> int64                          (1: y was mapped)
+    rates(t, y*, P*, nP, F*, nF, ws*, f*, J*, want_jac) -> int64   (1: ok, 0: outside the domain)
+    obs(t, y*, P*, nP, F*, nF) -> float64
+    sw(t, y*, P*, nP, F*, nF) -> float64
+    obsw(t, y*, P*, nP, F*, nF, sw_out*) -> float64                (obs; sw written to sw_out[0])
+    jump(y*, P_old*, P_new*, nP) -> int64                          (1: y was mapped)
 
 The cost of a call: an indirect call and no inlining of the law into the
 integrator's loop (the law's arithmetic is compiled, and optimised, inside
@@ -45,11 +47,11 @@ from numba.extending import intrinsic
 FN_RATES, FN_OBS, FN_SW, FN_OBSW, FN_JUMP, N_FN = range(6)
 
 _F64P = types.CPointer(types.float64)
-RATES_SIG = types.int64(types.float64, _F64P, _F64P, _F64P, types.int64, _F64P, _F64P, _F64P,
-                        types.int64)
-SCALAR_SIG = types.float64(types.float64, _F64P, _F64P, _F64P, types.int64)
-OBSW_SIG = types.float64(types.float64, _F64P, _F64P, _F64P, types.int64, _F64P)
-JUMP_SIG = types.int64(_F64P, _F64P, _F64P)
+_I64T = types.int64
+RATES_SIG = types.int64(types.float64, _F64P, _F64P, _I64T, _F64P, _I64T, _F64P, _F64P, _F64P, _I64T)
+SCALAR_SIG = types.float64(types.float64, _F64P, _F64P, _I64T, _F64P, _I64T)
+OBSW_SIG = types.float64(types.float64, _F64P, _F64P, _I64T, _F64P, _I64T, _F64P)
+JUMP_SIG = types.int64(_F64P, _F64P, _F64P, _I64T)
 
 
 # --- the integrator's side: calls through an address -----------------------
@@ -82,9 +84,10 @@ def rates_at(typingctx, addr, t, y, P, F, ws, f, J, want_jac):
         a, tt, *arrs, wj = args
         tys = signature.args[2:8]
         ptrs = [_data(context, builder, ty, v) for ty, v in zip(tys, arrs)]
+        nP = _length(context, builder, tys[1], arrs[1])
         nF = _length(context, builder, tys[2], arrs[2])
-        fp = _pointer(builder, a, _I64, [_DBL, _PDBL, _PDBL, _PDBL, _I64, _PDBL, _PDBL, _PDBL, _I64])
-        r = builder.call(fp, [tt, ptrs[0], ptrs[1], ptrs[2], nF, ptrs[3], ptrs[4], ptrs[5],
+        fp = _pointer(builder, a, _I64, [_DBL, _PDBL, _PDBL, _I64, _PDBL, _I64, _PDBL, _PDBL, _PDBL, _I64])
+        r = builder.call(fp, [tt, ptrs[0], ptrs[1], nP, ptrs[2], nF, ptrs[3], ptrs[4], ptrs[5],
                               builder.zext(wj, _I64)])
         return builder.icmp_signed("!=", r, ir.Constant(_I64, 0))
 
@@ -99,9 +102,10 @@ def scalar_at(typingctx, addr, t, y, P, F):
     def codegen(context, builder, signature, args):
         a, tt, *arrs = args
         ptrs = [_data(context, builder, ty, v) for ty, v in zip(signature.args[2:], arrs)]
+        nP = _length(context, builder, signature.args[3], arrs[1])
         nF = _length(context, builder, signature.args[4], arrs[2])
-        fp = _pointer(builder, a, _DBL, [_DBL, _PDBL, _PDBL, _PDBL, _I64])
-        return builder.call(fp, [tt, *ptrs, nF])
+        fp = _pointer(builder, a, _DBL, [_DBL, _PDBL, _PDBL, _I64, _PDBL, _I64])
+        return builder.call(fp, [tt, ptrs[0], ptrs[1], nP, ptrs[2], nF])
 
     return sig, codegen
 
@@ -114,12 +118,13 @@ def obsw_at(typingctx, addr, t, y, P, F):
     def codegen(context, builder, signature, args):
         a, tt, *arrs = args
         ptrs = [_data(context, builder, ty, v) for ty, v in zip(signature.args[2:], arrs)]
+        nP = _length(context, builder, signature.args[3], arrs[1])
         nF = _length(context, builder, signature.args[4], arrs[2])
         # in the function's entry block: an alloca where the call is (in a
         # step loop) would take stack at every step until the kernel returns
         out = cgutils.alloca_once(builder, _DBL)
-        fp = _pointer(builder, a, _DBL, [_DBL, _PDBL, _PDBL, _PDBL, _I64, _PDBL])
-        g = builder.call(fp, [tt, *ptrs, nF, out])
+        fp = _pointer(builder, a, _DBL, [_DBL, _PDBL, _PDBL, _I64, _PDBL, _I64, _PDBL])
+        g = builder.call(fp, [tt, ptrs[0], ptrs[1], nP, ptrs[2], nF, out])
         return context.make_tuple(builder, signature.return_type, [g, builder.load(out)])
 
     return sig, codegen
@@ -133,8 +138,9 @@ def jump_at(typingctx, addr, y, P_old, P_new):
     def codegen(context, builder, signature, args):
         a, *arrs = args
         ptrs = [_data(context, builder, ty, v) for ty, v in zip(signature.args[1:], arrs)]
-        fp = _pointer(builder, a, _I64, [_PDBL, _PDBL, _PDBL])
-        r = builder.call(fp, ptrs)
+        nP = _length(context, builder, signature.args[2], arrs[1])
+        fp = _pointer(builder, a, _I64, [_PDBL, _PDBL, _PDBL, _I64])
+        r = builder.call(fp, [*ptrs, nP])
         return builder.icmp_signed("!=", r, ir.Constant(_I64, 0))
 
     return sig, codegen
@@ -220,44 +226,44 @@ def sources_digest(files) -> str:
 # What the templates' globals name, bound per law in Callbacks.cfuncs (these
 # placeholders are never compiled).
 RATES = OBS = SW = OBSW = JUMP = None
-N = NP = NWS = 0
+N = NWS = 0
 
 
 def _templates(key):
     """The five callbacks, as plain functions: the law's functions and
-    sizes come in through their globals (RATES, OBS, SW, OBSW, JUMP, N, NP,
+    sizes come in through their globals (RATES, OBS, SW, OBSW, JUMP, N,
     NWS), ``key`` (the law's name and sources digest) through the closure,
     which numba's cache index hashes, so one law's cache entry is never
     taken for another's."""
 
-    def rates(t, y, P, F, nF, ws, f, J, want_jac):
+    def rates(t, y, P, nP, F, nF, ws, f, J, want_jac):
         if len(key) == 0:               # never true: puts the key in the cache index
             return 0
-        ok = RATES(t, carray(y, (N,)), carray(P, (NP,)), carray(F, (nF,)), carray(ws, (NWS,)),
+        ok = RATES(t, carray(y, (N,)), carray(P, (nP,)), carray(F, (nF,)), carray(ws, (NWS,)),
                    carray(f, (N,)), carray(J, (N, N)), want_jac != 0)
         return 1 if ok else 0
 
-    def obs(t, y, P, F, nF):
+    def obs(t, y, P, nP, F, nF):
         if len(key) == 0:
             return 0.0
-        return OBS(t, carray(y, (N,)), carray(P, (NP,)), carray(F, (nF,)))
+        return OBS(t, carray(y, (N,)), carray(P, (nP,)), carray(F, (nF,)))
 
-    def sw(t, y, P, F, nF):
+    def sw(t, y, P, nP, F, nF):
         if len(key) == 0:
             return 0.0
-        return SW(t, carray(y, (N,)), carray(P, (NP,)), carray(F, (nF,)))
+        return SW(t, carray(y, (N,)), carray(P, (nP,)), carray(F, (nF,)))
 
-    def obsw(t, y, P, F, nF, out):
+    def obsw(t, y, P, nP, F, nF, out):
         if len(key) == 0:
             return 0.0
-        g, s = OBSW(t, carray(y, (N,)), carray(P, (NP,)), carray(F, (nF,)))
+        g, s = OBSW(t, carray(y, (N,)), carray(P, (nP,)), carray(F, (nF,)))
         out[0] = s
         return g
 
-    def jump(y, P_old, P_new):
+    def jump(y, P_old, P_new, nP):
         if len(key) == 0:
             return 0
-        return 1 if JUMP(carray(y, (N,)), carray(P_old, (NP,)), carray(P_new, (NP,))) else 0
+        return 1 if JUMP(carray(y, (N,)), carray(P_old, (nP,)), carray(P_new, (nP,))) else 0
 
     return (rates, RATES_SIG), (obs, SCALAR_SIG), (sw, SCALAR_SIG), (obsw, OBSW_SIG), (jump, JUMP_SIG)
 
@@ -266,10 +272,10 @@ class Callbacks:
     """A law's five callbacks, compiled (or loaded from numba's cache) on
     first use; :attr:`addresses` is the array an integrator takes."""
 
-    def __init__(self, name, rates, obs, sw, obsw, jump, n, n_params, n_ws):
+    def __init__(self, name, rates, obs, sw, obsw, jump, n, n_ws):
         self.name = name
         self._functions = (rates, obs, sw, obsw, jump)
-        self._sizes = (n, n_params, n_ws)
+        self._sizes = (n, n_ws)
         self._cfuncs = None
         self._addresses = None
 
@@ -280,10 +286,10 @@ class Callbacks:
     def cfuncs(self):
         if self._cfuncs is None:
             rates, obs, sw, obsw, jump = self._functions
-            n, n_params, n_ws = self._sizes
+            n, n_ws = self._sizes
             key = f"{self.name}:{sources_digest(self.sources())}"
             scope = dict(globals(), RATES=rates, OBS=obs, SW=sw, OBSW=obsw, JUMP=jump, N=n,
-                         NP=n_params, NWS=n_ws)
+                         NWS=n_ws)
             made = []
             ident = self.name.replace("-", "_")
             for fn, sig in _templates(key):
