@@ -184,6 +184,8 @@ class RateState:
     """The spring-slider of rsf-stick-slip in (tau_el, phi, slip), driven
     by a :class:`Forcing` (module docstring)."""
 
+    horizon = 50.0          # s past the run's onset that the reference may look (a cycle is ~300 s)
+
     def __init__(self, exp, forcing: Forcing):
         m, s = exp.material, exp.spring
         self.m, self.f = m, forcing
@@ -308,7 +310,8 @@ def _compare(model, tr, events, t_from: float, threshold: float, label: str) -> 
     row = tr.iloc[k]
     on = events.onset_time_s.to_numpy()
     ours = float(on[on >= row.time_s][0])
-    theirs = reference_onset(model, model.state(row), float(row.time_s), ours + 50.0, threshold)
+    # not past the next slip (STZ: ms; a missed onset fails at once, not after 50 s of cycles)
+    theirs = reference_onset(model, model.state(row), float(row.time_s), ours + model.horizon, threshold)
     print(f"{label}: onset {ours:.12g} s, reference {theirs:.12g} s, difference {ours - theirs:+.2e} s")
     return ours, theirs
 
@@ -391,6 +394,8 @@ class Stz:
     mu p - S(t), p = p_P + N(t), driven by a :class:`Forcing`; the plastic
     rate and d chi/dt from :func:`triggering.model.stz.stz_core` at the
     forcing's mu, rho and p (module docstring)."""
+
+    horizon = 2e-3          # s (a cycle is 5 ms)
 
     def __init__(self, exp, forcing: Forcing):
         from triggering.model import stz
