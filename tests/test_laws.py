@@ -50,7 +50,7 @@ def test_record_is_complete_and_named(name):
     y, P, F = law.example()
     assert y.shape == (law.n,) and P.ndim == 1 and F.ndim == 1
     assert 0 <= law.elastic_index < len(P) and all(0 <= i < len(P) for i in law.stress_slots)
-    assert len(set((law.elastic_index, *law.stress_slots))) == 3
+    assert len(law.stress_slots) == 4 and len(set((law.elastic_index, *law.stress_slots))) == 5
     ws = law.new_workspace()
     assert ws.ndim == 1 and len(ws) >= 2          # slot WS_BRANCH = 1 is the integrator's
 
@@ -104,7 +104,7 @@ def test_pack_initial_state_and_jump_are_consistent(name):
     y0, P, F = law.initial_state(exp), law.pack(exp, exp.pressure), law.example()[1]
     assert y0.shape == (law.n,) and np.isfinite(y0).all()
     assert P.shape == F.shape                       # the example row is this law's packing
-    assert P[law.stress_slots[0]] == 0.0 and P[law.stress_slots[1]] == 0.0
+    assert all(P[i] == 0.0 for i in law.stress_slots)
     table = build_schedule(exp).table
     ok, f, _ = _rates(law, 0.0, y0, table.P[0], table.F[0])
     assert ok and np.isfinite(f).all() and np.allclose(table.P[0], P)
