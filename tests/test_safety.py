@@ -573,10 +573,12 @@ def test_real_sigint_during_a_run_leaves_one_whole_result(two_results, tmp_path)
 
 
 def test_real_sigint_during_a_sweep_ends_it_at_once_and_it_resumes(tmp_path):
-    spec = _write(tmp_path, "s.yaml", SWEEP.replace("until_strain: 1", "until_strain: 300").replace(
+    # long enough that the signal lands mid-sweep with today's kernels (24 points of strain 300
+    # took ~5 s: the signal then came as the interpreter exited, status -2 and nothing said)
+    spec = _write(tmp_path, "s.yaml", SWEEP.replace("until_strain: 1", "until_strain: 1000").replace(
         "{pressure: [50, 60]}", "{pressure: {lin: [20, 100], n: 24}}") + "outputs: [summary]\n")
     p, took = _sigint_after(5.0, ["sweep", str(spec), "-o", str(tmp_path / "o"), "-j", "2", "-q"], tmp_path)
-    if p.returncode == 0:
+    if p.returncode == 0 or (p.returncode == -signal.SIGINT and p.stderr == ""):
         pytest.skip("the sweep finished before the signal (a fast machine)")
     assert p.returncode == 130
     lines = p.stderr.strip().splitlines()
