@@ -155,3 +155,22 @@ def test_spec_schema_round_trips_and_names_its_keys(name):
     # every section key of this law is its own, not taken for another law's
     for section, keys in s.sections.items():
         assert set(keys) == set(_section_keys(name, section))
+
+
+def test_an_edit_of_one_law_recompiles_only_its_callbacks():
+    """The files each cache entry is keyed on (issue 17): a kernel's are the
+    integrator's, never a law's; a law's callbacks' are its own and the
+    shared forcing, never another law's equations."""
+    from triggering.solvers.calls import compiled_sources
+    from triggering.solvers.methods import METHODS
+    model = {"stz": "stz.py", "rate-and-state": "rate_state.py", "cns": "cns.py"}
+    for m in {m.integrator: m for m in METHODS.values() if m.compiled}.values():
+        names = {f.name for f in compiled_sources(m.table_integrator)}
+        assert names >= {"step.py", "calls.py", f"{m.integrator}.py"}, names
+        assert not names & set(model.values()) - {"calls.py"}, names
+    for name in LAWS:
+        files = {f.name: f for f in LAWS[name].callbacks.sources()}
+        assert model[name] in files and "forcing.py" in files
+        own = files[model[name]].parent.name == "model"
+        others = {v for k, v in model.items() if k != name} - {"rate_state.py"}   # CNS reuses its balance
+        assert own and not others & set(files), (name, sorted(files))
