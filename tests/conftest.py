@@ -15,6 +15,17 @@ FIG3_SCENES = ["fig3-frictional-40MPa", "fig3-frictional-60MPa",
 
 
 @functools.lru_cache(maxsize=None)
+def assert_committed_without_outputs(path) -> None:
+    """A notebook as committed: valid, no outputs, no execution counts (CI
+    executes it; outputs in git would go stale)."""
+    import nbformat
+    nb = nbformat.read(path, as_version=4)
+    nbformat.validate(nb)
+    for c in nb.cells:
+        if c.cell_type == "code":
+            assert c.outputs == [] and c.execution_count is None, c.source[:80]
+
+
 def paper_run(name: str, method: str = "rodas", rtol: float = 1e-6, trajectory: bool = True):
     import triggering
     from triggering.experiment.load import load

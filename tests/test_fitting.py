@@ -320,12 +320,8 @@ NOTEBOOK = ROOT / "notebooks" / "fitting.ipynb"
 
 
 def test_fitting_notebook_is_committed_without_outputs():
-    import nbformat
-    nb = nbformat.read(NOTEBOOK, as_version=4)
-    nbformat.validate(nb)
-    for c in nb.cells:
-        if c.cell_type == "code":
-            assert c.outputs == [] and c.execution_count is None, c.source[:80]
+    from conftest import assert_committed_without_outputs
+    assert_committed_without_outputs(NOTEBOOK)
 
 
 def test_fitting_notebook_runs(tmp_path):

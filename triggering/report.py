@@ -216,18 +216,24 @@ def _inputs(outdir: Path) -> dict:
             if missing:
                 raise ReportError(f"{sweep}: missing column(s) {', '.join(missing)}")
             ensemble = table
-    summary = None
-    if (outdir / "summary.json").is_file():
-        try:
-            summary = json.loads((outdir / "summary.json").read_text())
-        except (OSError, ValueError) as exc:
-            raise ReportError(f"{outdir / 'summary.json'}: cannot read it: {exc}") from None
+    summary = _summary(outdir)
     law = _law_of(outdir)
     traj_columns = (law.drive, *TRAJECTORY_COLUMNS, law.report_lower[0])
     return {"trajectory": opt("trajectory.parquet", traj_columns, pd.read_parquet),
             "events": opt("events.csv", (*EVENT_COLUMNS, f"onset_{law.drive}"), pd.read_csv),
             "clock": clock, "summary": summary, "law": law, "threshold": threshold,
             "threshold_max": _threshold_max(outdir), "ensemble": ensemble}
+
+
+def _summary(outdir: Path) -> dict | None:
+    """The run folder's summary.json (None if it has none)."""
+    p = outdir / "summary.json"
+    if not p.is_file():
+        return None
+    try:
+        return json.loads(p.read_text())
+    except (OSError, ValueError) as exc:
+        raise ReportError(f"{p}: cannot read it: {exc}") from None
 
 
 def _seismicity_inputs(outdir: Path) -> dict:
@@ -238,12 +244,7 @@ def _seismicity_inputs(outdir: Path) -> dict:
     if not p.is_file():
         raise ReportError(f"{outdir}: nothing to plot: a seismicity-rate folder without "
                           "trajectory.parquet (outputs: [trajectory])")
-    summary = None
-    if (outdir / "summary.json").is_file():
-        try:
-            summary = json.loads((outdir / "summary.json").read_text())
-        except (OSError, ValueError) as exc:
-            raise ReportError(f"{outdir / 'summary.json'}: cannot read it: {exc}") from None
+    summary = _summary(outdir)
     return {"trajectory": _read(p, TRAJECTORY_COLUMNS, pd.read_parquet), "summary": summary}
 
 
