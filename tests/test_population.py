@@ -209,8 +209,11 @@ def test_cli_run_writes_catalog_and_rate(tmp_path, capsys):
 
 def test_stz_population_from_a_table_equals_single_runs(tmp_path):
     """STZ faults from a table of (mu, chi): each fault's catalog is the
-    single run's from the same initial state (same kernel path, another
-    driver: the population's slices and per-fault parameters)."""
+    single run's from the same initial state, to the bit (the same steps:
+    the population's kernel drives the same interval integrator, with the
+    stop rule tested at each step, and its compiled catalog pass is the
+    single run's): every column of the first event, which ended before the
+    stop; of the second, cut at its onset, those of the onset."""
     from triggering.experiment.load import load
     src = load(ROOT / "experiments" / "paper" / "fig3-frictional-60MPa.yaml")
     base = dict(name="stz-pop", material="angular-quartz-sand", friction=True, pressure=60,
@@ -226,10 +229,15 @@ def test_stz_population_from_a_table_equals_single_runs(tmp_path):
         one = triggering.run({**base, "initial": {"mu": m, "chi": c}}).events
         got = pop.events[pop.events["slider"] == k]
         assert len(got) == 2 and len(one) >= 2
-        np.testing.assert_allclose(got["onset_time_s"], one["onset_time_s"][:2], rtol=1e-6)
-        # the first event ended before the stop: complete, as in the single run
-        np.testing.assert_allclose(got["stress_drop_MPa"].iloc[0], one["stress_drop_MPa"].iloc[0],
-                                   rtol=1e-6)
+        # cycle_phase is over each catalog's own recurrences; event is renumbered
+        cols = [c for c in one.columns if c not in ("event", "cycle_phase")]
+        assert set(got.columns) == set(one.columns) | {"slider"}
+        first, second = got.iloc[0], got.iloc[1]
+        for c in cols:
+            np.testing.assert_array_equal(first[c], one[c].iloc[0], err_msg=c)
+        for c in ("onset_time_s", "onset_strain", "peak_stress_MPa", "recurrence_s"):
+            np.testing.assert_array_equal(second[c], one[c].iloc[1], err_msg=c)
+        assert np.isnan(second[["end_time_s", "stress_drop_MPa", "min_stress_MPa"]].to_numpy(float)).all()
 
 
 def test_varied_faults_equal_single_runs_with_their_parameters():
@@ -254,3 +262,31 @@ def test_varied_faults_equal_single_runs_with_their_parameters():
         ref = triggering.run(one).events["onset_time_s"].iloc[0]
         got = pop.events.loc[pop.events["slider"] == k, "onset_time_s"].iloc[0]
         assert abs(got - ref) <= 1e-6 * (ref - STEP_T), (k, got, ref)
+
+
+def test_faults_end_at_the_step_of_their_onset(step_population):
+    """events_per_slider: 1 ends each fault with the step that crosses
+    V = ON V_lp: the state reached is just past the onset, not steps later
+    (V grows as 1/(t_inst - t) there: each step more raises it by ~15 %)."""
+    res = step_population
+    ev = res.events
+    k = ev["slider"].to_numpy()
+    e = ETA / SIGMA
+    s = (res.y_reached[k, 0] - MU0 - B * res.y_reached[k, 1]) / A
+    v_end = A / e * lambertw(e * V0 / A * np.exp(s)).real
+    assert (res.t_reached[k] >= ev["onset_time_s"]).all() and (v_end >= ON * VLP).all()
+    # measured: at most 1.13 ON V_lp (4 steps on, as the stop rule was before: ~1.7);
+    # a fault whose onset is the stress step's jump ends there, at the V the jump gave
+    on = ev["onset_time_s"].to_numpy()
+    at_jump = on == STEP_T
+    assert at_jump.sum() == 1 and (res.t_reached[k][at_jump] == STEP_T).all()
+    assert (v_end[~at_jump] <= 1.3 * ON * VLP).all()
+
+
+def test_compiled_median_equals_numpy_to_the_bit():
+    from triggering.analysis.scan import _median
+    rng = np.random.default_rng(0)
+    for n in range(1, 10):
+        for x in (rng.normal(size=n), np.round(rng.normal(size=n), 1), rng.lognormal(size=n) * 1e3):
+            assert _median(x) == np.median(x)
+    assert np.isnan(_median(np.array([1.0, np.nan, 2.0])))

@@ -114,10 +114,18 @@ def _tally(log, law, p, drive, segments, min_duration, criteria):
     k = C.shape[1]
     # cycle phase: recurrence over the median recurrence
     C[EV_PHASE] = C[EV_RECURRENCE] / (np.median(C[EV_RECURRENCE, 1:]) if k > 1 else np.nan)
-    ny = log.shape[1] - L_Y0
+    events = named_columns(C, law, np.arange(1, C.shape[1] + 1))
+    return events, {"time_s": X[0], "stress_MPa": X[1], "is_max": is_max}, S.tolist()
+
+
+def named_columns(C, law, number) -> dict:
+    """The catalog's named columns of :func:`~.scan.scan`'s event array
+    ``C`` (one column per event; its rows after the scalars: the state at
+    onset, then at the end), ``number`` the events' numbers."""
+    ny = (C.shape[0] - N_SCALAR_ROWS) // 2
     d = law.drive
-    events = {
-        "event": np.arange(1, C.shape[1] + 1),
+    return {
+        "event": number,
         "onset_time_s": C[EV_ONSET],
         f"onset_{d}": C[EV_ONSET_DRIVE],
         "end_time_s": C[EV_END],
@@ -132,7 +140,6 @@ def _tally(log, law, p, drive, segments, min_duration, criteria):
         "recurrence_s": C[EV_RECURRENCE],
         "cycle_phase": C[EV_PHASE],
     }
-    return events, {"time_s": X[0], "stress_MPa": X[1], "is_max": is_max}, S.tolist()
 
 
 def event_columns(log: np.ndarray, law, drive_at, pressure_at, min_duration: float = 0.0) -> dict:

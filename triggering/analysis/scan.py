@@ -317,3 +317,65 @@ def regime_statistics(recurrence, stress_drop, first_end, ext_time, ext_stress, 
     return out
 
 
+
+
+@njit(cache=True)
+def _median(x):
+    """np.median of a short 1-d array, to the bit (an insertion sort; NaN
+    if any value is NaN, as numpy's)."""
+    n = x.shape[0]
+    s = np.empty(n)
+    for i in range(n):
+        v = x[i]
+        if v != v:
+            return np.nan
+        j = i
+        while j > 0 and s[j - 1] > v:
+            s[j] = s[j - 1]
+            j -= 1
+        s[j] = v
+    if n % 2 == 1:
+        return s[n // 2]
+    return (s[n // 2 - 1] + s[n // 2]) / 2.0
+
+
+@njit(cache=True, nogil=True)
+def scan_population(log, offsets, p, drive, min_duration, cycles, settle):
+    """:func:`scan` of each fault of a population's flat log (fault k's rows
+    from ``offsets[k]`` to ``offsets[k + 1]``), with ``p`` and ``drive`` per
+    row: the events of all faults, one column each (:func:`scan`'s rows, the
+    cycle phase filled in as :func:`~triggering.analysis.events._tally`
+    does, over each fault's own recurrences), in fault order, with each
+    event's fault and its number in the fault's catalog (from 1).  Returns
+    (C, fault, number, m): the first m columns hold them."""
+    ny = log.shape[1] - L_Y0
+    n_on = 0
+    for r in range(log.shape[0]):
+        if log[r, L_KIND] == ROW_ON:
+            n_on += 1
+    C = np.empty((N_SCALAR_ROWS + 2 * ny, n_on))
+    fault = np.empty(n_on, dtype=np.int64)
+    number = np.empty(n_on, dtype=np.int64)
+    none = np.empty(0)
+    m = 0
+    for k in range(offsets.shape[0] - 1):
+        a, b = offsets[k], offsets[k + 1]
+        has = False
+        for r in range(a, b):
+            if log[r, L_KIND] == ROW_ON:
+                has = True
+                break
+        if not has:
+            continue
+        Ck = scan(log[a:b], p[a:b], drive[a:b], none, none, none, none, none, min_duration, cycles,
+                  settle)[0]
+        nk = Ck.shape[1]
+        med = _median(Ck[EV_RECURRENCE, 1:]) if nk > 1 else np.nan
+        for i in range(nk):
+            for j in range(C.shape[0]):
+                C[j, m + i] = Ck[j, i]
+            C[EV_PHASE, m + i] = Ck[EV_RECURRENCE, i] / med
+            fault[m + i] = k
+            number[m + i] = i + 1
+        m += nk
+    return C, fault, number, m

@@ -8,17 +8,19 @@ own initial state and its own values of the varied parameter slots, on the
 shared table (forcing, stress steps, thresholds), and runs the method's
 interval integrator row by row as
 :func:`triggering.solvers.step.table_integrator` does, with one addition:
-a fault stops within ``slice_steps`` steps of its ``n_stop``-th onset
-(``carry[K_N_ON]``, read between slices of a row: the integrator's step
-budget ends each slice), so a population never integrates what its
-catalog does not use (the last event's end is not reached: its end, slip
-and duration are empty).  Its crossing log is
-appended to one flat log (``offsets`` delimit the faults), which the
-catalog pass reads fault by fault.
+a fault ends with the step that logs its N-th onset (``carry[K_N_STOP]``;
+that step sets ``stats[S_STOP]`` and the integrator returns before the
+next), so a population never integrates what its catalog does not use
+(the last event's end is not reached: its end, slip and duration are
+empty).  Its crossing log is appended to one flat log (``offsets`` delimit
+the faults), which :func:`triggering.analysis.scan.scan_population` reads
+fault by fault, compiled too.
 
 The kernel holds the GIL for no part of its work (``nogil``): a driver
 runs shards of faults in threads, one per core, with no copy and no second
-compilation.
+compilation.  A shard writes only arrays of its own (its log, offsets,
+status, states, counters and scratch), so two threads share no written
+memory.
 """
 from __future__ import annotations
 
@@ -29,8 +31,8 @@ import numpy as np
 from numba import njit
 
 from ..solvers import dop853, radau5, rodas
-from ..solvers.base import (K_H, K_IN_EVENT, K_MAX_OBS, K_MAX_Y0, K_MIN_Y0, K_N_ON, K_T, MAX_STEPS,
-                            N_CARRY, ROW_SEGMENT_END, ROW_START, S_ACCEPTED, S_REJECTED, SUCCESS)
+from ..solvers.base import (INTERRUPTED, K_MAX_Y0, K_MIN_Y0, K_N_ON, K_N_STOP, ROW_SEGMENT_END, ROW_START,
+                            S_STOP, SUCCESS)
 from ..solvers.calls import (FN_JUMP, FN_OBS, FN_OBSW, FN_RATES, FN_SW, compiled_sources,
                              jump_at, scalar_at, sources_digest)
 from ..solvers.step import _log_row, jump_crossing
@@ -44,13 +46,14 @@ INTEGRATE = NEW_SCRATCH = None     # bound per method in _make (placeholders, ne
 
 def _make(digest: str, name: str, integrate, new_scratch):
 
-    def population(fn, tab, t_edges, Fs, Ps, thr, tscale, Y0, slots, values, ws0, rtol, atol, hmax,
-                   max_steps, n_stop, slice_steps, lo, hi, log, offsets, status, t_reached, Y_end, stats):
+    def population(fn, tab, t_edges, Fs, Ps, thr, tscale, Y0, slots, values, ws0, carry0, rtol, atol,
+                   hmax, max_steps, lo, hi, log, offsets, status, t_reached, Y_end, stats):
         """Faults lo .. hi-1: fault k starts from Y0[k] with Ps's slots
-        ``slots`` set to values[k] in every row.  Writes its log rows to
-        ``log`` from offsets[k - lo] to offsets[k - lo + 1] (log grows: the
-        (possibly new) log is returned with its fill count), its status,
-        time and state reached; ``stats`` sums the counters."""
+        ``slots`` set to values[k] in every row, and the carry ``carry0``
+        (its ``K_N_STOP``: the onsets after which a fault ends).  Writes its
+        log rows to ``log`` from offsets[k - lo] to offsets[k - lo + 1]
+        (log grows: the (possibly new) log is returned with its fill count),
+        its status, time and state reached; ``stats`` sums the counters."""
         if len(digest) == 0 or len(name) == 0:     # never true: both in the cache key
             stats[0] = -1
         rates, obs, jump, sw, obsw = fn[FN_RATES], fn[FN_OBS], fn[FN_JUMP], fn[FN_SW], fn[FN_OBSW]
@@ -59,7 +62,7 @@ def _make(digest: str, name: str, integrate, new_scratch):
         P = np.empty_like(Ps)
         y = np.empty(n)
         ws = np.empty_like(ws0)
-        carry = np.empty(N_CARRY)
+        carry = np.empty_like(carry0)
         scratch = NEW_SCRATCH(n, tab)
         fstats = np.zeros_like(stats)
         nlog = 0
@@ -75,41 +78,32 @@ def _make(digest: str, name: str, integrate, new_scratch):
                 y[j] = Y0[k, j]
             for j in range(ws.shape[0]):
                 ws[j] = ws0[j]
-            carry[K_IN_EVENT] = 0.0
-            carry[K_MAX_Y0] = -np.inf
-            carry[K_MIN_Y0] = np.inf
-            carry[K_MAX_OBS] = -np.inf
-            carry[K_H] = 0.0
-            carry[K_T] = t_edges[0]
-            carry[K_N_ON] = 0.0
+            for j in range(carry.shape[0]):
+                carry[j] = carry0[j]
+            for j in range(fstats.shape[0]):
+                fstats[j] = 0
             t = t_edges[0]
             log, nlog = _log_row(log, nlog, ROW_START, t, y, scalar_at(obs, t, y, P[0], Fs[0]), carry)
             st = SUCCESS
-            for j in range(fstats.shape[0]):
-                fstats[j] = 0
-            done = False
             for i in range(nrow):
                 if i > 0 and jump_at(jump, y, P[i - 1], P[i]):
                     carry[K_MAX_Y0] = y[0]
                     carry[K_MIN_Y0] = y[0]
                     log, nlog, traj, _ = jump_crossing(obs, t, y, P[i], Fs[i], thr[i, 0], thr[i, 1],
                                                        carry, False, traj, 0, log, nlog)
-                    done = carry[K_N_ON] >= n_stop
-                # the row in slices of slice_steps steps (the integrator's
-                # budget counts this fault's steps): between two, the onset count
-                t = t_edges[i]
-                while not done:
-                    used = fstats[S_ACCEPTED] + fstats[S_REJECTED]
-                    budget = min(max_steps, used + slice_steps)
-                    st, t, traj, _, log, nlog = INTEGRATE(
-                        rates, obs, sw, obsw, tab, t, t_edges[i + 1], y, P[i], Fs[i], tscale[i],
-                        ws, rtol, atol, hmax, budget, thr[i, 0], thr[i, 1], thr[i, 2], carry, False,
-                        traj, 0, log, nlog, fstats, scratch)
-                    done = carry[K_N_ON] >= n_stop
-                    if st == MAX_STEPS and budget < max_steps:
+                    if carry[K_N_ON] >= carry[K_N_STOP]:      # an onset at the jump
+                        break
+                # the integrator's step that logs the N-th onset sets
+                # fstats[S_STOP] (finish_step): it returns at the next step
+                st, t, traj, _, log, nlog = INTEGRATE(
+                    rates, obs, sw, obsw, tab, t_edges[i], t_edges[i + 1], y, P[i], Fs[i], tscale[i],
+                    ws, rtol, atol, hmax, max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, False,
+                    traj, 0, log, nlog, fstats, scratch)
+                done = carry[K_N_ON] >= carry[K_N_STOP]
+                if done:
+                    fstats[S_STOP] = 0
+                    if st == INTERRUPTED:
                         st = SUCCESS
-                        continue
-                    break
                 if st != SUCCESS:
                     break
                 log, nlog = _log_row(log, nlog, ROW_SEGMENT_END, t, y, scalar_at(obs, t, y, P[i], Fs[i]),

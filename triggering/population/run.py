@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import rate_state as rs
-from ..solvers.base import L_KIND, L_T, ROW_ON, STATUS_NAMES, SUCCESS, log_width
+from ..solvers.base import L_T, STATUS_NAMES, SUCCESS, log_width
 from .kernel import population_kernel
 from .spec import DieterichInitial, nucleation_h
 
@@ -126,9 +126,13 @@ def inputs(exp, schedule) -> PopulationInputs:
 
 def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
     """All faults through ``schedule.table``: ``threads`` shards run the
-    kernel at once (it releases the GIL).  Returns (log, offsets, status,
+    kernel at once (it releases the GIL), each fault ending with the step
+    of its ``events_per_slider``-th onset.  Returns (log, offsets, status,
     t_reached, Y_end, stats) with the shards' logs joined."""
     from concurrent.futures import ThreadPoolExecutor
+
+    from ..solvers.base import K_N_STOP, K_T, N_STATS
+    from ..solvers.step import new_carry
     law = exp.law
     kern = population_kernel(method)
     tb = schedule.table
@@ -137,20 +141,22 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
     o = exp.solver
     atol = np.ascontiguousarray(np.broadcast_to(o.atol_value * law.atol_scale(exp), (law.n,)), dtype=float)
     hmax = math.inf if o.max_step is None else float(o.max_step)
+    carry0 = new_carry(0.0 if o.first_step is None else float(o.first_step))
+    carry0[K_T] = tb.t_edges[0]
+    carry0[K_N_STOP] = float(exp.population.events_per_slider)
     size = inp.Y0.shape[0]
     edges = np.linspace(0, size, max(1, min(threads, size)) + 1).astype(int)
 
     def shard(lo, hi):
-        log = np.empty((max(16, 8 * (hi - lo)), log_width(law.n)))
+        log = np.empty((max(16, 6 * (hi - lo)), log_width(law.n)))
         offsets = np.zeros(hi - lo + 1, dtype=np.int64)
         status = np.zeros(hi - lo, dtype=np.int64)
         t_reached = np.zeros(hi - lo)
         Y_end = np.zeros((hi - lo, law.n))
-        stats = np.zeros(9, dtype=np.int64)
+        stats = np.zeros(N_STATS, dtype=np.int64)
         log, nlog = kern(fn, tab, tb.t_edges, tb.F, tb.P, tb.thresholds, tb.tscale, inp.Y0, inp.slots,
-                         inp.values, law.new_workspace(), float(o.rtol), atol, hmax, int(o.max_steps),
-                         float(exp.population.events_per_slider), slice_steps(law), lo, hi, log,
-                         offsets, status, t_reached, Y_end, stats)
+                         inp.values, law.new_workspace(), carry0, float(o.rtol), atol, hmax,
+                         int(o.max_steps), lo, hi, log, offsets, status, t_reached, Y_end, stats)
         return log[:nlog], offsets, status, t_reached, Y_end, stats
 
     if len(edges) == 2:
@@ -158,6 +164,8 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
     else:
         with ThreadPoolExecutor(len(edges) - 1) as pool:
             parts = list(pool.map(shard, edges[:-1], edges[1:]))
+    if len(parts) == 1:
+        return parts[0]
     base = np.cumsum([0] + [len(p[0]) for p in parts])
     offsets = np.concatenate([p[1][:-1] + b for p, b in zip(parts, base)] + [[base[-1]]])
     return (np.concatenate([p[0] for p in parts]), offsets, np.concatenate([p[2] for p in parts]),
@@ -165,31 +173,11 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
             sum(p[5] for p in parts))
 
 
-# a smooth law's fault is checked against its stop rule every SLICE steps
-SLICE = 4
-# a law with a switching function (STZ's yield surface) is integrated row by
-# row (each integrator call restarts its guard against chattering along the
-# surface, which slices of a few steps would defeat), on CHECKS extra rows
-CHECKS = 16
-
-
-def smooth(law) -> bool:
-    """The law has no switching function (its ``switch`` is a no_switch)."""
-    return getattr(getattr(law.switch, "py_func", law.switch), "__name__", "") == "no_switch"
-
-
-def slice_steps(law) -> int:
-    return SLICE if smooth(law) else 2 ** 62
-
-
 def build_schedule_for(exp):
-    """The shared breakpoint table: the single run's, and for a law with a
-    switching function :data:`CHECKS` rows where faults test the stop rule."""
-    from ..experiment.schedule import build_schedule, build_timeline
-    if smooth(exp.law):
-        return build_schedule(exp)
-    tl = build_timeline(exp)
-    return build_schedule(exp, extra_times=np.linspace(tl.t[0], tl.t_end, CHECKS + 1)[1:-1], timeline=tl)
+    """The shared breakpoint table: the single run's (the stop rule is
+    tested at every step, so no law needs rows of its own for it)."""
+    from ..experiment.schedule import build_schedule
+    return build_schedule(exp)
 
 
 def run_population(exp, *, threads: int = 2):
@@ -221,13 +209,15 @@ CUT_COLUMNS = ("min_stress_MPa", "stress_drop_MPa", "stress_drop_over_p")
 
 def catalog(log, offsets, exp, schedule):
     """The merged catalog of the flat log (a single run's columns and
-    ``slider``) and the number of events per fault.  The pressure and drive
-    of every row are computed once for all faults; the compiled catalog
-    pass (:func:`~triggering.analysis.events._tally`) runs per fault with
-    an onset.  An event without an end (the stop rule cut it at its onset)
-    has no stress drop, minimum stress or peak rate (they would be those of
-    the few steps after the onset)."""
-    from ..analysis.events import _NO_SEGMENTS, _tally
+    ``slider``, in fault order) and the number of events per fault, from
+    one compiled pass over every fault
+    (:func:`~triggering.analysis.scan.scan_population`); the pressure and
+    drive of every row are computed once for all faults.  An event without
+    an end (the stop rule cut it at its onset) has no stress drop, minimum
+    stress or peak rate (they would be those of the step after the
+    onset)."""
+    from ..analysis.events import named_columns
+    from ..analysis.scan import scan_population
     from ..runner import _criteria
     law = exp.law
     crit = _criteria(exp.regime)
@@ -235,23 +225,17 @@ def catalog(log, offsets, exp, schedule):
     p = np.ascontiguousarray(schedule.pressure_at(t), dtype=float)
     drive = np.ascontiguousarray(schedule.timeline.strain_at(t), dtype=float)
     n_fault = len(offsets) - 1
-    n_ev = np.zeros(n_fault, dtype=np.int64)
-    cols: dict = {}
-    has = np.add.reduceat((log[:, L_KIND] == ROW_ON).astype(np.int64), offsets[:-1]) > 0 \
-        if len(log) else np.zeros(n_fault, dtype=bool)
-    for k in np.flatnonzero(has):
-        a, b = offsets[k], offsets[k + 1]
-        ev = _tally(log[a:b], law, p[a:b], drive[a:b], _NO_SEGMENTS, exp.events.min_duration, crit)[0]
-        n = len(ev["event"])
-        n_ev[k] = n
-        for c, v in ev.items():
-            cols.setdefault(c, []).append(v)
-        cols.setdefault("slider", []).append(np.full(n, k, dtype=np.int64))
-    events = {c: np.concatenate(v) for c, v in cols.items()} if cols else {}
-    if events:
-        cut = ~np.isfinite(events["end_time_s"])
-        for c in (*CUT_COLUMNS, law.peak_rate_column):
-            events[c] = np.where(cut, np.nan, events[c])
+    C, fault, number, m = scan_population(np.ascontiguousarray(log), offsets, p, drive,
+                                          float(exp.events.min_duration), int(crit.cycles),
+                                          float(crit.settle))
+    n_ev = np.bincount(fault[:m], minlength=n_fault)
+    if m == 0:
+        return {}, n_ev
+    events = named_columns(np.ascontiguousarray(C[:, :m]), law, number[:m])
+    events["slider"] = fault[:m]
+    cut = ~np.isfinite(events["end_time_s"])
+    for c in (*CUT_COLUMNS, law.peak_rate_column):
+        events[c] = np.where(cut, np.nan, events[c])
     return events, n_ev
 
 

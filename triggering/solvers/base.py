@@ -133,6 +133,11 @@ K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, K_MAX_OBS, K_H, K_T, K_N_ON, N_CARRY = range(8)
 S_ACCEPTED, S_REJECTED, S_FUN, S_JAC, S_LU, S_ROOT, S_SWITCH, S_STOP, N_STATS = range(9)
 # The workspace slot the integrator owns: the branch of the switching function.
 WS_BRANCH = 1
+# A population's stop rule (:mod:`triggering.population.kernel`): a step that
+# brings the onset count K_N_ON to carry[K_N_STOP] sets stats[S_STOP], so the
+# kernel ends there (inf for a single run: never).  Appended to the layout.
+K_N_STOP = N_CARRY
+N_CARRY += 1
 
 
 def log_width(n: int) -> int:

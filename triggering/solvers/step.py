@@ -57,11 +57,13 @@ from .base import (DOMAIN_ERROR, INTERRUPTED, K_H, K_IN_EVENT, K_MAX_OBS, K_MAX_
                    ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF, ROW_ON, ROW_SEGMENT_END, S_ACCEPTED, S_FUN, S_JAC,
                    S_REJECTED, S_ROOT, S_STOP, S_SWITCH, STEP_UNDERFLOW, SUCCESS, T_T, T_Y0, WS_BRANCH)
 from .calls import jump_at, obsw_at, rates_at, scalar_at
+from .base import K_N_STOP   # noqa: E402 (apart: the layout's appended slot)
 
 EPS = 2.220446049250313e-16       # the float64 machine epsilon
 
 def new_carry(h0: float = 0.0) -> np.ndarray:
     c = np.empty(N_CARRY)
+    c[K_N_STOP] = np.inf
     c[K_IN_EVENT] = 0.0
     c[K_MAX_Y0] = -np.inf
     c[K_MIN_Y0] = np.inf
@@ -505,6 +507,8 @@ def finish_step(fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new,
         if store:
             traj, ntraj = _traj_row(traj, ntraj, ts, ystar, g_star)
 
+    if carry[K_N_ON] >= carry[K_N_STOP]:
+        stats[S_STOP] = 1    # a population's fault ends with this step (its N-th onset)
     t = t1 if last else t + th_end * h
     for i in range(n):
         y[i] = yend[i] if th_end < 1.0 else ynew[i]
