@@ -120,12 +120,20 @@ def obsw_at(typingctx, addr, t, y, P, F):
         ptrs = [_data(context, builder, ty, v) for ty, v in zip(signature.args[2:], arrs)]
         nP = _length(context, builder, signature.args[3], arrs[1])
         nF = _length(context, builder, signature.args[4], arrs[2])
-        # in the function's entry block: an alloca where the call is (in a
-        # step loop) would take stack at every step until the kernel returns
-        out = cgutils.alloca_once(builder, _DBL)
+        # the slot lives for the call only (stacksave/stackrestore): an
+        # alloca left in a step loop would take stack at every step
+        i8p = ir.IntType(8).as_pointer()
+        mod = builder.module
+        save = cgutils.get_or_insert_function(mod, ir.FunctionType(i8p, []), "llvm.stacksave")
+        restore = cgutils.get_or_insert_function(mod, ir.FunctionType(ir.VoidType(), [i8p]),
+                                                 "llvm.stackrestore")
+        sp = builder.call(save, [])
+        out = builder.alloca(_DBL)
         fp = _pointer(builder, a, _DBL, [_DBL, _PDBL, _PDBL, _I64, _PDBL, _I64, _PDBL])
         g = builder.call(fp, [tt, ptrs[0], ptrs[1], nP, ptrs[2], nF, out])
-        return context.make_tuple(builder, signature.return_type, [g, builder.load(out)])
+        s = builder.load(out)
+        builder.call(restore, [sp])
+        return context.make_tuple(builder, signature.return_type, [g, s])
 
     return sig, codegen
 
