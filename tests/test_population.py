@@ -1,7 +1,9 @@
 """Populations of rate-and-state faults (``population:``): one fault's first
 onset after a stress step against an independent scipy Radau solution; the
 cumulative count of a population after a step of x = dtau/(a sigma) = 2
-against Dieterich (1994); bad blocks refused at load with their key.
+against Dieterich (1994); faults at phases of the limit cycle (``kind: cycle-phase``)
+against a Radau solution of the cycle; bad blocks refused at load with
+their key.
 
 One process, one compiled population kernel (Rodas, the default); the
 populations are small (a few hundred faults, under a second warm)."""
@@ -42,21 +44,28 @@ def _spec(size, ttf, until, rtol=1e-6, **pop):
                         initial=dict(kind="dieterich", time_to_failure={"uniform": list(ttf)}), **pop))
 
 
+def _velocity(mu, theta):
+    """V from the balance mu = f(V, theta) + (eta/sigma) V through Lambert's W:
+    a x + e V0 e^x = a s  <=>  V = (a/e) W((e V0/a) e^s)."""
+    e = ETA / SIGMA
+    s = (mu - MU0 - B * math.log(V0 * theta / DC)) / A
+    return A / e * float(lambertw(e * V0 / A * math.exp(s)).real)
+
+
+def _rhs(k):
+    """The spring-slider of stiffness k with theta (not its log) as the state."""
+    def rhs(t, y):
+        v = _velocity(y[0], y[1])
+        return [k / SIGMA * (VLP - v), 1.0 - v * y[1] / DC]
+    return rhs
+
+
 def _reference_onset(mu0, theta0):
     """The first time V reaches ON V_lp: the spring-slider written here with
-    theta (not its log) as the state, V from the balance mu = f(V, theta) +
-    (eta/sigma) V through Lambert's W, scipy Radau at rtol 1e-12, the step
-    applied to mu = tau/sigma between two solves."""
-    e = ETA / SIGMA
-
-    def velocity(mu, theta):
-        s = (mu - MU0 - B * math.log(V0 * theta / DC)) / A
-        # a x + e V0 e^x = a s  <=>  V = (a/e) W((e V0/a) e^s)
-        return A / e * float(lambertw(e * V0 / A * math.exp(s)).real)
-
-    def rhs(t, y):
-        v = velocity(y[0], y[1])
-        return [K / SIGMA * (VLP - v), 1.0 - v * y[1] / DC]
+    theta (not its log) as the state, V from the balance through Lambert's W
+    (:func:`_velocity`), scipy Radau at rtol 1e-12, the step applied to
+    mu = tau/sigma between two solves."""
+    velocity, rhs = _velocity, _rhs(K)
 
     def onset(t, y):
         return velocity(y[0], y[1]) - ON * VLP
@@ -254,3 +263,65 @@ def test_varied_faults_equal_single_runs_with_their_parameters():
         ref = triggering.run(one).events["onset_time_s"].iloc[0]
         got = pop.events.loc[pop.events["slider"] == k, "onset_time_s"].iloc[0]
         assert abs(got - ref) <= 1e-6 * (ref - STEP_T), (k, got, ref)
+
+
+# --- kind: cycle-phase -----------------------------------------------------
+
+K_CYCLE = 2.5e3          # K_c / 2: the stick-slip of experiments/rate-and-state/rsf-stick-slip.yaml
+
+
+def _cycle_spec(size, until, stiffness=K_CYCLE, **initial):
+    d = _spec(size, (0, 1), until, rtol=1e-8)
+    d["spring"]["stiffness"] = stiffness
+    d["initial"] = dict(velocity=VLP, theta=20.0)       # a healed start: grows into the cycle
+    d["stress"] = []
+    d["population"]["initial"] = dict(kind="cycle-phase", phase={"uniform": [0, 1]}, **initial)
+    return d
+
+
+def test_cycle_phase_states_are_the_limit_cycles():
+    """The cycle found at load (the spec's rtol 1e-8) against scipy Radau
+    (rtol 1e-10) from its onset state: the period, the states at the
+    faults' phases (mu, ln theta) and each unperturbed fault's next onset at
+    (1 - p) T, all to 1e-8.  Measured: period 5.1e-10, mu 1.2e-10, ln theta
+    6.3e-10, onsets 7.3e-11 of T."""
+    exp = from_dict(_cycle_spec(5, 400.0))
+    cyc = exp.population.initial.cycle
+    assert cyc.period_spread <= 1e-4 and cyc.onsets >= 4
+    mu0, psi0 = cyc.y_onset[:2]
+    theta0 = DC / V0 * math.exp(psi0)
+
+    def onset(t, y):
+        return _velocity(y[0], y[1]) - ON * VLP
+    onset.direction = 1
+    ref = solve_ivp(_rhs(K_CYCLE), (0.0, 1.5 * cyc.period_s), [mu0, theta0], method="Radau", rtol=1e-10,
+                    atol=[1e-12, 1e-10 * theta0], events=onset, dense_output=True)
+    period = ref.t_events[0][ref.t_events[0] > 1.0][0]
+    assert abs(cyc.period_s - period) <= 1e-8 * period, (cyc.period_s, period)
+    p = (np.arange(5) + 0.5) / 5                          # regular phases
+    Y0 = inputs(exp, build_schedule_for(exp)).Y0
+    mu_ref, theta_ref = ref.sol(p * cyc.period_s)
+    np.testing.assert_allclose(Y0[:, 0], mu_ref, rtol=1e-8)
+    np.testing.assert_allclose(Y0[:, 1], np.log(V0 * theta_ref / DC), rtol=0, atol=1e-8)
+    ev = triggering.run(exp).events.sort_values("slider")
+    np.testing.assert_allclose(ev["onset_time_s"], (1 - p) * cyc.period_s, rtol=0, atol=1e-8 * period)
+
+
+def test_cycle_phase_refused_without_a_cycle():
+    """K = 2 K_c: the fault spirals onto steady sliding; refused at load
+    with the key and why, in one line."""
+    with pytest.raises(SpecError, match="slides steadily under this loading: no cycle") as e:
+        from_dict(_cycle_spec(5, 100.0, stiffness=4 * K_CYCLE))
+    assert e.value.key == "population.initial.kind" and "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("change, key, words", [
+    (lambda p: p["initial"].update(phase={"uniform": [0.5, 1.5]}), "population.initial.phase", "<= 1"),
+    (lambda p: p.update(vary={"material.a": {"normal": [A, 1e-4]}}), "population.vary", "cycle of its own"),
+])
+def test_bad_cycle_phase_blocks_refused_with_key(change, key, words):
+    d = _cycle_spec(5, 100.0)
+    change(d["population"])
+    with pytest.raises(SpecError) as e:
+        from_dict(d)
+    assert e.value.key == key and words in str(e.value) and "\n" not in str(e.value)

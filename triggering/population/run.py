@@ -15,7 +15,7 @@ import numpy as np
 from ..model import rate_state as rs
 from ..solvers.base import L_KIND, L_T, ROW_ON, STATUS_NAMES, SUCCESS, log_width
 from .kernel import population_kernel
-from .spec import DieterichInitial, nucleation_h
+from .spec import CycleInitial, DieterichInitial, nucleation_h
 
 # parameter slots of the rate-and-state row a population varies
 _RS_SLOTS = {"material.a": rs.R_A, "material.b": rs.R_B, "material.dc": rs.R_DC,
@@ -58,6 +58,10 @@ class PopulationInputs:
 def inputs(exp, schedule) -> PopulationInputs:
     """Initial states and parameter values of ``exp``'s population, seeded."""
     pop = exp.population
+    if isinstance(pop.initial, CycleInitial):      # any law: states at phases of its cycle, nothing varied
+        from .cycle import draw_phases, phase_states
+        Y0 = phase_states(exp, pop.initial.cycle, draw_phases(pop.initial, pop.size, pop.seed))
+        return PopulationInputs(Y0, np.zeros(0, dtype=np.int64), np.zeros((pop.size, 0)))
     if exp.model != "rate-and-state":
         # a table of the law's own initial keys (STZ: mu, chi), nothing varied (refused at load)
         Y0 = np.tile(exp.law.initial_state(exp), (pop.size, 1))

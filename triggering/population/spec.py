@@ -5,6 +5,7 @@
       seed: 1
       initial: {kind: dieterich, time_to_failure: {uniform: [0, 2e6 s]}, spacing: regular, omega: 1000}
       #   or {table: sliders.csv}  (velocity_m_s, theta_s; a parameter column overrides it per fault)
+      #   or {kind: cycle-phase, phase: {uniform: [0, 1]}, spacing: regular, tolerance: 1e-4}
       vary: {material.a: {normal: [0.01, 0.001]}, material.dc: {lognormal: [10 um, 0.5]}}
       events_per_slider: 1       # stop a fault after its first N events
 
@@ -13,7 +14,7 @@ Every fault shares the spec's loading, stress history and event thresholds.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -51,6 +52,18 @@ class DieterichInitial:
 
 
 @dataclass(frozen=True)
+class CycleInitial:
+    """Faults at phases drawn from ``phase`` (in [0, 1)) of the law's own
+    limit cycle under the first loading segment (any law;
+    :mod:`.cycle`): found at load, once the baseline's last periods agree
+    to ``tolerance`` relative."""
+    phase: Distribution
+    spacing: str = "regular"
+    tolerance: float = 1e-4
+    cycle: Any = field(default=None, compare=False)      # the .cycle.LimitCycle found at load
+
+
+@dataclass(frozen=True)
 class TableInitial:
     file: str
     columns: dict              # column name -> numpy array (one row per fault)
@@ -66,7 +79,7 @@ class RateBins:
 class Population:
     size: int
     seed: int
-    initial: DieterichInitial | TableInitial
+    initial: DieterichInitial | CycleInitial | TableInitial
     vary: tuple[tuple[str, Distribution], ...] = ()
     events_per_slider: int = 1
     rate: RateBins = RateBins()
@@ -167,11 +180,13 @@ def population_block(ctx, v: Any, exp) -> Population:
             raise ctx.error("population.initial.table", f"{Path(initial.file).name} has "
                             f"{len(next(iter(initial.columns.values())))} rows, population.size is "
                             f"{int(size)}")
+    elif ini.get("kind") == "cycle-phase":
+        initial = _cycle_initial(ctx, ini, exp, d.get("vary"))
     else:
         kind = ini.get("kind")
         if kind != "dieterich":
-            raise ctx.error("population.initial.kind", f"expected dieterich (or initial: {{table: "
-                            f"file.csv}}), got {_describe(kind)}")
+            raise ctx.error("population.initial.kind", f"expected dieterich or cycle-phase (or initial: "
+                            f"{{table: file.csv}}), got {_describe(kind)}")
         if exp.model != "rate-and-state":
             raise ctx.error("population.initial.kind", f"kind dieterich sets rate-and-state faults "
                             f"(a, b, Dc, K); the {exp.model} law has no such parameters")
@@ -181,10 +196,7 @@ def population_block(ctx, v: Any, exp) -> Population:
         if ttf.kind != "uniform" or ttf.params[0] < 0:
             raise ctx.error("population.initial.time_to_failure", "expected {uniform: [t_min, t_max]} "
                             "with t_min >= 0 s")
-        spacing = ini.get("spacing", "regular")
-        if spacing not in ("regular", "random"):
-            raise ctx.error("population.initial.spacing", f"expected regular or random, got "
-                            f"{_describe(spacing)}")
+        spacing = _spacing(ctx, ini)
         omega = _number(ctx, ini, "omega", "population.initial", lo=1.0, lo_open=True, default=1000.0)
         initial = DieterichInitial(ttf, spacing, omega)
         _check_nucleation(ctx, exp)
@@ -208,6 +220,44 @@ def population_block(ctx, v: Any, exp) -> Population:
     if not isinstance(r.get("log", False), bool):
         raise ctx.error("population.rate.log", f"expected true or false, got {_describe(r['log'])}")
     return Population(int(size), seed, initial, tuple(vary), n_stop, RateBins(bins, r.get("log", False)))
+
+
+def _spacing(ctx, ini: dict) -> str:
+    from ..experiment.load import _describe
+    spacing = ini.get("spacing", "regular")
+    if spacing not in ("regular", "random"):
+        raise ctx.error("population.initial.spacing", f"expected regular or random, got "
+                        f"{_describe(spacing)}")
+    return spacing
+
+
+def _cycle_initial(ctx, ini: dict, exp, vary) -> CycleInitial:
+    """``kind: cycle-phase``: the phases checked, then the baseline run to
+    its limit cycle (:func:`.cycle.limit_cycle`); a fault without one is
+    refused here, with the reason."""
+    from ..experiment.load import _check_keys, _number
+    from .cycle import TOLERANCE, NoCycle, limit_cycle
+    _check_keys(ctx, ini, ("kind", "phase", "spacing", "tolerance"), "population.initial",
+                required=("phase",))
+    phase = _distribution(ctx, ini["phase"], "population.initial.phase")
+    if phase.kind != "uniform" or phase.params[0] < 0 or phase.params[1] > 1:
+        raise ctx.error("population.initial.phase", "expected {uniform: [p_min, p_max]} with "
+                        "0 <= p_min < p_max <= 1 (a fraction of the cycle's period)")
+    spacing = _spacing(ctx, ini)
+    tol = _number(ctx, ini, "tolerance", "population.initial", lo=0.0, lo_open=True, default=TOLERANCE)
+    if vary:
+        raise ctx.error("population.vary", "kind cycle-phase starts every fault on the one limit cycle "
+                        "of the spec's parameters; a varied fault has a cycle of its own (not supported: "
+                        "use kind dieterich, or a table of initial states)")
+    seg = exp.loading[0]
+    if seg.rate_end is not None or not seg.rate > 0:
+        raise ctx.error("loading[0]", "kind cycle-phase takes the cycle under the first loading "
+                        "segment's drive, which must be constant and > 0 (not a ramp or a hold)")
+    try:
+        cycle = limit_cycle(exp, tol)
+    except NoCycle as exc:
+        raise ctx.error("population.initial.kind", f"kind cycle-phase: {exc}") from None
+    return CycleInitial(phase, spacing, tol, cycle)
 
 
 def _check_nucleation(ctx, exp) -> None:
