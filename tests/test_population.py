@@ -1,7 +1,8 @@
 """Populations of rate-and-state faults (``population:``): one fault's first
 onset after a stress step against an independent scipy Radau solution; the
 cumulative count of a population after a step of x = dtau/(a sigma) = 2
-against Dieterich (1994); faults at phases of the limit cycle (``kind: cycle-phase``)
+against Dieterich (1994), after a Gaussian transient against Heimisson &
+Segall (2018); faults at phases of the limit cycle (``kind: cycle-phase``)
 against a Radau solution of the cycle; bad blocks refused at load with
 their key.
 
@@ -21,6 +22,7 @@ import triggering
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 from triggering.experiment.limits import Limits
 from triggering.experiment.load import SpecError, from_dict
+from triggering.population.rate import population_theory, theory_count
 from triggering.population.run import build_schedule_for, dieterich_count, dieterich_velocity, inputs
 
 A, B, DC, V0, MU0 = 0.005, 0.01, 1e-5, 1e-6, 0.6
@@ -263,6 +265,48 @@ def test_varied_faults_equal_single_runs_with_their_parameters():
         ref = triggering.run(one).events["onset_time_s"].iloc[0]
         got = pop.events.loc[pop.events["slider"] == k, "onset_time_s"].iloc[0]
         assert abs(got - ref) <= 1e-6 * (ref - STEP_T), (k, got, ref)
+
+
+# --- the seismicity-rate theory beside a population ------------------------
+
+def test_rate_theory_of_a_step_is_dieterichs(step_population):
+    """The theory column (the seismicity-rate model on the population's
+    stress schedule) equals Dieterich's closed form of a step bin by bin."""
+    rt = step_population.rate
+    r = 600 / (6 * T_A)
+
+    def n_of(t):
+        t = np.asarray(t)
+        return np.where(t <= STEP_T, r * t, r * STEP_T + dieterich_count(np.maximum(t - STEP_T, 0), r, T_A, X))
+    w = rt["bin_end_s"] - rt["bin_start_s"]
+    expect = (n_of(rt["bin_end_s"]) - n_of(rt["bin_start_s"])) / w
+    np.testing.assert_allclose(rt["rate_theory_per_s"], expect, rtol=1e-9)
+
+
+def test_count_after_gaussian_follows_heimisson_segall():
+    """600 faults of times to failure regular on [0, 6 t_a] under a Gaussian
+    shear pulse of 3 a sigma (sigma 5 s = 0.1 t_a, centred at 40 s): the
+    cumulative count follows Heimisson & Segall (2018) within 1 % at every
+    time checked, before, during and after the pulse.  Measured: n - N
+    within -0.10 .. +1.24 events (at most 0.74 %, at the pulse's centre):
+    the regular spacing's rounding (up to half a fault) and each onset's
+    lead at V = 100 V_lp before the instability, which counts most where
+    the rate peaks (~40 faults/s)."""
+    d = _spec(600, (0.0, 6 * T_A), 4 * T_A)
+    d["stress"] = [dict(kind="gaussian", component="shear", amplitude=3 * A * SIGMA, sigma=5.0,
+                        center_time=40.0)]
+    exp = from_dict(d)
+    res = triggering.run(exp)
+    assert res.summary["failed_faults"] == {}
+    th = population_theory(exp)
+    assert (th.a_sigma, th.stressing_rate, th.background_rate) == (A * SIGMA, TAU_DOT, 600 / (6 * T_A))
+    t = res.events["onset_time_s"].to_numpy()
+    times = np.array([10.0, 25, 30, 35, 40, 45, 50, 60, 80, 100, 150, 199])
+    expect = theory_count(exp, th, np.r_[0.0, times])[1:]
+    assert expect[4] - expect[0] > 100                 # the pulse triggers a hundred faults
+    for tt, n_th in zip(times, expect):
+        n = np.count_nonzero(t <= tt)
+        assert abs(n - n_th) <= 0.01 * n_th, (tt, n, n_th)
 
 
 # --- kind: cycle-phase -----------------------------------------------------

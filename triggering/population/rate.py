@@ -1,17 +1,27 @@
 """A population's rate: counts in time bins with Garwood (1936) intervals,
-and the Dieterich (1994) rate of a stress step beside it where it applies.
+and the seismicity-rate theory beside it where it applies.
 
-The rate table is :func:`triggering.analysis.catalog.rate_table` where that
-module is present (branch ``seismicity``); otherwise the same columns are
-computed here (exact Poisson intervals through the chi-square quantiles).
+The theory (``rate_theory_per_s``) is the seismicity-rate model of
+:mod:`triggering.seismicity` (Dieterich 1994; Heimisson & Segall 2018) on
+the population's own stress history (the ``stress:`` entries placed by
+:func:`triggering.experiment.schedule.stress_schedule`, as the laws apply
+them), with its parameters taken from the population's spec
+(:func:`population_theory`): A sigma = a sigma, tau_dot = K V_lp, and r the
+number of faults over the span of their times to failure.  The population
+is finite, so its expected count is that of a population whose times to
+failure fill only that span (:func:`finite_count`).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 
 import numpy as np
 
-from .run import dieterich_count
-from .spec import DieterichInitial
+from .spec import CycleInitial, DieterichInitial
+
+# the varied parameters the theory does not see: they change a fault's path
+# to failure, not its time to failure (given by the generator) nor t_a = a sigma/tau_dot
+_THEORY_BLIND = ("material.b", "material.dc", "material.v0", "material.mu0")
 
 
 def garwood(count, confidence: float = 0.95):
@@ -40,27 +50,100 @@ def rate_bins(onsets, edges):
                          "rate_per_s": count / w, "rate_ci_low": lo / w, "rate_ci_high": hi / w})
 
 
-def step_theory(exp):
-    """(t_step, r, t_a, x) of Dieterich (1994) for a rate-and-state
-    population of ``kind: dieterich`` under one shear stress step and
-    constant loading, with its own parameters not varied; None otherwise."""
+@dataclass(frozen=True)
+class RateTheory:
+    """The seismicity-rate model's parameters for a population: A sigma
+    (MPa), tau_dot (MPa/s), r (faults per s of time to failure) and the
+    span [t_lo, t_hi] (s) of the faults' unperturbed times to failure."""
+    a_sigma: float
+    stressing_rate: float
+    background_rate: float
+    t_lo: float
+    t_hi: float
+
+    @property
+    def t_a(self) -> float:
+        return self.a_sigma / self.stressing_rate
+
+
+def population_theory(exp) -> RateTheory | None:
+    """The :class:`RateTheory` of ``exp``'s population, or None where the
+    theory does not apply.
+
+    A sigma = a sigma (the direct effect at the normal stress), tau_dot = K
+    V_lp (the spring loaded at the load-point velocity), t_a = a sigma /
+    tau_dot; r = N / (t_hi - t_lo):
+
+    * ``kind: dieterich``: [t_lo, t_hi] is the ``time_to_failure`` range;
+    * ``kind: cycle-phase`` with phases in [p_lo, p_hi] of a cycle of
+      period T: a fault at phase p next fails (1 - p) T later, so
+      [t_lo, t_hi] = [(1 - p_hi) T, (1 - p_lo) T].  The theory treats these
+      faults as if they were nucleating (V theta/Dc >> 1): where they are
+      not, the full law departs from it (which is the point of comparing).
+
+    None: a law other than rate-and-state (STZ and CNS have no A sigma), an
+    initial table (no times to failure), a varied a or spring (t_a per
+    fault), more than one loading segment or a ramp (tau_dot not constant),
+    a normal-stress entry (it changes A sigma too, Heimisson & Segall 2018
+    sec. 4, which the seismicity-rate model holds fixed).
+    """
     pop = exp.population
-    if exp.model != "rate-and-state" or not isinstance(pop.initial, DieterichInitial) or pop.vary:
+    ini = pop.initial
+    if exp.model != "rate-and-state" or not isinstance(ini, (DieterichInitial, CycleInitial)):
         return None
-    steps = [s for s in exp.stress if s.kind == "step" and s.component == "shear"]
-    if len(steps) != 1 or len(exp.stress) != 1 or len(exp.loading) != 1 or steps[0].start_time is None:
+    if any(k not in _THEORY_BLIND for k, _ in pop.vary):
         return None
-    lo, hi = pop.initial.time_to_failure.params
-    tau_dot = exp.spring.stiffness * exp.loading[0].rate
+    if len(exp.loading) != 1 or exp.loading[0].rate_end is not None or not exp.loading[0].rate > 0:
+        return None
+    if any(getattr(s, "component", "shear") != "shear" for s in exp.stress):
+        return None
     a_sigma = exp.material.a * exp.pressure
-    return steps[0].start_time, pop.size / (hi - lo), a_sigma / tau_dot, steps[0].amplitude / a_sigma
+    tau_dot = exp.spring.stiffness * exp.loading[0].rate
+    if isinstance(ini, DieterichInitial):
+        lo, hi = ini.time_to_failure.params
+    else:
+        p_lo, p_hi = ini.phase.params
+        period = ini.cycle.period_s
+        lo, hi = (1.0 - p_hi) * period, (1.0 - p_lo) * period
+    return RateTheory(a_sigma, tau_dot, pop.size / (hi - lo), lo, hi)
+
+
+def finite_count(clock, th: RateTheory):
+    """The expected count of a population whose unperturbed times to
+    failure fill [t_lo, t_hi] at r per s, once every fault's clock has
+    advanced by ``clock``: r (clip(clock, t_lo, t_hi) - t_lo).
+
+    In the nucleation regime every fault's time to failure is advanced by
+    the same map: a fault of time to failure t_f fails when the clock
+    g(t) = t_a ln(1 + (1/t_a) int_0^t K) reaches t_f (Dieterich 1994;
+    Heimisson & Segall 2018, whose N(t) = r g(t) is this count for a
+    population without end)."""
+    return th.background_rate * (np.clip(clock, th.t_lo, th.t_hi) - th.t_lo)
+
+
+def theory_count(exp, th: RateTheory, times):
+    """The expected count from t = 0 to each of ``times`` (increasing, in
+    [0, the run's end]) by the seismicity-rate model on the population's
+    stress history: ln I at the times (made breakpoints of the stress
+    schedule, :func:`triggering.seismicity.run.rate_history`), the clock
+    g = t_a ln(1 + I) (logaddexp: no cancellation for t << t_a), then
+    :func:`finite_count`."""
+    from ..seismicity.run import rate_history
+    from ..seismicity.spec import SeismicityExperiment, SeismicityParameters
+    times = np.asarray(times, dtype=float)
+    sexp = SeismicityExperiment(exp.name, SeismicityParameters(th.a_sigma, th.stressing_rate,
+                                                               th.background_rate),
+                                until_time=float(times[-1]), stress=tuple(exp.stress))
+    hist = rate_history(sexp, times)
+    clock = th.t_a * np.logaddexp(0.0, hist.log_I_at(times))
+    return finite_count(clock, th)
 
 
 def rate_with_theory(result):
     """:func:`rate_bins` of the merged catalog over the run (``rate: {bins,
     log}``; log bins start at the first onset), with ``rate_theory_per_s``
-    (the mean of Dieterich's rate over each bin) where :func:`step_theory`
-    applies."""
+    (the theory's expected count in each bin over its width,
+    :func:`theory_count`) where :func:`population_theory` applies."""
     exp = result.experiment
     rb = exp.population.rate
     t = np.asarray(result.event_columns.get("onset_time_s", np.zeros(0)), dtype=float)
@@ -71,13 +154,9 @@ def rate_with_theory(result):
     else:
         edges = np.linspace(t0, t1, rb.bins + 1)
     table = rate_bins(t, edges)
-    th = step_theory(exp)
+    th = population_theory(exp)
     if th is not None:
-        ts, r, t_a, x = th
-
-        def n_of(tt):      # the expected count since t0
-            tt = np.asarray(tt, dtype=float)
-            return np.where(tt <= ts, r * (tt - t0), r * (ts - t0) + dieterich_count(np.maximum(tt - ts, 0.0), r, t_a, x))
-
-        table["rate_theory_per_s"] = (n_of(edges[1:]) - n_of(edges[:-1])) / np.diff(edges)
+        n = theory_count(exp, th, np.concatenate([[0.0], edges]) if edges[0] > 0 else edges)
+        n = n[-len(edges):]
+        table["rate_theory_per_s"] = np.diff(n) / np.diff(edges)
     return table
