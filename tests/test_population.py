@@ -369,3 +369,43 @@ def test_bad_cycle_phase_blocks_refused_with_key(change, key, words):
     with pytest.raises(SpecError) as e:
         from_dict(d)
     assert e.value.key == key and words in str(e.value) and "\n" not in str(e.value)
+
+
+# --- the notebook ----------------------------------------------------------
+
+NOTEBOOK = ROOT / "notebooks" / "populations.ipynb"
+
+
+def test_populations_notebook_is_committed_without_outputs():
+    from conftest import assert_committed_without_outputs
+    assert_committed_without_outputs(NOTEBOOK)
+
+
+def test_populations_notebook_runs(tmp_path):
+    """Executed as a user would, in a copy of the layout it expects
+    (notebooks/ beside data/); its claims checked on its printed output."""
+    import re
+    import shutil
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    (tmp_path / "notebooks").mkdir()
+    shutil.copytree(ROOT / "data", tmp_path / "data")
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    NotebookClient(nb, kernel_name="python3", timeout=600,
+                   resources={"metadata": {"path": str(tmp_path / "notebooks")}}).execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    assert len([o for o in outputs if "image/png" in o.get("data", {})]) == 2
+    text = "".join(o.get("text", "") for o in outputs if o.output_type == "stream")
+    spans = {m[0]: (float(m[1]), float(m[2])) for m in
+             re.findall(r"^(.+?): \d+ events; count - theory from ([-+.\d]+) to ([-+.\d]+)", text, re.M)}
+    # nucleating faults: within an event of the theory after a step and a Gaussian; the record's
+    # largest departure is the onsets' lead where the rate peaks (checked to be ~0.05 s of it)
+    for k in ("static step", "Gaussian transient"):
+        assert max(map(abs, spans[k])) <= 1.0, (k, spans[k])
+    lead = float(re.search(r"events of it are ([.\d]+) s", text)[1])
+    assert 0.02 <= lead <= 0.07
+    # faults on their limit cycle: more events than the theory after the step (the notebook says 16 %)
+    assert 0.10 <= float(re.search(r"departure: ([-+.\d]+)", text)[1]) <= 0.25
