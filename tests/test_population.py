@@ -351,6 +351,24 @@ def test_cycle_phase_states_are_the_limit_cycles():
     np.testing.assert_allclose(ev["onset_time_s"], (1 - p) * cyc.period_s, rtol=0, atol=1e-8 * period)
 
 
+def test_cycle_phase_of_stz_faults():
+    """Any law: STZ gouge (the frictional sand at 60 MPa, 100/s) from rest;
+    the first event (the yield) is a transient the cycle skips.  Each
+    fault, unperturbed, slips next after the rest of its cycle, (1 - p) T,
+    to 1e-6 of T (measured 3.8e-9)."""
+    d = dict(name="stz-cycle", material="angular-quartz-sand", friction=True, pressure=60,
+             initial={"mu": 1e-4, "chi": 0.18}, loading=[dict(shear_rate=100, until_strain=2)],
+             solver=dict(method="rodas", rtol=1e-8), outputs=["events", "summary"],
+             population=dict(size=8, seed=1, events_per_slider=1,
+                             initial=dict(kind="cycle-phase", phase={"uniform": [0, 1]})))
+    exp = from_dict(d)
+    cyc = exp.population.initial.cycle
+    assert cyc.onsets >= 4 and cyc.period_spread <= 1e-4
+    ev = triggering.run(exp).events.sort_values("slider")
+    p = (np.arange(8) + 0.5) / 8
+    np.testing.assert_allclose(ev["onset_time_s"], (1 - p) * cyc.period_s, rtol=0, atol=1e-6 * cyc.period_s)
+
+
 def test_cycle_phase_refused_without_a_cycle():
     """K = 2 K_c: the fault spirals onto steady sliding; refused at load
     with the key and why, in one line."""

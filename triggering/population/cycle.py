@@ -125,8 +125,8 @@ def limit_cycle(exp, tolerance: float = TOLERANCE) -> LimitCycle:
                     raise NoCycle("the fault's cycle never reaches the event threshold events.on: no "
                                   f"onsets to take phases from ({regime.reason}); lower events.on")
         seen = len(on)
-    raise NoCycle(f"no limit cycle within {MAX_CHUNKS} chunks of the drive ({len(on)} slips): the "
-                  "periods did not settle")
+    raise NoCycle(f"no limit cycle within {MAX_CHUNKS} regime chunks of the drive ({chunk:g} each, "
+                  f"regime.{base.schema.chunk_key}; {len(on)} slips): the periods did not settle")
 
 
 def phase_states(exp, cycle: LimitCycle, phases) -> np.ndarray:
@@ -157,7 +157,11 @@ def phase_states(exp, cycle: LimitCycle, phases) -> np.ndarray:
                          f"{period:.6g} s: {STATUS_WHY.get(integ.status, integ.status)}")
     tr = sampled(integ.log[:integ.nlog], times)
     Y = tr[:, T_Y0:T_Y0 + base.law.n]
-    assert np.allclose(tr[:, 0], times, rtol=0, atol=1e-9 * max(period, 1.0)), "a phase missed its breakpoint"
+    miss = np.abs(tr[:, 0] - times)
+    if not (miss <= 1e-9 * period).all():     # a breakpoint merged with another beyond round-off
+        k = int(np.argmax(miss))
+        raise ValueError(f"population.initial: the state at phase {times[k] / period:.9g} was taken "
+                         f"{miss[k]:.3g} s away from it (a breakpoint merged with another)")
     return np.ascontiguousarray(Y[back])
 
 
