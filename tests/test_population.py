@@ -426,4 +426,7 @@ def test_populations_notebook_runs(tmp_path):
     lead = float(re.search(r"events of it are ([.\d]+) s", text)[1])
     assert 0.02 <= lead <= 0.07
     # faults on their limit cycle: more events than the theory after the step (the notebook says 16 %)
+    # and after the Gaussian
     assert 0.10 <= float(re.search(r"departure: ([-+.\d]+)", text)[1]) <= 0.25
+    gauss = re.search(r"Gaussian added by t = 100 s: population ([.\d]+), theory ([.\d]+)", text)
+    assert 1.05 <= float(gauss[1]) / float(gauss[2]) <= 1.25          # the notebook says 14 %
