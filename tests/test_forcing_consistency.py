@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -625,3 +626,17 @@ def test_ensemble_peaks_are_those_of_the_samples_applied():
     # placed earlier, its peak is inside; earlier still, before the run's start
     assert f.applied_peaks(-1000.0, tl.t_end)[1] == pytest.approx(0.1, rel=1e-12)
     assert f.applied_peaks(-2100.0, tl.t_end)[1] < 0.1
+
+
+def test_a_table_rewritten_in_the_same_process_is_read_anew(tmp_path):
+    """The memo of a table is keyed on its time stamp and size, not its
+    path alone: a notebook that rewrites the file between runs gets the
+    new history."""
+    from triggering.experiment.stress import read_stress_table
+
+    f = tmp_path / "coulomb.csv"
+    f.write_text("time_s,stress_MPa\n0,0\n10,1\n")
+    assert read_stress_table(str(f))[1][-1] == 1.0
+    f.write_text("time_s,stress_MPa\n0,0\n10,2.5\n")
+    os.utime(f, ns=(1, 1))               # a new stamp even where the clock is coarse
+    assert read_stress_table(str(f))[1][-1] == 2.5

@@ -103,12 +103,27 @@ class StressTableError(ValueError):
     """A ``kind: table`` file that cannot be used (the message names it)."""
 
 
-@functools.lru_cache(maxsize=32)
+def _stamp(file: str):
+    """What identifies a file's contents for the memos below: a file
+    rewritten in the same process (a notebook's loop) is read anew."""
+    try:
+        st = os.stat(file)
+    except OSError:
+        return None                   # the read below says what is wrong
+    return st.st_mtime_ns, st.st_size
+
+
 def read_stress_table(file: str) -> tuple[np.ndarray, np.ndarray]:
     """Times (s) and stress (MPa) of a ``kind: table`` CSV file: columns
     ``time_s`` and ``stress_MPa`` (others ignored), at least two rows,
-    times strictly increasing, every value finite.  Memoised (validation
-    and the run read the same file).  Raises :class:`StressTableError`."""
+    times strictly increasing, every value finite.  Memoised on the file's
+    path, time stamp and size (validation and the run read the same file).
+    Raises :class:`StressTableError`."""
+    return _read_stress_table(file, _stamp(file))
+
+
+@functools.lru_cache(maxsize=32)
+def _read_stress_table(file: str, stamp) -> tuple[np.ndarray, np.ndarray]:
     import pandas as pd
 
     name = os.path.basename(file)
@@ -143,10 +158,14 @@ def read_stress_table(file: str) -> tuple[np.ndarray, np.ndarray]:
     return t, s
 
 
-@functools.lru_cache(maxsize=32)
 def read_velocity_record(file: str, seed_id, response, bandpass, units):
     """Memoised :func:`.waveform.read_velocity` (validation and the run read
-    the same record)."""
+    the same record), on the file's path, time stamp and size."""
+    return _read_velocity_record(file, _stamp(file), seed_id, response, bandpass, units)
+
+
+@functools.lru_cache(maxsize=32)
+def _read_velocity_record(file: str, stamp, seed_id, response, bandpass, units):
     from .waveform import read_velocity
     return read_velocity(file, seed_id=seed_id, response=response, bandpass=bandpass, units=units)
 
