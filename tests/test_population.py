@@ -1,7 +1,10 @@
 """Populations of rate-and-state faults (``population:``): one fault's first
 onset after a stress step against an independent scipy Radau solution; the
 cumulative count of a population after a step of x = dtau/(a sigma) = 2
-against Dieterich (1994); bad blocks refused at load with their key.
+against Dieterich (1994), after a Gaussian transient against Heimisson &
+Segall (2018); faults at phases of the limit cycle (``kind: cycle-phase``)
+against a Radau solution of the cycle; bad blocks refused at load with
+their key.
 
 One process, one compiled population kernel (Rodas, the default); the
 populations are small (a few hundred faults, under a second warm)."""
@@ -19,6 +22,7 @@ import triggering
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 from triggering.experiment.limits import Limits
 from triggering.experiment.load import SpecError, from_dict
+from triggering.population.rate import population_theory, theory_count
 from triggering.population.run import build_schedule_for, dieterich_count, dieterich_velocity, inputs
 
 A, B, DC, V0, MU0 = 0.005, 0.01, 1e-5, 1e-6, 0.6
@@ -42,21 +46,28 @@ def _spec(size, ttf, until, rtol=1e-6, **pop):
                         initial=dict(kind="dieterich", time_to_failure={"uniform": list(ttf)}), **pop))
 
 
+def _velocity(mu, theta):
+    """V from the balance mu = f(V, theta) + (eta/sigma) V through Lambert's W:
+    a x + e V0 e^x = a s  <=>  V = (a/e) W((e V0/a) e^s)."""
+    e = ETA / SIGMA
+    s = (mu - MU0 - B * math.log(V0 * theta / DC)) / A
+    return A / e * float(lambertw(e * V0 / A * math.exp(s)).real)
+
+
+def _rhs(k):
+    """The spring-slider of stiffness k with theta (not its log) as the state."""
+    def rhs(t, y):
+        v = _velocity(y[0], y[1])
+        return [k / SIGMA * (VLP - v), 1.0 - v * y[1] / DC]
+    return rhs
+
+
 def _reference_onset(mu0, theta0):
     """The first time V reaches ON V_lp: the spring-slider written here with
-    theta (not its log) as the state, V from the balance mu = f(V, theta) +
-    (eta/sigma) V through Lambert's W, scipy Radau at rtol 1e-12, the step
-    applied to mu = tau/sigma between two solves."""
-    e = ETA / SIGMA
-
-    def velocity(mu, theta):
-        s = (mu - MU0 - B * math.log(V0 * theta / DC)) / A
-        # a x + e V0 e^x = a s  <=>  V = (a/e) W((e V0/a) e^s)
-        return A / e * float(lambertw(e * V0 / A * math.exp(s)).real)
-
-    def rhs(t, y):
-        v = velocity(y[0], y[1])
-        return [K / SIGMA * (VLP - v), 1.0 - v * y[1] / DC]
+    theta (not its log) as the state, V from the balance through Lambert's W
+    (:func:`_velocity`), scipy Radau at rtol 1e-12, the step applied to
+    mu = tau/sigma between two solves."""
+    velocity, rhs = _velocity, _rhs(K)
 
     def onset(t, y):
         return velocity(y[0], y[1]) - ON * VLP
@@ -290,3 +301,168 @@ def test_compiled_median_equals_numpy_to_the_bit():
         for x in (rng.normal(size=n), np.round(rng.normal(size=n), 1), rng.lognormal(size=n) * 1e3):
             assert _median(x) == np.median(x)
     assert np.isnan(_median(np.array([1.0, np.nan, 2.0])))
+
+
+# --- the seismicity-rate theory beside a population ------------------------
+
+def test_rate_theory_of_a_step_is_dieterichs(step_population):
+    """The theory column (the seismicity-rate model on the population's
+    stress schedule) equals Dieterich's closed form of a step bin by bin."""
+    rt = step_population.rate
+    r = 600 / (6 * T_A)
+
+    def n_of(t):
+        t = np.asarray(t)
+        return np.where(t <= STEP_T, r * t, r * STEP_T + dieterich_count(np.maximum(t - STEP_T, 0), r, T_A, X))
+    w = rt["bin_end_s"] - rt["bin_start_s"]
+    expect = (n_of(rt["bin_end_s"]) - n_of(rt["bin_start_s"])) / w
+    np.testing.assert_allclose(rt["rate_theory_per_s"], expect, rtol=1e-9)
+
+
+def test_count_after_gaussian_follows_heimisson_segall():
+    """600 faults of times to failure regular on [0, 6 t_a] under a Gaussian
+    shear pulse of 3 a sigma (sigma 5 s = 0.1 t_a, centred at 40 s): the
+    cumulative count follows Heimisson & Segall (2018) within 1 % at every
+    time checked, before, during and after the pulse.  Measured: n - N
+    within -0.10 .. +1.24 events (at most 0.74 %, at the pulse's centre):
+    the regular spacing's rounding (up to half a fault) and each onset's
+    lead at V = 100 V_lp before the instability, which counts most where
+    the rate peaks (~40 faults/s)."""
+    d = _spec(600, (0.0, 6 * T_A), 4 * T_A)
+    d["stress"] = [dict(kind="gaussian", component="shear", amplitude=3 * A * SIGMA, sigma=5.0,
+                        center_time=40.0)]
+    exp = from_dict(d)
+    res = triggering.run(exp)
+    assert res.summary["failed_faults"] == {}
+    th = population_theory(exp)
+    assert (th.a_sigma, th.stressing_rate, th.background_rate) == (A * SIGMA, TAU_DOT, 600 / (6 * T_A))
+    t = res.events["onset_time_s"].to_numpy()
+    times = np.array([10.0, 25, 30, 35, 40, 45, 50, 60, 80, 100, 150, 199])
+    expect = theory_count(exp, th, np.r_[0.0, times])[1:]
+    assert expect[4] - expect[0] > 100                 # the pulse triggers a hundred faults
+    for tt, n_th in zip(times, expect):
+        n = np.count_nonzero(t <= tt)
+        assert abs(n - n_th) <= 0.01 * n_th, (tt, n, n_th)
+
+
+# --- kind: cycle-phase -----------------------------------------------------
+
+K_CYCLE = 2.5e3          # K_c / 2: the stick-slip of experiments/rate-and-state/rsf-stick-slip.yaml
+
+
+def _cycle_spec(size, until, stiffness=K_CYCLE, **initial):
+    d = _spec(size, (0, 1), until, rtol=1e-8)
+    d["spring"]["stiffness"] = stiffness
+    d["initial"] = dict(velocity=VLP, theta=20.0)       # a healed start: grows into the cycle
+    d["stress"] = []
+    d["population"]["initial"] = dict(kind="cycle-phase", phase={"uniform": [0, 1]}, **initial)
+    return d
+
+
+def test_cycle_phase_states_are_the_limit_cycles():
+    """The cycle found at load (the spec's rtol 1e-8) against scipy Radau
+    (rtol 1e-10) from its onset state: the period, the states at the
+    faults' phases (mu, ln theta) and each unperturbed fault's next onset at
+    (1 - p) T, all to 1e-8.  Measured: period 5.1e-10, mu 1.2e-10, ln theta
+    6.3e-10, onsets 7.3e-11 of T."""
+    exp = from_dict(_cycle_spec(5, 400.0))
+    cyc = exp.population.initial.cycle
+    assert cyc.period_spread <= 1e-4 and cyc.onsets >= 4
+    mu0, psi0 = cyc.y_onset[:2]
+    theta0 = DC / V0 * math.exp(psi0)
+
+    def onset(t, y):
+        return _velocity(y[0], y[1]) - ON * VLP
+    onset.direction = 1
+    ref = solve_ivp(_rhs(K_CYCLE), (0.0, 1.5 * cyc.period_s), [mu0, theta0], method="Radau", rtol=1e-10,
+                    atol=[1e-12, 1e-10 * theta0], events=onset, dense_output=True)
+    period = ref.t_events[0][ref.t_events[0] > 1.0][0]
+    assert abs(cyc.period_s - period) <= 1e-8 * period, (cyc.period_s, period)
+    p = (np.arange(5) + 0.5) / 5                          # regular phases
+    Y0 = inputs(exp, build_schedule_for(exp)).Y0
+    mu_ref, theta_ref = ref.sol(p * cyc.period_s)
+    np.testing.assert_allclose(Y0[:, 0], mu_ref, rtol=1e-8)
+    np.testing.assert_allclose(Y0[:, 1], np.log(V0 * theta_ref / DC), rtol=0, atol=1e-8)
+    ev = triggering.run(exp).events.sort_values("slider")
+    np.testing.assert_allclose(ev["onset_time_s"], (1 - p) * cyc.period_s, rtol=0, atol=1e-8 * period)
+
+
+def test_cycle_phase_of_stz_faults():
+    """Any law: STZ gouge (the frictional sand at 60 MPa, 100/s) from rest;
+    the first event (the yield) is a transient the cycle skips.  Each
+    fault, unperturbed, slips next after the rest of its cycle, (1 - p) T,
+    to 1e-6 of T (measured 3.8e-9)."""
+    d = dict(name="stz-cycle", material="angular-quartz-sand", friction=True, pressure=60,
+             initial={"mu": 1e-4, "chi": 0.18}, loading=[dict(shear_rate=100, until_strain=2)],
+             solver=dict(method="rodas", rtol=1e-8), outputs=["events", "summary"],
+             population=dict(size=8, seed=1, events_per_slider=1,
+                             initial=dict(kind="cycle-phase", phase={"uniform": [0, 1]})))
+    exp = from_dict(d)
+    cyc = exp.population.initial.cycle
+    assert cyc.onsets >= 4 and cyc.period_spread <= 1e-4
+    ev = triggering.run(exp).events.sort_values("slider")
+    p = (np.arange(8) + 0.5) / 8
+    np.testing.assert_allclose(ev["onset_time_s"], (1 - p) * cyc.period_s, rtol=0, atol=1e-6 * cyc.period_s)
+
+
+def test_cycle_phase_refused_without_a_cycle():
+    """K = 2 K_c: the fault spirals onto steady sliding; refused at load
+    with the key and why, in one line."""
+    with pytest.raises(SpecError, match="slides steadily under this loading: no cycle") as e:
+        from_dict(_cycle_spec(5, 100.0, stiffness=4 * K_CYCLE))
+    assert e.value.key == "population.initial.kind" and "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("change, key, words", [
+    (lambda p: p["initial"].update(phase={"uniform": [0.5, 1.5]}), "population.initial.phase", "<= 1"),
+    (lambda p: p.update(vary={"material.a": {"normal": [A, 1e-4]}}), "population.vary", "cycle of its own"),
+])
+def test_bad_cycle_phase_blocks_refused_with_key(change, key, words):
+    d = _cycle_spec(5, 100.0)
+    change(d["population"])
+    with pytest.raises(SpecError) as e:
+        from_dict(d)
+    assert e.value.key == key and words in str(e.value) and "\n" not in str(e.value)
+
+
+# --- the notebook ----------------------------------------------------------
+
+NOTEBOOK = ROOT / "notebooks" / "populations.ipynb"
+
+
+def test_populations_notebook_is_committed_without_outputs():
+    from conftest import assert_committed_without_outputs
+    assert_committed_without_outputs(NOTEBOOK)
+
+
+def test_populations_notebook_runs(tmp_path):
+    """Executed as a user would, in a copy of the layout it expects
+    (notebooks/ beside data/); its claims checked on its printed output."""
+    import re
+    import shutil
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    (tmp_path / "notebooks").mkdir()
+    shutil.copytree(ROOT / "data", tmp_path / "data")
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    NotebookClient(nb, kernel_name="python3", timeout=600,
+                   resources={"metadata": {"path": str(tmp_path / "notebooks")}}).execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    assert len([o for o in outputs if "image/png" in o.get("data", {})]) == 2
+    text = "".join(o.get("text", "") for o in outputs if o.output_type == "stream")
+    spans = {m[0]: (float(m[1]), float(m[2])) for m in
+             re.findall(r"^(.+?): \d+ events; count - theory from ([-+.\d]+) to ([-+.\d]+)", text, re.M)}
+    # nucleating faults: within an event of the theory after a step and a Gaussian; the record's
+    # largest departure is the onsets' lead where the rate peaks (checked to be ~0.05 s of it)
+    for k in ("static step", "Gaussian transient"):
+        assert max(map(abs, spans[k])) <= 1.0, (k, spans[k])
+    lead = float(re.search(r"events of it are ([.\d]+) s", text)[1])
+    assert 0.02 <= lead <= 0.07
+    # faults on their limit cycle: more events than the theory after the step (the notebook says 16 %)
+    # and after the Gaussian
+    assert 0.10 <= float(re.search(r"departure: ([-+.\d]+)", text)[1]) <= 0.25
+    gauss = re.search(r"Gaussian added by t = 100 s: population ([.\d]+), theory ([.\d]+)", text)
+    assert 1.05 <= float(gauss[1]) / float(gauss[2]) <= 1.25          # the notebook says 14 %
