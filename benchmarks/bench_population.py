@@ -1,5 +1,6 @@
 """A population of nucleating rate-and-state faults: the batched kernel
-against scipy LSODA run fault by fault, side by side in one process.
+against scipy LSODA run fault by fault, side by side in one process, as
+time against error.
 
 What is measured
 ----------------
@@ -8,27 +9,36 @@ Dc = 10 um, sigma = 10 MPa, K = 1e-3 MPa/um, eta = 5 MPa s/m, loaded at
 1 um/s: t_a = a sigma/(K V_lp) = 50 s), started in the nucleation regime
 (``kind: dieterich``, omega = 1000) with times to instability regular on
 [0, 6 t_a], a shear stress step of 2 a sigma at 1 s, run to 7 t_a, each
-fault stopped after its first event (``events_per_slider: 1``), Rodas4 at
-rtol 1e-6.
+fault stopped at its first onset (``events_per_slider: 1``).
 
-1. ``triggering.run`` of 10,000 faults on one thread and on two (the
-   kernel's shards in two threads), best of ``--repeat``; the kernel loaded
-   from numba's cache, its compilation (first call of a new process)
-   timed apart in a fresh process when ``--compile`` is given.
+1. ``run_population`` (what ``triggering.run`` does after loading the
+   spec: initial states, the kernel, the compiled catalog pass) of
+   ``--size`` faults, per method and rtol, on one thread and on two (the
+   kernel's shards), best of ``--repeat`` in wall time, with the CPU time
+   (``time.process_time``, both threads) of that run; the kernels loaded
+   from numba's cache (a first call outside the timing).
 2. The baseline: the same equations (mu, psi = ln(V0 theta/Dc); V from the
-   balance through scipy's Lambert W) integrated per fault by
-   ``solve_ivp(method="LSODA")`` at the same rtol and the same atol, from
-   the start to the step, then to the first onset (a terminal event: less
-   work than the kernel, which goes on to the event's end). On a seeded
-   subsample of ``--sample`` faults only (LSODA is too slow for all), its
-   mean time per fault extrapolated to the population, and said so.
-   The onsets of the subsample are compared with the kernel's.
-3. 1e5 faults on two threads (the 2-core machine), once.
+   balance through scipy's Lambert W) integrated fault by fault by
+   ``solve_ivp(method="LSODA")`` at each rtol with the same atol, from the
+   start to the step, then to the first onset (a terminal event: no more
+   work than the kernel, which also stops at the onset's step), on a
+   seeded sample of ``--sample`` faults, each fault's best of
+   ``--repeat``; the mean time a fault.
+3. The error of each: the first onset of the sample's faults against an
+   independent reference, scipy Radau at rtol 1e-12 on (mu, theta) (theta
+   itself the state, not its log), relative to the time from the step
+   (from the start for a fault that fails before it); the largest and the
+   median over the sample; and over all faults, how many are off by more
+   than 1e-3 from Rodas4 at rtol 1e-10 (a wrong onset LSODA's sample
+   would miss).
+4. 1e5 faults on two threads and on one, once each, Rodas4 and DOP853 at
+   rtol 1e-6: wall and CPU time, so the scaling and whether the other core
+   was free (CPU/wall) are read together with the load average.
 
 Usage::
 
-    python benchmarks/bench_population.py               # ~ 1 min warm
-    python benchmarks/bench_population.py --sample 20 --repeat 1
+    python benchmarks/bench_population.py                    # ~ 3 min warm
+    python benchmarks/bench_population.py --sample 20 --repeat 2 --big 0
 
 The table is printed and written to ``benchmarks/results/bench_population.md``.
 """
@@ -37,7 +47,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -52,37 +61,41 @@ sys.path.insert(0, str(ROOT))
 A, B, DC, V0, MU0 = 0.005, 0.01, 1e-5, 1e-6, 0.6
 SIGMA, K, ETA, VLP = 10.0, 1e3, 5.0, 1e-6
 T_A = A * SIGMA / (K * VLP)
-STEP_T, X, ON, RTOL = 1.0, 2.0, 100.0, 1e-6
+STEP_T, X, ON = 1.0, 2.0, 100.0
+RTOLS = (1e-4, 1e-6, 1e-8)
+METHODS = ("rodas", "rodas5p", "dop853")
 
 
-def spec(size: int) -> dict:
+def spec(size: int, method: str = "rodas", rtol: float = 1e-6) -> dict:
     return dict(
         name="bench-population", model="rate-and-state",
         material=dict(a=A, b=B, dc=DC, v0=V0, mu0=MU0), pressure=SIGMA,
         spring=dict(stiffness=K, radiation_damping=ETA),
         loading=[dict(velocity=VLP, until_time=7 * T_A)],
         stress=[dict(kind="step", component="shear", amplitude=X * A * SIGMA, start_time=STEP_T)],
-        events=dict(on=ON, off=2), solver=dict(method="rodas", rtol=RTOL),
+        events=dict(on=ON, off=2), solver=dict(method=method, rtol=rtol),
         population=dict(size=size, seed=1, events_per_slider=1,
                         initial=dict(kind="dieterich", time_to_failure={"uniform": [0, 6 * T_A]})))
 
 
-def lsoda_onset(mu0: float, psi0: float, atol) -> float:
-    """The first onset of one fault by scipy LSODA (NaN: none by the end)."""
+def _velocity(mu, log_theta):
+    """V from the balance mu = mu0 + a ln(V/V0) + b ln(V0 theta/Dc) + (eta/sigma) V."""
     e = ETA / SIGMA
+    s = (mu - MU0 - B * log_theta) / A
+    return A / e * lambertw(e * V0 / A * math.exp(s)).real
 
-    def velocity(mu, psi):
-        s = (mu - MU0 - B * psi) / A
-        return A / e * lambertw(e * V0 / A * math.exp(s)).real
 
+def onset_by(method: str, mu0: float, psi0: float, rtol: float, atol) -> float:
+    """The first onset (V = ON V_lp) of one fault by scipy's ``method`` on
+    (mu, psi), the step applied between two solves (NaN: none)."""
     def rhs(t, y):
-        v = velocity(y[0], y[1])
+        v = _velocity(y[0], y[1])
         return [K / SIGMA * (VLP - v), V0 / DC * math.exp(-y[1]) - v / DC]
 
     def onset(t, y):
-        return velocity(y[0], y[1]) - ON * VLP
+        return _velocity(y[0], y[1]) - ON * VLP
     onset.terminal, onset.direction = True, 1
-    kw = dict(method="LSODA", rtol=RTOL, atol=atol, events=onset)
+    kw = dict(method=method, rtol=rtol, atol=atol, events=onset)
     a = solve_ivp(rhs, (0.0, STEP_T), [mu0, psi0], **kw)
     if a.status == 1:
         return float(a.t_events[0][0])
@@ -90,92 +103,138 @@ def lsoda_onset(mu0: float, psi0: float, atol) -> float:
     return float(b.t_events[0][0]) if b.status == 1 else math.nan
 
 
-def best(f, repeat: int) -> float:
-    out = []
+def reference_onset(mu0: float, psi0: float) -> float:
+    """The first onset by scipy Radau at rtol 1e-12 with theta (s) as the
+    state: another formulation than both the kernel's and LSODA's."""
+    th0 = DC / V0 * math.exp(psi0)
+
+    def rhs(t, y):
+        v = _velocity(y[0], math.log(V0 * y[1] / DC))
+        return [K / SIGMA * (VLP - v), 1.0 - v * y[1] / DC]
+
+    def onset(t, y):
+        return _velocity(y[0], math.log(V0 * y[1] / DC)) - ON * VLP
+    onset.terminal, onset.direction = True, 1
+    kw = dict(method="Radau", rtol=1e-12, atol=[1e-14, 1e-12 * th0], events=onset)
+    a = solve_ivp(rhs, (0.0, STEP_T), [mu0, th0], **kw)
+    if a.status == 1:
+        return float(a.t_events[0][0])
+    b = solve_ivp(rhs, (STEP_T, 7 * T_A), a.y[:, -1] + [X * A, 0.0], **kw)
+    return float(b.t_events[0][0]) if b.status == 1 else math.nan
+
+
+def rel_error(t, ref) -> np.ndarray:
+    """|t - ref| over the time from the step (from the start before it)."""
+    t, ref = np.asarray(t, float), np.asarray(ref, float)
+    return np.abs(t - ref) / np.where(ref > STEP_T, ref - STEP_T, ref)
+
+
+def timed(f, repeat: int):
+    """Best of ``repeat`` wall times of f(), with the CPU time (all
+    threads) of that run and its result."""
+    best = (math.inf, math.nan, None)
     for _ in range(repeat):
-        t = time.perf_counter()
-        f()
-        out.append(time.perf_counter() - t)
-    return min(out)
+        w, c = time.perf_counter(), time.process_time()
+        r = f()
+        w, c = time.perf_counter() - w, time.process_time() - c
+        if w < best[0]:
+            best = (w, c, r)
+    return best
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--size", type=int, default=10_000)
-    p.add_argument("--sample", type=int, default=40, help="faults run by LSODA")
+    p.add_argument("--sample", type=int, default=40, help="faults run by LSODA and the reference")
     p.add_argument("--repeat", type=int, default=3)
-    p.add_argument("--big", type=int, default=100_000, help="faults of the two-core run (0: skip)")
-    p.add_argument("--compile", action="store_true", help="time a cold compile (clears nothing: "
-                   "run it on a fresh clone)")
+    p.add_argument("--big", type=int, default=100_000, help="faults of the two-thread run (0: skip)")
     args = p.parse_args()
     import triggering
     from triggering.experiment.load import from_dict
     from triggering.population.run import build_schedule_for, inputs, run_population
 
-    rows = []
-    if args.compile:
-        code = ("import time; t = time.perf_counter(); import sys; sys.path.insert(0, %r); "
-                "from benchmarks.bench_population import spec; import triggering; "
-                "triggering.run(spec(10)); print(time.perf_counter() - t)" % str(ROOT))
-        t = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                                 check=True, cwd=ROOT).stdout.split()[-1])
-        rows.append(("first run in a new process (import, cache load or compile), 10 faults", t, ""))
-
-    exp = from_dict(spec(args.size))
-    triggering.run(from_dict(spec(10)))                  # load the kernels outside the timing
-    res = {}
-
-    def go(threads):
-        res[threads] = run_population(exp, threads=threads)
-    t1 = best(lambda: go(1), args.repeat)
-    t2 = best(lambda: go(2), args.repeat)
-    r = res[2]
     n = args.size
-    rows.append((f"triggering.run, {n:,} faults, 1 thread", t1, f"{1e3 * t1 / n:.4f} ms a fault"))
-    rows.append((f"triggering.run, {n:,} faults, 2 threads", t2, f"{1e3 * t2 / n:.4f} ms a fault"))
-    steps = r.summary["steps_accepted"] / n
-
-    law = exp.law
-    atol = exp.solver.atol_value * law.atol_scale(exp)
-    Y0 = inputs(exp, build_schedule_for(exp)).Y0
+    load0 = os.getloadavg()
+    exp0 = from_dict(spec(n))
+    Y0 = inputs(exp0, build_schedule_for(exp0)).Y0
+    scale = exp0.law.atol_scale(exp0)[:2]
     rng = np.random.default_rng(7)
     pick = np.sort(rng.choice(n, size=min(args.sample, n), replace=False))
-    # each fault best of --repeat, as the kernel's runs (a shared machine's load comes and goes)
-    ref, t_each = [], []
-    for k in pick:
-        ts = []
-        for _ in range(args.repeat):
-            t = time.perf_counter()
-            on = lsoda_onset(Y0[k, 0], Y0[k, 1], atol[:2])
-            ts.append(time.perf_counter() - t)
-        ref.append(on)
-        t_each.append(min(ts))
-    ref = np.array(ref)
-    t_lsoda = float(np.mean(t_each))
-    rows.append((f"scipy LSODA per fault (mean over {len(pick)} seeded faults of each one's best of "
-                 f"{args.repeat}), extrapolated to {n:,}",
-                 t_lsoda * n, f"{1e3 * t_lsoda:.2f} ms a fault"))
-    ev = r.events.set_index("slider")["onset_time_s"]
-    ours = np.array([ev.get(k, math.nan) for k in pick])
-    both = np.isfinite(ours) & np.isfinite(ref)
-    dev = float(np.max(np.abs(ours[both] - ref[both]) / np.maximum(ref[both] - STEP_T, 1e-300))) \
-        if both.any() else math.nan
-    ratio1, ratio2 = t_lsoda * n / t1, t_lsoda * n / t2
+    ref = np.array([reference_onset(Y0[k, 0], Y0[k, 1]) for k in pick])
+
+    # LSODA per fault, at each rtol with the atol a spec of that rtol has
+    lsoda = {}
+    for rtol in RTOLS:
+        on, ws, cs = [], [], []
+        for k in pick:
+            w, c, r = timed(lambda: onset_by("LSODA", Y0[k, 0], Y0[k, 1], rtol, 1e-3 * rtol * scale),
+                            args.repeat)
+            on.append(r)
+            ws.append(w)
+            cs.append(c)
+        lsoda[rtol] = (float(np.mean(ws)), float(np.mean(cs)), rel_error(on, ref))
+    base_w, base_c = lsoda[1e-6][:2]
+
+    # every fault's onset against Rodas4 at rtol 1e-10 (the sample's check is Radau's)
+    tight = run_population(from_dict(spec(n, "rodas", 1e-10)), threads=2).events
+    tight = tight.set_index("slider")["onset_time_s"].reindex(range(n)).to_numpy()
+    tight_err = rel_error(tight[pick], ref)
+
+    rows = []
+    for rtol in RTOLS:
+        w, c, err = lsoda[rtol]
+        rows.append((f"scipy LSODA per fault, {len(pick)} faults", rtol, "-", w * 1e6, c * 1e6, "-", err,
+                     "-", base_w / w, base_c / c))
+    for method in METHODS:
+        triggering.run(from_dict(spec(10, method)))           # load the kernels outside the timing
+        for rtol in RTOLS:
+            exp = from_dict(spec(n, method, rtol))
+            for threads in (1, 2):
+                w, c, r = timed(lambda: run_population(exp, threads=threads), args.repeat)
+                ev = r.events.set_index("slider")["onset_time_s"].reindex(range(n)).to_numpy()
+                err = rel_error(ev[pick], ref)
+                with np.errstate(invalid="ignore"):
+                    bad = int(np.count_nonzero((np.isnan(ev) != np.isnan(tight))
+                                               | (rel_error(ev, tight) > 1e-3)))
+                steps = r.summary["steps_accepted"] / n
+                rej = r.summary["steps_rejected"] / n
+                rows.append((f"{method}, {n:,} faults, {threads} thread{'s' * (threads > 1)}", rtol,
+                             f"{steps:.1f} + {rej:.1f}", w / n * 1e6, c / n * 1e6,
+                             f"{1e6 * c / (r.summary['steps_accepted'] + r.summary['steps_rejected']):.2f}",
+                             err, str(bad), base_w / (w / n), base_c / (c / n)))
+    big = []
     if args.big:
-        big = from_dict(spec(args.big), limits=None)
-        tb = best(lambda: res.__setitem__("big", run_population(big, threads=2)), 1)
-        rows.append((f"triggering.run, {args.big:,} faults, 2 threads (target < 60 s)", tb,
-                     f"{1e3 * tb / args.big:.4f} ms a fault; {res['big'].summary['n_events']:,} events"))
-    lines = ["| what | wall time (s) | note |", "| --- | ---: | --- |"]
-    lines += [f"| {a} | {b:.3f} | {c} |" for a, b, c in rows]
-    lines += ["", f"- LSODA / kernel: {ratio1:.0f}x on one thread, {ratio2:.0f}x on two (target >= 100x)"
-              f" {'PASS' if ratio1 >= 100 else 'FAIL'} (one thread)",
-              f"- kernel steps per fault: {steps:.0f} accepted (to within 4 steps after the onset)",
-              f"- onsets of the LSODA subsample against the kernel's: max |dt| / (t - t_step) = {dev:.2e}"
-              f" ({int(both.sum())} of {len(pick)} with an onset in both)",
-              f"- events: {r.summary['n_events']:,} of {n:,} faults; failed faults: "
-              f"{r.summary['failed_faults'] or 'none'}",
-              f"- machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f} at the end"]
+        for method in ("rodas", "dop853"):
+            exp = from_dict(spec(args.big, method), limits=None)
+            la = os.getloadavg()[0]
+            w2, c2, r = timed(lambda: run_population(exp, threads=2), 1)
+            w1, c1, _ = timed(lambda: run_population(exp, threads=1), 1)
+            big.append(f"- {args.big:,} faults, {method}, rtol 1e-6: **{w2:.2f} s wall on 2 threads** "
+                       f"(CPU {c2:.2f} s, CPU/wall {c2 / w2:.2f}), {w1:.2f} s on 1 (CPU {c1:.2f} s, "
+                       f"CPU/wall {c1 / w1:.2f}): 2 threads {w1 / w2:.2f}x the wall speed of 1, "
+                       f"CPU 2/1 threads {c2 / c1:.3f} (target < 60 s; load average {la:.1f} before); "
+                       f"{r.summary['n_events']:,} events")
+
+    def e(x):
+        x = x[np.isfinite(x)]
+        return f"{x.max():.1e} / {np.median(x):.1e}" if len(x) else "-"
+    lines = ["| what | rtol | steps a fault, accepted + rejected | wall a fault (us) | CPU a fault (us) | "
+             "CPU a step (us) | onset error, max / median | faults off > 1e-3 | LSODA rtol 1e-6 / this, "
+             "wall | same, CPU |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    lines += [f"| {a} | {b:.0e} | {s} | {w:.1f} | {c:.1f} | {cs} | {e(er)} | {bad} | {rw:.1f}x | {rc:.1f}x |"
+              for a, b, s, w, c, cs, er, bad, rw, rc in rows]
+    lines += ["", *big,
+              f"- onset error: |t - t_ref| / (t_ref - t_step) over {len(pick)} seeded faults, t_ref by "
+              "scipy Radau at rtol 1e-12 on (mu, theta); LSODA's atol scaled with its rtol as the spec's",
+              f"- faults off: of all {n:,}, those whose onset is off by more than 1e-3 (same measure) "
+              "from Rodas4 at rtol 1e-10, or that have an onset where it has none or none where it "
+              f"has one (its own error on the sample: {e(tight_err)}; {int(np.isnan(tight).sum())} "
+              "faults start above V = ON V_lp and have no onset)",
+              "- wall a fault: the best of the repeats over the population (the kernel's threads, the "
+              "catalog); CPU: time.process_time of that run, all threads",
+              f"- machine: {os.cpu_count()} cores, load average {load0[0]:.1f} at the start, "
+              f"{os.getloadavg()[0]:.1f} at the end (shared)"]
     text = "\n".join(lines)
     print(text)
     out = ROOT / "benchmarks" / "results" / "bench_population.md"
