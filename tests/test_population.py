@@ -466,3 +466,23 @@ def test_populations_notebook_runs(tmp_path):
     assert 0.10 <= float(re.search(r"departure: ([-+.\d]+)", text)[1]) <= 0.25
     gauss = re.search(r"Gaussian added by t = 100 s: population ([.\d]+), theory ([.\d]+)", text)
     assert 1.05 <= float(gauss[1]) / float(gauss[2]) <= 1.25          # the notebook says 14 %
+
+
+def test_dop853_rejects_a_step_whose_stages_overflow():
+    """DOP853 on a nucleating fault at rtol 1e-4 (a fault of the benchmark's
+    population, t_f = 39.345 s): a step from 2.3 s overshot to psi = -4570,
+    where f overflows; its error estimate came out NaN, read as 0, and the
+    step was accepted (an onset at 2.296 s, the true one at 8.199 s: 18 % of
+    the benchmark's 10,000 faults were off so).  Against the Radau reference."""
+    t_f = 39.345
+    v = float(dieterich_velocity(t_f, A, H, SIGMA, TAU_DOT))
+    one = _spec(1, (0, 1), 7 * T_A, rtol=1e-4)
+    del one["population"]
+    one["solver"]["method"] = "dop853"
+    one["initial"] = {"velocity": v, "theta": 1000 * DC / v}
+    res = triggering.run(one)
+    got = res.events["onset_time_s"].iloc[0]
+    # the reference from the state the run started from
+    y0 = res.trajectory.iloc[0]
+    ref = _reference_onset(float(y0["mu"]), float(y0["theta_s"]))
+    assert abs(got - ref) <= 1e-3 * (ref - STEP_T), (got, ref)

@@ -175,7 +175,9 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
             e5 += (a5 / sk) ** 2
             e3 += (a3 / sk) ** 2
         den = e5 + 0.01 * e3
-        err = abs(h) * e5 / math.sqrt(den * n) if den > 0.0 else 0.0
+        # a non-finite stage (f overflowing where the step overshot) makes den
+        # NaN: a rejection, not err = 0 (which accepted such steps)
+        err = abs(h) * e5 / math.sqrt(den * n) if den > 0.0 else (0.0 if den == 0.0 else math.inf)
         gs_new, out, h, n_domain = outside(obsw, t, h, ynew, P, F, err, ok, n_domain, stats)
         if out:
             reject = True
