@@ -31,6 +31,7 @@ typed, so a strided view is a compile error, never a wrong read.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import types as pytypes
 from pathlib import Path
@@ -201,11 +202,21 @@ def compiled_sources(*functions) -> list[Path]:
 
 def _imported_modules(path: Path) -> set[Path]:
     """The package's own modules that ``path`` imports names from
-    (relative imports): where the constants its compiled code reads are."""
+    (relative imports): where the constants its compiled code reads are.
+    Each file is parsed once per process while it is unchanged (a kernel
+    and a law's callbacks reach ~8 files through ~40 functions)."""
+    st = path.stat()
+    return _imported_by(path, st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=256)
+def _imported_by(path: Path, mtime_ns: int, size: int) -> frozenset[Path]:
     import ast
 
     out = set()
-    for node in ast.walk(ast.parse(path.read_text())):
+    todo = ast.parse(path.read_bytes()).body
+    while todo:          # statements only: an import is never inside an expression
+        node = todo.pop()
         if isinstance(node, ast.ImportFrom) and node.level > 0 and node.module:
             base = path.parent
             for _ in range(node.level - 1):
@@ -213,7 +224,11 @@ def _imported_modules(path: Path) -> set[Path]:
             f = base.joinpath(*node.module.split(".")).with_suffix(".py")
             if f.exists():
                 out.add(f.resolve())
-    return out
+        for name in ("body", "orelse", "finalbody", "handlers", "cases"):
+            block = getattr(node, name, None)
+            if isinstance(block, list):
+                todo.extend(block)
+    return frozenset(out)
 
 
 def sources_digest(files) -> str:
