@@ -137,3 +137,45 @@ def test_steady_sliding_has_amplitude_0_and_no_period_in_strict_json(tmp_path):
         raise AssertionError(f"summary.json holds {name}")
     s = json.loads((tmp_path / "summary.json").read_text(), parse_constant=no_nan)
     assert s["cycle_period_s"] is None
+
+
+def test_a_run_written_by_the_cli_imports_no_pandas(tmp_path):
+    """``triggering run`` writes its Parquet and CSV tables from the run's
+    columns (:mod:`triggering.tables`): pyarrow, never pandas."""
+    code = ("import sys\nfrom triggering.cli import main\n"
+            f"assert main(['run', 'experiments/paper/fig3-frictional-60MPa.yaml', '-o', {str(tmp_path)!r}]) == 0\n"
+            f"print(sorted(set({HEAVY!r}) & set(sys.modules)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert out.stdout.strip().splitlines()[-1] == "['pyarrow']", out.stdout + out.stderr
+    assert "peak stress 75.48 MPa" in out.stdout         # the line the catalog's DataFrame gave
+
+
+def test_the_tables_are_the_files_pandas_writes(tmp_path):
+    """A run's event catalog (NaN in its first recurrence, an integer
+    column) as CSV byte for byte as pandas' ``to_csv``, and its trajectory
+    as a Parquet table equal to pandas' ``to_parquet`` one (less pandas'
+    schema metadata), read back by pandas to the same frame; an empty
+    catalog too."""
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    import triggering
+    from triggering.tables import write_csv, write_parquet
+    r = triggering.run(ROOT / "experiments" / "paper" / "fig3-frictional-60MPa.yaml")
+    events, traj = r.event_columns, r.trajectory_columns
+    assert len(events["event"]) == 19 and events["event"].dtype.kind == "i"
+    assert pd.isna(events["recurrence_s"][0])
+    empty = {k: v[:0] for k, v in events.items()}
+    for name, cols in (("events", events), ("empty", empty)):
+        write_csv(cols, tmp_path / f"{name}.csv")
+        pd.DataFrame(cols).to_csv(tmp_path / f"{name}-pandas.csv", index=False)
+        assert (tmp_path / f"{name}.csv").read_bytes() == (tmp_path / f"{name}-pandas.csv").read_bytes()
+    nan = {**traj, "mu": traj["mu"].copy()}
+    nan["mu"][3] = float("nan")                       # pandas writes NaN as a null
+    for name, cols in (("trajectory", traj), ("nan", nan)):
+        write_parquet(cols, tmp_path / f"{name}.parquet")
+        pd.DataFrame(cols).to_parquet(tmp_path / f"{name}-pandas.parquet", index=False)
+        ours, theirs = (pq.read_table(tmp_path / f"{name}{s}.parquet") for s in ("", "-pandas"))
+        assert ours.equals(theirs.replace_schema_metadata(None))
+        pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / f"{name}.parquet"), pd.DataFrame(cols),
+                                      check_exact=True)

@@ -563,10 +563,13 @@ def _command(args) -> int:
               f" ({sv['method']}, rtol {sv['rtol']:g}: {sv['steps_accepted']} steps, "
               f"{sv['wall_time_s'] * 1e3:.1f} ms)")
         if s["n_events"]:
-            ev = result.events
+            import numpy as np      # the catalog's columns: its DataFrame would load pandas
+            peaks = result.event_columns["peak_stress_MPa"]
+            peaks = peaks[~np.isnan(peaks)]         # as pandas' max skips NaN
+            peak = float(peaks.max()) if len(peaks) else float("nan")
             rec = s["mean_recurrence_s"]
             print(f"  mean recurrence {'n/a (one event)' if rec is None else f'{rec:.6g} s'}, mean stress "
-                  f"drop {s['mean_stress_drop_MPa']:.4g} MPa, peak stress {ev['peak_stress_MPa'].max():.4g} "
+                  f"drop {s['mean_stress_drop_MPa']:.4g} MPa, peak stress {peak:.4g} "
                   f"MPa (all events, the first loading included)")
         print("  wrote " + ", ".join(str(p) for p in written))
     return 0 if result.ok else 1

@@ -71,11 +71,13 @@ class RunResult:
         import yaml
 
         from .outdir import publish
+        from .tables import write_csv, write_parquet
         with publish(outdir, RUN_SLOT, clears=RUN_CLEARS) as st:
-            if self.trajectory is not None:
-                self.trajectory.to_parquet(st.file("trajectory.parquet"), index=False)
+            # from the columns, as pandas would write their DataFrames (pandas is not loaded)
+            if self.trajectory_columns is not None:
+                write_parquet(self.trajectory_columns, st.file("trajectory.parquet"))
             if self.experiment.wants("events"):
-                self.events.to_csv(st.file("events.csv"), index=False)   # shortest repr that round-trips
+                write_csv(self.event_columns, st.file("events.csv"))   # shortest repr that round-trips
             if self.experiment.wants("summary") or self.experiment.wants("regime"):
                 st.file("summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
             if self.experiment.wants("statistics"):
