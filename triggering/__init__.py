@@ -24,6 +24,7 @@ def __getattr__(name):
     # Lazy: `import triggering` stays cheap; numba and pandas load on first use.
     if name == "run":
         from .runner import run
+        globals()["run"] = run         # found directly from now on (a loop of runs asks each time)
         return run
     if name == "clock_advance":
         from .paired import clock_advance

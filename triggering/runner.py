@@ -15,6 +15,7 @@ from .analysis.scan import ST_MEAN_DROP, ST_MEAN_RECURRENCE
 from .experiment.schedule import build_schedule
 from .experiment.spec import Experiment
 from .results import RunResult
+from .seismicity.spec import SeismicityExperiment
 from .solvers import radau
 from .solvers.base import (INTERRUPTED, K_IN_EVENT, K_N_ON, L_KIND, ROW_EXT_DOWN, ROW_EXT_UP,
                            ROW_ON, STATUS_NAMES, STATUS_WHY, SUCCESS, T_Y0)
@@ -44,8 +45,7 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
     A ``model: seismicity-rate`` spec integrates no law: its result is a
     :class:`~triggering.seismicity.run.SeismicityRateResult`; a spec with a
     ``population:`` block, a :class:`~triggering.population.run.PopulationResult`."""
-    from .seismicity.spec import SeismicityExperiment
-    exp = spec if isinstance(spec, SeismicityExperiment) else _as_experiment(spec)
+    exp = spec if isinstance(spec, (Experiment, SeismicityExperiment)) else _as_experiment(spec)
     if isinstance(exp, SeismicityExperiment):     # a rate from the stress history: nothing to integrate
         from .seismicity.run import run_seismicity_rate
         return run_seismicity_rate(exp)

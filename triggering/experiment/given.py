@@ -7,6 +7,7 @@ from collections.abc import Mapping
 from os import PathLike
 from pathlib import Path
 
+from . import load as _load
 from .limits import Limits
 from .spec import Experiment
 
@@ -15,7 +16,6 @@ def experiment(spec: Experiment | str | PathLike | Mapping, limits: Limits | Non
     """``spec`` as an :class:`Experiment`: loaded from a path, read from a
     mapping, or returned as it is.  Bad input raises
     :class:`~.load.SpecError` naming the file (or ``<dict>``) and the key."""
-    from . import load as _load
     if isinstance(spec, Experiment):
         return spec
     if isinstance(spec, Mapping):

@@ -24,6 +24,7 @@ from . import units
 from .limits import DEFAULT as DEFAULT_LIMITS
 from .limits import Limits
 from .load_stress import stress_list
+from .plausible import warn_implausible       # a unit slip runs, with a warning
 from .spec import (DEFAULT_OUTPUTS, METHODS, OUTPUTS, PULSE_KINDS, ClockAdvance, EventOptions,
                    Experiment, LoadingSegment, Pulse, RegimeOptions, SolverOptions, StressPulse,
                    ThresholdSearch, WaveformPulse, default_chi_tilde)
@@ -250,6 +251,7 @@ def _with_name(exp: Experiment, name: str) -> Experiment:
 
 
 MAX_NAME = 200        # a file name is at most 255 bytes; the staging folder adds a suffix
+_CONTROL = re.compile("[\x00-\x1f\x7f]")
 
 
 def name_problem(name: str) -> str | None:
@@ -259,7 +261,7 @@ def name_problem(name: str) -> str | None:
         return f"{name!r} is a path, not a label"
     if "/" in name or "\\" in name:
         return "a name is a label, not a path: no / or \\"
-    if any(ord(c) < 32 or ord(c) == 127 for c in name):
+    if _CONTROL.search(name):
         return "no control characters"
     if len(name.encode()) > MAX_NAME:
         return f"at most {MAX_NAME} bytes"
@@ -400,10 +402,10 @@ def _loading(ctx: _Ctx, v: Any, model: str = DEFAULT_MODEL) -> tuple[LoadingSegm
         raise ctx.error("loading", f"required key is missing (a list of segments such as "
                         f"{spec.loading_example})")
     segs = []
+    own = _section_keys(model, "loading")
     for i, item in enumerate(_list(ctx, v, "loading")):
         key = f"loading[{i}]"
         d = _mapping(ctx, item, key)
-        own = _section_keys(model, "loading")
         _foreign_key(ctx, d, key, model, own)
         _check_keys(ctx, d, own, key, required=(rate,))
         _one_of(ctx, d, key, (until, "until_time", "duration"), "where the segment ends")
@@ -806,7 +808,6 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         near = difflib.get_close_matches(str(model), known, n=1)
         hint = f"; did you mean {near[0]!r}?" if near else ""
         raise ctx.error("model", f"expected one of {', '.join(known)}, got {_describe(model)}{hint}")
-    from .plausible import warn_implausible       # a unit slip runs, with a warning
     spec = law_spec(model)
     _foreign_key(ctx, d, "", model, spec.top_keys)
     _check_keys(ctx, d, spec.top_keys, "", required=spec.required)

@@ -25,7 +25,7 @@ from ..model.forcing import (COMPONENT_NORMAL, COMPONENT_SHEAR, FT_GDOT, FT_GDOT
                              GAUSS_CUT, KIND_GAUSSIAN, KIND_TUKEY, PK_AMP, PK_AUX, PK_END,
                              PK_START, PULSE_STRIDE, forcing_at, stress_perturbation)
 from ..solvers.base import IntervalTable
-from .spec import Experiment, Pulse, WaveformPulse
+from .spec import Experiment, Pulse, WaveformPulse, once
 
 
 _EPS4 = 4.0 * np.finfo(float).eps
@@ -331,13 +331,12 @@ class Schedule:
             return p
         return p + self.stress_perturbation_at(t)[1]
 
-    @functools.cached_property
+    @once
     def jumps(self) -> bool:
         """The state may jump at a breakpoint (pressure or stress steps, the
         ends of sampled forcing)."""
         return bool(len(self.shear_steps[0]) or len(self.normal_steps[0])
-                    or np.any(self.timeline.pressure[1:] != self.timeline.pressure[:-1])
-                    or self.end_jumps)
+                    or not self.timeline.one_pressure or self.end_jumps)
 
     def stress_perturbation_at(self, t) -> tuple[np.ndarray, np.ndarray]:
         """(shear, normal) stress perturbation (MPa) at times t: the steps

@@ -12,8 +12,6 @@ import math
 from typing import Any
 from dataclasses import dataclass, field
 
-from typing import Any
-
 OUTPUTS = ("trajectory", "events", "summary", "regime", "statistics")
 DEFAULT_OUTPUTS = ("trajectory", "events", "summary")
 PULSE_KINDS = ("window", "hann", "tukey", "gaussian", "waveform")
@@ -26,6 +24,35 @@ METHODS = ("rodas", "rodas4", "rodas5p", "radau5", "dop853", "scipy-radau")   # 
 # 0.16 at rho = 2e-3 (and 0.2 "in the absence of vibration").
 _PAPER_RHO = (5e-4, 2e-3)
 _PAPER_CHI_TILDE = (0.18, 0.16)
+
+
+class once:
+    """A property computed on first access and kept in the instance's
+    ``__dict__`` (which a frozen dataclass's ``__setattr__`` does not
+    guard): :func:`functools.cached_property` without the lock Python
+    3.11's takes at every first access (3.12 dropped it), a microsecond or
+    two on each of the few an experiment's run asks for."""
+
+    def __init__(self, func):
+        self.func = func
+        self.name = func.__name__
+        self.__doc__ = func.__doc__
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        value = obj.__dict__[self.name] = self.func(obj)
+        return value
+
+
+@functools.cache
+def _laws():
+    """The law registry (:mod:`triggering.laws`: numpy), imported on first use."""
+    from .. import laws
+    return laws
 
 
 def default_chi_tilde(rho: float) -> float:
@@ -288,13 +315,12 @@ class Experiment:
     def wants(self, output: str) -> bool:
         return output in self.outputs
 
-    @functools.cached_property
+    @once
     def law(self):
         """The bound law (:class:`triggering.model.base.Law`) of ``model``."""
-        from ..laws import law
-        return law(self.model)
+        return _laws().law(self.model)
 
-    @functools.cached_property
+    @once
     def timeline(self):
         """The loading on the time axis (:func:`.schedule.build_timeline`),
         built once: the load checks it, the run lays its schedule on it
@@ -305,8 +331,7 @@ class Experiment:
     @property
     def schema(self):
         """The law's spec schema (:class:`triggering.model.base.SpecSchema`)."""
-        from ..laws import spec
-        return spec(self.model)
+        return _laws().spec(self.model)
 
     @property
     def loading_keys(self) -> tuple[str, str, str]:

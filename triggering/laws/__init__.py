@@ -41,11 +41,20 @@ DEFAULT = "stz"
 MODELS = tuple(REGISTRY)
 
 
+_MODULES: dict = {}         # model name -> its module, once imported (a spec's load asks ~7 times)
+
+
 def _module(name: str):
     try:
-        return importlib.import_module(f"{__name__}.{REGISTRY[name]}")
+        return _MODULES[name]
+    except KeyError:
+        pass
+    try:
+        module = importlib.import_module(f"{__name__}.{REGISTRY[name]}")
     except KeyError:
         raise KeyError(f"unknown model {name!r}; known: {', '.join(REGISTRY)}") from None
+    _MODULES[name] = module
+    return module
 
 
 def names(name: str) -> Names:

@@ -20,6 +20,7 @@ MPa/m, radiation damping MPa s/m, time s, stress MPa.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
@@ -28,6 +29,15 @@ import numpy as np
 from ..model.base import Law, Names, SpecSchema
 
 MODEL = "rate-and-state"
+
+
+@functools.cache
+def _equations():
+    """:mod:`triggering.model.rate_state` (numba), imported on first use;
+    cached: an import statement of a package's module costs a microsecond
+    or two at every call, and a load asks five times."""
+    from ..model import rate_state
+    return rate_state
 
 
 @dataclass(frozen=True)
@@ -51,7 +61,7 @@ CHUNK_DC = 20.0
 
 def _material(ctx, v: Any):
     from ..experiment.load import _check_keys, _describe, _foreign_key, _mapping, _number
-    from ..model import rate_state as rs
+    rs = _equations()
     if v is None:
         raise ctx.error("material", "required key is missing (a mapping such as "
                         "{a: 0.005, b: 0.01, dc: 10 um})")
@@ -94,7 +104,7 @@ def read_spring(ctx, v: Any):
     other slider's): a :class:`triggering.model.rate_state.Spring`,
     stiffness K (MPa/m) and radiation damping eta (MPa s/m)."""
     from ..experiment.load import _check_keys, _mapping, _number
-    from ..model import rate_state as rs
+    rs = _equations()
     if v is None:
         raise ctx.error("spring", "required key is missing (a mapping such as "
                         "{stiffness: 1.0e-3 MPa/um, radiation_damping: 0})")
@@ -125,7 +135,7 @@ def _initial(ctx, v: Any, loading) -> RateStateInitial:
 
 def read_sections(ctx, d: dict, sigma: float, loading: tuple) -> dict:
     """material, spring and initial of a rate-and-state spec."""
-    from ..model import rate_state as rs
+    rs = _equations()
     material = _material(ctx, d.get("material"))
     spring = read_spring(ctx, d.get("spring"))
     kc = rs.critical_stiffness(material, sigma)
@@ -171,7 +181,7 @@ def _theta(exp, psi):
 
 def _initial_state(exp) -> np.ndarray:
     """psi from theta (given, or Dc/V at steady state), mu from rsf:balance."""
-    from ..model import rate_state as rs
+    rs = _equations()
     m, v = exp.material, exp.initial.velocity
     theta = exp.initial.theta if exp.initial.theta is not None else m.dc / v
     mu = rs.friction(m, v, theta) + exp.spring.radiation_damping / exp.pressure * v
@@ -195,7 +205,7 @@ NAMES = Names("load_point_displacement_m", "load-point velocity (m/s)", "peak_sl
 
 
 def _example() -> tuple:
-    from ..model import rate_state as rs
+    rs = _equations()
     from ..model.forcing import forcing_row
     return (np.array([0.6, 0.0, 0.0, 0.0]), rs.pack(rs.RateStateMaterial(), rs.Spring(1e3), 1.0),
             forcing_row(0.0, 1e-6))
@@ -203,7 +213,7 @@ def _example() -> tuple:
 
 def bind() -> Law:
     """The law's record, its compiled functions imported (numba)."""
-    from ..model import rate_state as rs
+    rs = _equations()
     return Law(
         name=MODEL,
         description="Dieterich-Ruina rate-and-state friction on a quasi-dynamic spring-slider",

@@ -107,12 +107,11 @@ class RateStateMaterial:
     alpha: float = 0.0           # Linker-Dieterich normal-stress coefficient (rsf:ld)
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if f.name in ("state_law", "regularized"):
-                continue
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
-                raise ValueError(f"material parameter {f.name!r} must be a finite number, got {v!r}")
+        for name in _NUMERIC_FIELDS:
+            v = getattr(self, name)
+            if (type(v) is not float and (not isinstance(v, (int, float)) or isinstance(v, bool))) \
+                    or not math.isfinite(v):
+                raise ValueError(f"material parameter {name!r} must be a finite number, got {v!r}")
         for name in ("a", "dc", "v0"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"material parameter {name!r} must be > 0, got {getattr(self, name)!r}")
@@ -127,6 +126,10 @@ class RateStateMaterial:
     def replace(self, **changes) -> "RateStateMaterial":
         import dataclasses
         return dataclasses.replace(self, **changes)
+
+
+# the material's numbers (every field but the two switches), checked finite
+_NUMERIC_FIELDS = tuple(f.name for f in fields(RateStateMaterial) if f.name not in ("state_law", "regularized"))
 
 
 @dataclass(frozen=True)
