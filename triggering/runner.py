@@ -12,6 +12,7 @@ import numpy as np
 from .analysis.events import sampled, tally
 from .analysis.regime import Regime, RegimeCriteria, classify, classify_final, may_decide
 from .analysis.scan import ST_MEAN_DROP, ST_MEAN_RECURRENCE
+from .experiment.given import experiment
 from .experiment.schedule import build_schedule
 from .experiment.spec import Experiment
 from .results import RunResult
@@ -150,7 +151,7 @@ def _criteria(r) -> RegimeCriteria:
     return RegimeCriteria(r.cycles, r.spread, r.settle)
 
 
-def _regime_inputs(exp, schedule, t, y, in_event) -> dict:
+def _regime_inputs(exp, schedule, t, y, in_event, criteria=None) -> dict:
     """What the regime test needs of the state at time t besides the log:
     how far the slip rate is from the drive rate, how fast the stress still
     moves (d ln mu per unit drive), whether a slip is under way."""
@@ -164,7 +165,7 @@ def _regime_inputs(exp, schedule, t, y, in_event) -> dict:
     # Python floats: comparisons of numpy scalars cost a microsecond each
     return dict(rate_ratio=ratio, in_event=bool(in_event),
                 stress_rate=float(P[law.elastic_index]) * abs(1.0 - ratio) / max(abs(float(y[0])), 1e-300),
-                criteria=_criteria(exp.regime))
+                criteria=criteria if criteria is not None else _criteria(exp.regime))
 
 
 def _regime_at(events, extrema, stats, kw, *, forcing_constant, final=False):
@@ -235,8 +236,9 @@ def _row_pressure(schedule):
 
 def _result(exp, schedule, out, wall, regime) -> RunResult:
     law = exp.law
+    criteria = _criteria(exp.regime)
     events, extrema, stats = tally(out.log, law, schedule.timeline, exp.events.min_duration,
-                                   _criteria(exp.regime), _row_pressure(schedule))
+                                   criteria, _row_pressure(schedule))
     trajectory = None
     if out.trajectory is not None:
         tr = out.trajectory
@@ -249,7 +251,7 @@ def _result(exp, schedule, out, wall, regime) -> RunResult:
         end = events["end_time_s"]
         in_event = len(end) > 0 and not math.isfinite(end[-1])
         # a run that reached its end is judged like a chunk end with nothing left to change
-        kw = _regime_inputs(exp, schedule, out.t_reached, out.y_reached, in_event)
+        kw = _regime_inputs(exp, schedule, out.t_reached, out.y_reached, in_event, criteria)
         regime = _regime_at(events, extrema, stats, kw, forcing_constant=out.status == SUCCESS,
                             final=True)
         stopped_early = False
@@ -293,5 +295,4 @@ def _none_if_nan(x: float) -> float | None:
 
 
 def _as_experiment(spec) -> Experiment:
-    from .experiment.given import experiment
     return experiment(spec)

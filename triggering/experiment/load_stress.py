@@ -39,9 +39,9 @@ _STRAIN_KEYS = ("start_strain", "end_strain", "center_strain")
 def stress_list(ctx, v: Any, model: str) -> tuple:
     """The ``stress`` list: :class:`StressPulse`, :class:`StressWaveform`
     and :class:`StressTable`."""
-    from .load import _list, _mapping
     if v is None:
         return ()
+    from .load import _list, _mapping
     out = []
     for i, item in enumerate(_list(ctx, v, "stress", allow_empty=True)):
         key = f"stress[{i}]"

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from ..experiment.load import _check_keys, _describe, _foreign_key, _mapping, _number
 from ..model.base import Law, Names, SpecSchema
 
 MODEL = "rate-and-state"
@@ -60,7 +61,6 @@ CHUNK_DC = 20.0
 
 
 def _material(ctx, v: Any):
-    from ..experiment.load import _check_keys, _describe, _foreign_key, _mapping, _number
     rs = _equations()
     if v is None:
         raise ctx.error("material", "required key is missing (a mapping such as "
@@ -90,7 +90,6 @@ def _material(ctx, v: Any):
 
 def _alpha(ctx, d: dict) -> float:
     """Linker & Dieterich's alpha (rsf:ld): >= 0, and only with b > 0."""
-    from ..experiment.load import _number
     alpha = _number(ctx, d, "alpha", "material", lo=0.0, default=0.0)
     b = d.get("b")
     if alpha > 0 and isinstance(b, (int, float)) and b <= 0:
@@ -103,7 +102,6 @@ def read_spring(ctx, v: Any):
     """The ``spring`` section of a spring-slider spec (this law's and any
     other slider's): a :class:`triggering.model.rate_state.Spring`,
     stiffness K (MPa/m) and radiation damping eta (MPa s/m)."""
-    from ..experiment.load import _check_keys, _mapping, _number
     rs = _equations()
     if v is None:
         raise ctx.error("spring", "required key is missing (a mapping such as "
@@ -118,7 +116,6 @@ def read_spring(ctx, v: Any):
 
 
 def _initial(ctx, v: Any, loading) -> RateStateInitial:
-    from ..experiment.load import _check_keys, _foreign_key, _mapping, _number
     d = _mapping(ctx, v if v is not None else {}, "initial")
     _foreign_key(ctx, d, "initial", MODEL, INITIAL_KEYS)
     _check_keys(ctx, d, INITIAL_KEYS, "initial")
