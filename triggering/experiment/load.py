@@ -27,7 +27,7 @@ from .load_stress import stress_list
 from .plausible import warn_implausible       # a unit slip runs, with a warning
 from .spec import (DEFAULT_OUTPUTS, METHODS, OUTPUTS, PULSE_KINDS, ClockAdvance, EventOptions,
                    Experiment, LoadingSegment, Pulse, RegimeOptions, SolverOptions, StressPulse,
-                   ThresholdSearch, WaveformPulse, default_chi_tilde)
+                   ThresholdSearch, WaveformPulse, default_chi_tilde, schedule_module)
 
 __all__ = ["SpecError", "load", "parse", "from_dict", "read_yaml"]
 
@@ -847,11 +847,10 @@ def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
     cannot be placed on it, and a forcing whose breakpoint table would
     exceed the caps: found here, with their key, rather than during a run
     (or as a run that never starts)."""
-    import numpy as np
-
-    from .schedule import ScheduleError, pulse_times, record_rho
-
-    _train_total(ctx, exp)
+    sched = schedule_module()        # numba: imported on first use, then kept
+    ScheduleError, pulse_times, record_rho = sched.ScheduleError, sched.pulse_times, sched.record_rho
+    if exp.vibration or exp.stress:
+        _train_total(ctx, exp)
     lim = ctx.limits
     try:
         tl = exp.timeline
@@ -867,7 +866,7 @@ def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
                     raise ScheduleError(f"{key}.{where}", f"the record starts after the loading ends "
                                         f"(t = {tl.t_end:.9g} s, strain {tl.final_strain:.6g}): "
                                         "it would never shake the run")
-                n_bp += int(np.count_nonzero((t > 0) & (t < tl.t_end)))
+                n_bp += int(((t > 0) & (t < tl.t_end)).sum())
                 continue
             times = pulse_times(v, tl, key)
             if times[0][0] >= tl.t_end:
@@ -895,7 +894,7 @@ def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
             "samples, regime checks)", n_bp))
     if exp.clock_advance is not None:
         _check_clock_normal(ctx, exp)
-    overlap, key = _max_overlap(spans)
+    overlap, key = _max_overlap(spans) if spans else (0, "")
     if overlap > lim.overlapping_pulses:
         raise ctx.error(key, lim.exceeded("overlapping_pulses", "hann, tukey or gaussian pulses at "
                                           "one moment", overlap))

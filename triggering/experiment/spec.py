@@ -49,6 +49,14 @@ class once:
 
 
 @functools.cache
+def schedule_module():
+    """:mod:`.schedule` (numba), imported on first use: a relative import
+    inside a function costs a microsecond or two at every call."""
+    from . import schedule
+    return schedule
+
+
+@functools.cache
 def _laws():
     """The law registry (:mod:`triggering.laws`: numpy), imported on first use."""
     from .. import laws
@@ -325,8 +333,7 @@ class Experiment:
         """The loading on the time axis (:func:`.schedule.build_timeline`),
         built once: the load checks it, the run lays its schedule on it
         (its arrays are shared: read them, never write)."""
-        from .schedule import build_timeline
-        return build_timeline(self)
+        return schedule_module().build_timeline(self)
 
     @property
     def schema(self):
