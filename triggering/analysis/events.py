@@ -112,8 +112,9 @@ def _tally(log, law, p, drive, segments, min_duration, criteria):
     C, X, is_max, S = scan(log, p, drive, *segments, float(min_duration), int(criteria.cycles),
                            float(criteria.settle))
     k = C.shape[1]
-    # cycle phase: recurrence over the median recurrence
-    C[EV_PHASE] = C[EV_RECURRENCE] / (np.median(C[EV_RECURRENCE, 1:]) if k > 1 else np.nan)
+    # cycle phase: recurrence over the median recurrence (no events: nothing to divide)
+    if k:
+        C[EV_PHASE] = C[EV_RECURRENCE] / (np.median(C[EV_RECURRENCE, 1:]) if k > 1 else np.nan)
     ny = log.shape[1] - L_Y0
     d = law.drive
     events = {

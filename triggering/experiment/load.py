@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 import re
 from pathlib import Path
@@ -703,13 +704,20 @@ def _solver(ctx: _Ctx, v: Any) -> SolverOptions:
     return SolverOptions(
         method=method,
         rtol=rtol,
-        # rounded as if typed: 1e-3 * 1e-8 is 1.0000000000000001e-11, noise in a written spec
-        atol=_number(ctx, d, "atol", "solver", lo=0.0, lo_open=True, default=float(f"{1e-3 * rtol:.15g}")),
+        atol=_number(ctx, d, "atol", "solver", lo=0.0, lo_open=True, default=_default_atol(rtol)),
         max_steps=_number(ctx, d, "max_steps", "solver", lo=1, hi=MAX_INTEGER, integer=True,
                           default=2_000_000),
         max_step=_number(ctx, d, "max_step", "solver", unit="s", lo=0.0, lo_open=True),
         first_step=_number(ctx, d, "first_step", "solver", unit="s", lo=0.0, lo_open=True),
     )
+
+
+@functools.lru_cache(maxsize=256)
+def _default_atol(rtol: float) -> float:
+    """1e-3 rtol rounded as if typed: 1e-3 * 1e-8 is 1.0000000000000001e-11,
+    noise in a written spec (kept per rtol: the formatting costs a
+    microsecond at every load)."""
+    return float(f"{1e-3 * rtol:.15g}")
 
 
 def _events(ctx: _Ctx, v: Any, model: str = DEFAULT_MODEL) -> EventOptions:
