@@ -191,8 +191,7 @@ def qualified(regime: Regime | None, exp: Experiment, y, strain: float) -> Regim
     if regime is None or regime.name != "steady sliding":
         return regime
     if exp.model == "rate-and-state":
-        from .model.rate_state import critical_stiffness
-        kc = critical_stiffness(exp.material, exp.pressure)
+        kc = _rate_state().critical_stiffness(exp.material, exp.pressure)
         if kc > 0 and exp.spring.stiffness < kc:
             why = (f"an unstable fixed point: K = {exp.spring.stiffness:.4g} < K_c = {kc:.4g} MPa/m; "
                    "started at steady state, nothing perturbs it (any perturbation grows into stick-slip)")
@@ -204,6 +203,15 @@ def qualified(regime: Regime | None, exp: Experiment, y, strain: float) -> Regim
                    "(the stress still rises elastically)")
             return dataclasses.replace(regime, name="elastic loading", certain=False, reason=why)
     return regime
+
+
+@functools.cache
+def _rate_state():
+    """:mod:`triggering.model.rate_state`, imported on first use (an STZ
+    run never needs it) and then kept (an import in a function costs at
+    every call)."""
+    from .model import rate_state
+    return rate_state
 
 
 def _may_decide(log, kw) -> bool:
