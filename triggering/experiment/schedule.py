@@ -437,8 +437,10 @@ def build_schedule(exp: Experiment, extra_times=(), timeline: Timeline | None = 
         placed = place_stress(exp.stress, tl, t_end)
         cuts += placed.cuts
     srec = placed.records if placed else []
+    candidates = np.concatenate(cuts)
+    candidates.sort()                    # in place: np.sort copies, through a Python wrapper
     bp, F, P, thr, tscale = _assemble(
-        np.sort(np.concatenate(cuts)), t_end, tl.t, tl.rate0, tl.slope, tl.ref_rate, P_seg,
+        candidates, t_end, tl.t, tl.rate0, tl.slope, tl.ref_rate, P_seg,
         np.array(windows, dtype=float).reshape(-1, 4) if windows else _NO_WINDOWS,
         np.array(pulses, dtype=float).reshape(-1, 7) if pulses else _NO_PULSES,
         *_records(rec_t, rec_rho, rec_inv_ct), float(exp.events.on), float(exp.events.off),
