@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from ..experiment.load import _check_keys, _describe, _foreign_key, _mapping, _number
 from ..model.base import Law, Names, SpecSchema
 from ..model.parameters import (I_FORCING_JUMP, I_G_OVER_P, I_SIGMA_EXT0, I_SIGMA_EXT_JUMP, I_TAU_STEPS,
                                 PRESETS, Material)
@@ -49,7 +50,6 @@ def read_material(ctx, v: Any) -> tuple[Material, str]:
     changed fields; (material, label)."""
     import difflib
 
-    from ..experiment.load import _check_keys, _describe, _foreign_key, _mapping, _number
     if v is None:
         v = DEFAULT_PRESET
     if isinstance(v, str):
@@ -78,7 +78,6 @@ def read_material(ctx, v: Any) -> tuple[Material, str]:
 
 def read_sections(ctx, d: dict, pressure: float, loading: tuple) -> dict:
     """material (with ``friction``) and initial of an STZ spec."""
-    from ..experiment.load import _check_keys, _describe, _foreign_key, _mapping, _number
     material, label = read_material(ctx, d.get("material"))
     friction = d.get("friction", True)
     if not isinstance(friction, bool):
