@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 import re
 from pathlib import Path
@@ -24,9 +25,10 @@ from . import units
 from .limits import DEFAULT as DEFAULT_LIMITS
 from .limits import Limits
 from .load_stress import stress_list
+from .plausible import warn_implausible       # a unit slip runs, with a warning
 from .spec import (DEFAULT_OUTPUTS, METHODS, OUTPUTS, PULSE_KINDS, ClockAdvance, EventOptions,
                    Experiment, LoadingSegment, Pulse, RegimeOptions, SolverOptions, StressPulse,
-                   ThresholdSearch, WaveformPulse, default_chi_tilde)
+                   ThresholdSearch, WaveformPulse, default_chi_tilde, schedule_module)
 
 __all__ = ["SpecError", "load", "parse", "from_dict", "read_yaml"]
 
@@ -250,6 +252,7 @@ def _with_name(exp: Experiment, name: str) -> Experiment:
 
 
 MAX_NAME = 200        # a file name is at most 255 bytes; the staging folder adds a suffix
+_CONTROL = re.compile("[\x00-\x1f\x7f]")
 
 
 def name_problem(name: str) -> str | None:
@@ -259,7 +262,7 @@ def name_problem(name: str) -> str | None:
         return f"{name!r} is a path, not a label"
     if "/" in name or "\\" in name:
         return "a name is a label, not a path: no / or \\"
-    if any(ord(c) < 32 or ord(c) == 127 for c in name):
+    if _CONTROL.search(name):
         return "no control characters"
     if len(name.encode()) > MAX_NAME:
         return f"at most {MAX_NAME} bytes"
@@ -400,10 +403,10 @@ def _loading(ctx: _Ctx, v: Any, model: str = DEFAULT_MODEL) -> tuple[LoadingSegm
         raise ctx.error("loading", f"required key is missing (a list of segments such as "
                         f"{spec.loading_example})")
     segs = []
+    own = _section_keys(model, "loading")
     for i, item in enumerate(_list(ctx, v, "loading")):
         key = f"loading[{i}]"
         d = _mapping(ctx, item, key)
-        own = _section_keys(model, "loading")
         _foreign_key(ctx, d, key, model, own)
         _check_keys(ctx, d, own, key, required=(rate,))
         _one_of(ctx, d, key, (until, "until_time", "duration"), "where the segment ends")
@@ -701,13 +704,20 @@ def _solver(ctx: _Ctx, v: Any) -> SolverOptions:
     return SolverOptions(
         method=method,
         rtol=rtol,
-        # rounded as if typed: 1e-3 * 1e-8 is 1.0000000000000001e-11, noise in a written spec
-        atol=_number(ctx, d, "atol", "solver", lo=0.0, lo_open=True, default=float(f"{1e-3 * rtol:.15g}")),
+        atol=_number(ctx, d, "atol", "solver", lo=0.0, lo_open=True, default=_default_atol(rtol)),
         max_steps=_number(ctx, d, "max_steps", "solver", lo=1, hi=MAX_INTEGER, integer=True,
                           default=2_000_000),
         max_step=_number(ctx, d, "max_step", "solver", unit="s", lo=0.0, lo_open=True),
         first_step=_number(ctx, d, "first_step", "solver", unit="s", lo=0.0, lo_open=True),
     )
+
+
+@functools.lru_cache(maxsize=256)
+def _default_atol(rtol: float) -> float:
+    """1e-3 rtol rounded as if typed: 1e-3 * 1e-8 is 1.0000000000000001e-11,
+    noise in a written spec (kept per rtol: the formatting costs a
+    microsecond at every load)."""
+    return float(f"{1e-3 * rtol:.15g}")
 
 
 def _events(ctx: _Ctx, v: Any, model: str = DEFAULT_MODEL) -> EventOptions:
@@ -806,7 +816,6 @@ def from_dict(data: Any, source: str = "<dict>", lines: dict[str, int] | None = 
         near = difflib.get_close_matches(str(model), known, n=1)
         hint = f"; did you mean {near[0]!r}?" if near else ""
         raise ctx.error("model", f"expected one of {', '.join(known)}, got {_describe(model)}{hint}")
-    from .plausible import warn_implausible       # a unit slip runs, with a warning
     spec = law_spec(model)
     _foreign_key(ctx, d, "", model, spec.top_keys)
     _check_keys(ctx, d, spec.top_keys, "", required=spec.required)
@@ -846,11 +855,10 @@ def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
     cannot be placed on it, and a forcing whose breakpoint table would
     exceed the caps: found here, with their key, rather than during a run
     (or as a run that never starts)."""
-    import numpy as np
-
-    from .schedule import ScheduleError, pulse_times, record_rho
-
-    _train_total(ctx, exp)
+    sched = schedule_module()        # numba: imported on first use, then kept
+    ScheduleError, pulse_times, record_rho = sched.ScheduleError, sched.pulse_times, sched.record_rho
+    if exp.vibration or exp.stress:
+        _train_total(ctx, exp)
     lim = ctx.limits
     try:
         tl = exp.timeline
@@ -866,7 +874,7 @@ def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
                     raise ScheduleError(f"{key}.{where}", f"the record starts after the loading ends "
                                         f"(t = {tl.t_end:.9g} s, strain {tl.final_strain:.6g}): "
                                         "it would never shake the run")
-                n_bp += int(np.count_nonzero((t > 0) & (t < tl.t_end)))
+                n_bp += int(((t > 0) & (t < tl.t_end)).sum())
                 continue
             times = pulse_times(v, tl, key)
             if times[0][0] >= tl.t_end:
@@ -894,7 +902,7 @@ def _check_placement(ctx: _Ctx, exp: Experiment) -> None:
             "samples, regime checks)", n_bp))
     if exp.clock_advance is not None:
         _check_clock_normal(ctx, exp)
-    overlap, key = _max_overlap(spans)
+    overlap, key = _max_overlap(spans) if spans else (0, "")
     if overlap > lim.overlapping_pulses:
         raise ctx.error(key, lim.exceeded("overlapping_pulses", "hann, tukey or gaussian pulses at "
                                           "one moment", overlap))
