@@ -112,8 +112,9 @@ def _tally(log, law, p, drive, segments, min_duration, criteria):
     C, X, is_max, S = scan(log, p, drive, *segments, float(min_duration), int(criteria.cycles),
                            float(criteria.settle))
     k = C.shape[1]
-    # cycle phase: recurrence over the median recurrence
-    C[EV_PHASE] = C[EV_RECURRENCE] / (np.median(C[EV_RECURRENCE, 1:]) if k > 1 else np.nan)
+    # cycle phase: recurrence over the median recurrence (no events: nothing to divide)
+    if k:
+        C[EV_PHASE] = C[EV_RECURRENCE] / (np.median(C[EV_RECURRENCE, 1:]) if k > 1 else np.nan)
     events = named_columns(C, law, np.arange(1, C.shape[1] + 1))
     return events, {"time_s": X[0], "stress_MPa": X[1], "is_max": is_max}, S.tolist()
 
