@@ -165,9 +165,11 @@ def stick_slip_reference():
     return sol
 
 
-@pytest.mark.parametrize("method", ["rodas", "rodas5p"])
+@pytest.mark.parametrize("method", ["rodas", "rodas5p", "auto"])
 def test_stick_slip_with_radiation_damping_matches_radau(method, stick_slip_reference):
-    """Below K_c, with radiation damping: recurrence and stress drop to 1e-4."""
+    """Below K_c, with radiation damping: recurrence and stress drop to 1e-4
+    (``auto`` runs it explicit: the cycle is not stiff enough for Hairer's
+    test)."""
     r = triggering.run(_stick_slip(method))
     exp = r.experiment
     assert exp.spring.stiffness < critical_stiffness(exp.material, exp.pressure)

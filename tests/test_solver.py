@@ -1,7 +1,9 @@
-"""The Rodas4 integrator: convergence order, agreement with the independent
-scipy Radau backend, breakpoints, invariants and failure reporting."""
+"""The Rodas4 integrator (and ``auto``, DOP853 switching to it): convergence
+order, agreement with the independent scipy Radau backend, breakpoints,
+invariants and failure reporting."""
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -27,12 +29,17 @@ def _final(summary):
     return np.array([s["mu"], s["chi"], s["plastic_strain"]])
 
 
+@functools.lru_cache(maxsize=None)
+def _smooth_reference():
+    return _final(triggering.run(_spec("scipy-radau", 1e-12)).summary)
+
+
 def observed_order(method, rtols):
     """(order, steps, errors): the final-state error against Radau at rtol
     1e-12 on a smooth scene (vibrated: rho > 0 keeps eq:m_eq smooth) with
     five slip events, at each rtol; order = -slope of log error against
     log steps."""
-    ref = _final(triggering.run(_spec("scipy-radau", 1e-12)).summary)
+    ref = _smooth_reference()
     steps, errs = [], []
     for rtol in rtols:
         s = triggering.run(_spec(method, rtol)).summary
@@ -51,18 +58,33 @@ def test_convergence_order_is_four():
     assert errs[-1] < 20 * 1e-9
 
 
+def test_auto_converges_as_rtol_shrinks():
+    """``auto`` (DOP853 and Rodas4 by turns, a mixed order): the final-state
+    error against Radau falls with rtol and stays within a small multiple
+    of it."""
+    _, steps, errs = observed_order("auto", (1e-5, 1e-7, 1e-9))
+    assert np.all(np.diff(errs) < 0) and np.all(np.diff(steps) > 0), (steps, errs)
+    assert all(e < 20 * r for e, r in zip(errs, (1e-5, 1e-7, 1e-9))), errs
+
+
 @pytest.mark.parametrize("scene", FIG3_SCENES)
 def test_agrees_with_scipy_radau_on_fig3(scene, run_paper):
-    """Slip onset times at rtol 1e-9 within 1e-6 relative of Radau at 1e-11."""
+    """Slip onset times at rtol 1e-9 within 1e-6 relative of Radau at 1e-11,
+    with Rodas4 and with ``auto`` (at this rtol DOP853's steps are short
+    enough for its stability on most of the run: it switches at looser
+    ones, test_auto.py)."""
     ref = run_paper(scene, "scipy-radau", 1e-11, trajectory=False)
-    got = run_paper(scene, "rodas", 1e-9, trajectory=False)
-    assert got.ok and ref.ok
-    assert len(got.events) == len(ref.events) >= 1
-    rel = np.abs(got.events.onset_time_s.values / ref.events.onset_time_s.values - 1)
-    assert rel.max() < 1e-6, rel.max()
-    drop = np.abs(got.events.stress_drop_MPa.values / ref.events.stress_drop_MPa.values - 1)
-    assert drop.max() < 1e-6, drop.max()
-    assert np.allclose(_final(got.summary), _final(ref.summary), rtol=1e-6)
+    for method in ("rodas", "auto"):
+        got = run_paper(scene, method, 1e-9, trajectory=False)
+        assert got.ok and ref.ok
+        assert len(got.events) == len(ref.events) >= 1
+        rel = np.abs(got.events.onset_time_s.values / ref.events.onset_time_s.values - 1)
+        assert rel.max() < 1e-6, (method, rel.max())
+        drop = np.abs(got.events.stress_drop_MPa.values / ref.events.stress_drop_MPa.values - 1)
+        assert drop.max() < 1e-6, (method, drop.max())
+        assert np.allclose(_final(got.summary), _final(ref.summary), rtol=1e-6)
+        s = got.summary["solver"]
+        assert sum(s["steps_by_method"].values()) == s["steps_accepted"], s
 
 
 def test_plastic_strain_is_integrated_as_state(run_paper):

@@ -20,7 +20,8 @@ PULSE_KINDS = ("window", "hann", "tukey", "gaussian", "waveform")
 STRESS_KINDS = ("step", "window", "hann", "tukey", "gaussian", "waveform", "table")
 STRESS_COMPONENTS = ("shear", "normal")
 MAPPINGS = ("plane-wave",)
-METHODS = ("rodas", "rodas4", "rodas5p", "radau5", "dop853", "scipy-radau")   # rodas = rodas4
+# the keys of triggering.solvers.methods.METHODS (not imported: it compiles); rodas = rodas4
+METHODS = ("auto", "rodas", "rodas4", "rodas5p", "radau5", "dop853", "scipy-radau")
 
 # Paper, Sec. V.C and the Fig. 8 discussion: chi_tilde = 0.18 at rho = 5e-4,
 # 0.16 at rho = 2e-3 (and 0.2 "in the absence of vibration").
@@ -182,7 +183,7 @@ class StressTable:
 
 @dataclass(frozen=True)
 class SolverOptions:
-    method: str = "rodas"
+    method: str = "auto"        # DOP853, and Rodas4 where the problem is stiff
     rtol: float = 1e-6
     # absolute tolerance on (mu, chi, gamma_pl); None: 1e-3 rtol, i.e. the
     # state's natural scale (mu, chi ~ 0.1-1) times a thousandth

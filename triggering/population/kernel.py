@@ -28,16 +28,16 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from ..solvers import dop853, radau5, rodas
-from ..solvers.base import (K_H, K_IN_EVENT, K_MAX_OBS, K_MAX_Y0, K_MIN_Y0, K_N_ON, K_T, MAX_STEPS,
-                            N_CARRY, ROW_SEGMENT_END, ROW_START, S_ACCEPTED, S_REJECTED, SUCCESS)
+from ..solvers import auto, dop853, radau5, rodas
+from ..solvers.base import (AUTO_OFF, K_CALM_N, K_H, K_IN_EVENT, K_MAX_OBS, K_MAX_Y0, K_METHOD,
+                            K_MIN_Y0, K_N_ON, K_STIFF_N, K_T, MAX_STEPS, N_CARRY, ROW_SEGMENT_END, ROW_START, S_ACCEPTED, S_REJECTED, SUCCESS)
 from ..solvers.calls import (FN_JUMP, FN_OBS, FN_OBSW, FN_RATES, FN_SW, compiled_sources,
                              jump_at, scalar_at, sources_digest)
 from ..solvers.step import _log_row, jump_crossing
 
 # the interval integrator and its scratch allocator of each compiled integrator
 _PARTS = {"rodas": (rodas.integrate, rodas._scratch), "radau5": (radau5.integrate, radau5._scratch),
-          "dop853": (dop853.integrate, dop853._scratch)}
+          "dop853": (dop853.integrate, dop853._scratch), "auto": (auto.integrate, auto._scratch)}
 
 INTEGRATE = NEW_SCRATCH = None     # bound per method in _make (placeholders, never compiled)
 
@@ -82,6 +82,9 @@ def _make(digest: str, name: str, integrate, new_scratch):
             carry[K_H] = 0.0
             carry[K_T] = t_edges[0]
             carry[K_N_ON] = 0.0
+            carry[K_METHOD] = AUTO_OFF       # auto starts each fault explicit
+            carry[K_STIFF_N] = 0.0
+            carry[K_CALM_N] = 0.0
             t = t_edges[0]
             log, nlog = _log_row(log, nlog, ROW_START, t, y, scalar_at(obs, t, y, P[0], Fs[0]), carry)
             st = SUCCESS

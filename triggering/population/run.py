@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import rate_state as rs
-from ..solvers.base import L_KIND, L_T, ROW_ON, STATUS_NAMES, SUCCESS, log_width
+from ..solvers.base import L_KIND, L_T, N_STATS, ROW_ON, STATUS_NAMES, SUCCESS, log_width
 from .kernel import population_kernel
 from .spec import DieterichInitial, nucleation_h
 
@@ -146,7 +146,7 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
         status = np.zeros(hi - lo, dtype=np.int64)
         t_reached = np.zeros(hi - lo)
         Y_end = np.zeros((hi - lo, law.n))
-        stats = np.zeros(9, dtype=np.int64)
+        stats = np.zeros(N_STATS, dtype=np.int64)
         log, nlog = kern(fn, tab, tb.t_edges, tb.F, tb.P, tb.thresholds, tb.tscale, inp.Y0, inp.slots,
                          inp.values, law.new_workspace(), float(o.rtol), atol, hmax, int(o.max_steps),
                          float(exp.population.events_per_slider), slice_steps(law), lo, hi, log,

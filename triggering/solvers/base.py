@@ -100,6 +100,9 @@ import numpy as np
 
 # Status codes.
 SUCCESS, MAX_STEPS, STEP_UNDERFLOW, DOMAIN_ERROR, INTERRUPTED = 0, 1, 2, 3, 4
+# Not a result: a method of ``auto`` hands the interval over to the other one
+# (:mod:`.auto`); never returned by a kernel.
+HAND_OVER = 5
 
 STATUS_NAMES = {
     SUCCESS: "success",
@@ -126,11 +129,18 @@ L_KIND, L_T, L_OBS, L_MAX_Y0, L_MIN_Y0, L_MAX_OBS, L_Y0 = range(7)
 T_T, T_Y0 = 0, 1
 # Carried between segments: open-event flag, running extremes, next step size;
 # and, for a thread that watches a running kernel (it releases the GIL), the
-# time reached and the number of slip onsets so far.
-K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, K_MAX_OBS, K_H, K_T, K_N_ON, N_CARRY = range(8)
-# Counters; S_STOP is not one: a watching thread sets it to stop the kernel at
-# its next step (status INTERRUPTED).
-S_ACCEPTED, S_REJECTED, S_FUN, S_JAC, S_LU, S_ROOT, S_SWITCH, S_STOP, N_STATS = range(9)
+# time reached and the number of slip onsets so far.  Under ``auto``
+# (:mod:`.auto`): the method now running (K_METHOD: AUTO_OFF for a named
+# method, which never switches) and the stiffness test's two counters, so that
+# a paused run resumes with the method and the test where they were.
+(K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, K_MAX_OBS, K_H, K_T, K_N_ON, K_METHOD, K_STIFF_N, K_CALM_N,
+ N_CARRY) = range(11)
+AUTO_OFF, AUTO_EXPLICIT, AUTO_STIFF = 0.0, 1.0, 2.0
+# Counters (S_STIFF: the accepted steps of ``auto``'s stiff method; S_TO_STIFF,
+# S_TO_EXPLICIT: its switches); S_STOP is not one: a watching thread sets it to
+# stop the kernel at its next step (status INTERRUPTED).
+(S_ACCEPTED, S_REJECTED, S_FUN, S_JAC, S_LU, S_ROOT, S_SWITCH, S_STIFF, S_TO_STIFF, S_TO_EXPLICIT,
+ S_STOP, N_STATS) = range(12)
 # The workspace slot the integrator owns: the branch of the switching function.
 WS_BRANCH = 1
 

@@ -31,8 +31,10 @@ import math
 import numpy as np
 from numba import njit
 
-from .base import DOMAIN_ERROR, K_H, S_ACCEPTED, S_FUN, S_REJECTED, SUCCESS
+from .base import (AUTO_OFF, AUTO_STIFF, DOMAIN_ERROR, HAND_OVER, K_H, K_METHOD, S_ACCEPTED, S_FUN,
+                   S_REJECTED, S_TO_STIFF, SUCCESS)
 from .calls import rates_at, scalar_at
+from .stiffness import stiff_vote
 from .step import _borrow, _initial_step, finish_step, interval_start, outside, step_guard, \
     table_integrator
 
@@ -187,6 +189,11 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
             n_accepted_here += 1
             hnew = h * (min(fac, 1.0) if reject else fac)
             g_new, s_new = gs_new
+            # under auto, Hairer's stiffness test (.stiffness), on the 12th
+            # stage (argument u, f in K[s - 1]) and the step's end, before
+            # the dense-output stages overwrite u
+            to_stiff = carry[K_METHOD] != AUTO_OFF and stiff_vote(h, y, ynew, u, f1, K[s - 1], atol,
+                                                                  rtol, carry)
             # the continuous extension, where finish_step may read it
             if (_straddles(g_prev, g_new, thr_on) or _straddles(g_prev, g_new, thr_off)
                     or (thr_ext > 0.0 and _straddles(g_prev, g_new, thr_ext))
@@ -223,6 +230,13 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
                 for i in range(n):
                     f0[i] = f1[i]
             s_prev = scalar_at(sw, t, y, P, F)
+            if to_stiff:
+                # the step ends where a stiff method takes over (.auto); at
+                # the interval's end the next interval starts with it
+                carry[K_METHOD] = AUTO_STIFF
+                stats[S_TO_STIFF] += 1
+                if t < t1:
+                    return HAND_OVER, t, traj, ntraj, log, nlog
         else:
             stats[S_REJECTED] += 1
             reject = True

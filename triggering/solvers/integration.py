@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 
 from .base import (K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, K_T, L_OBS, N_STATS, ROW_OFF, ROW_ON, ROW_START,
-                   S_ACCEPTED, S_FUN, S_JAC, S_LU, S_REJECTED, S_ROOT, S_SWITCH, SUCCESS, SolverOutput,
-                   log_width, traj_width)
+                   S_ACCEPTED, S_FUN, S_JAC, S_LU, S_REJECTED, S_ROOT, S_STIFF, S_SWITCH, S_TO_EXPLICIT,
+                   S_TO_STIFF, SUCCESS, SolverOutput, log_width, traj_width)
 from .bound import kernel
 from .calls import FN_JUMP, FN_OBS, FN_OBSW, FN_RATES, FN_SW, jump_state, observe
 from .step import _log_row, _traj_row, new_carry
@@ -141,7 +141,15 @@ class Integration:
             stats={"steps_accepted": st[S_ACCEPTED], "steps_rejected": st[S_REJECTED],
                    "rhs_evaluations": st[S_FUN], "jacobian_evaluations": st[S_JAC],
                    "lu_decompositions": st[S_LU], "event_root_evaluations": st[S_ROOT],
-                   "branch_switches": st[S_SWITCH]})
+                   "branch_switches": st[S_SWITCH], "steps_by_method": self._steps_by_method(st),
+                   "method_switches": st[S_TO_STIFF] + st[S_TO_EXPLICIT]})
+
+    def _steps_by_method(self, st) -> dict:
+        """The accepted steps of each method that ran (under ``auto``, both)."""
+        if self.method.integrator != "auto":
+            return {self.method.name: st[S_ACCEPTED]}
+        from .auto import EXPLICIT, STIFF
+        return {EXPLICIT: st[S_ACCEPTED] - st[S_STIFF], STIFF: st[S_STIFF]}
 
 
 def solve(law, method, y0, table, **options) -> SolverOutput:

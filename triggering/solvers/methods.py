@@ -8,14 +8,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from . import dop853, radau5, rodas
+from . import auto, dop853, radau5, rodas
 from .tableaus import RODAS4, RODAS5P
 
 
 @dataclass(frozen=True, eq=False)
 class Method:
     name: str                 # as a spec writes it
-    integrator: str           # the compiled integrator ("rodas", "radau5"); "" for scipy
+    integrator: str           # the compiled integrator ("rodas", "radau5", "auto"); "" for scipy
     tableau: Any              # its coefficients (.as_tuple() is what the kernel takes)
     table_integrator: Any     # the generic table integrator (inline), bound per law in .bound
     resumable: bool           # an Integration that can pause, branch and go on
@@ -28,6 +28,8 @@ class Method:
 
 _RODAS4 = Method("rodas", "rodas", RODAS4, rodas.integrate_table, True, RODAS4.reference)
 METHODS = {
+    # the default: DOP853 where the problem is not stiff, Rodas4 where it is (see .auto)
+    "auto": Method("auto", "auto", auto.AUTO, auto.integrate_table, True, auto.AUTO.reference),
     "rodas": _RODAS4,
     "rodas4": _RODAS4,
     "rodas5p": Method("rodas5p", "rodas", RODAS5P, rodas.integrate_table, True, RODAS5P.reference),
@@ -40,6 +42,9 @@ METHODS = {
     "scipy-radau": Method("scipy-radau", "", None, None, False,
                           "scipy.integrate.Radau (Hairer & Wanner 1996, Sec. IV.8)"),
 }
+
+
+DEFAULT = "auto"        # where a spec names no method
 
 
 def method(name: str) -> Method:

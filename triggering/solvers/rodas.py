@@ -19,8 +19,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .base import DOMAIN_ERROR, K_H, S_ACCEPTED, S_FUN, S_LU, S_REJECTED, SUCCESS
+from .base import (AUTO_EXPLICIT, AUTO_OFF, DOMAIN_ERROR, HAND_OVER, K_H, K_METHOD, S_ACCEPTED,
+                   S_FUN, S_LU, S_REJECTED, S_TO_EXPLICIT, SUCCESS)
 from .calls import rates_at
+from .stiffness import calm_vote
 from .step import (_borrow, _dfdt, _initial_step, _lu, _lu_solve, err_norm, finish_step, gustafsson,
                    interval_branch, jacobian_at, outside, step_guard, table_integrator)
 
@@ -158,6 +160,9 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
                     for j in range(s):
                         acc += TH[m, j] * K[j, i]
                     cd[m, i] = acc
+            # under auto, is the explicit method's stability bound far off
+            # (.stiffness)?  J and y are still the step's start
+            calm = carry[K_METHOD] != AUTO_OFF and calm_vote(h, y, J, atol, rtol, fs, fm, carry)
 
             t, h, g_prev, cut, n_switch, traj, ntraj, log, nlog = finish_step(
                 fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new, ws,
@@ -165,6 +170,13 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
                 n_switch, n_accepted_here, hnew, reject, hmax)
             have_jac = False
             reject = False
+            if calm:
+                # the explicit method takes over (.auto); at the interval's
+                # end the next interval starts with it
+                carry[K_METHOD] = AUTO_EXPLICIT
+                stats[S_TO_EXPLICIT] += 1
+                if t < t1:
+                    return HAND_OVER, t, traj, ntraj, log, nlog
         else:
             stats[S_REJECTED] += 1
             reject = True

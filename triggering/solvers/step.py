@@ -52,10 +52,11 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .base import (DOMAIN_ERROR, INTERRUPTED, K_H, K_IN_EVENT, K_MAX_OBS, K_MAX_Y0, K_MIN_Y0, K_N_ON,
-                   K_T, L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, MAX_STEPS, N_CARRY,
-                   ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF, ROW_ON, ROW_SEGMENT_END, S_ACCEPTED, S_FUN, S_JAC,
-                   S_REJECTED, S_ROOT, S_STOP, S_SWITCH, STEP_UNDERFLOW, SUCCESS, T_T, T_Y0, WS_BRANCH)
+from .base import (AUTO_OFF, DOMAIN_ERROR, INTERRUPTED, K_CALM_N, K_H, K_IN_EVENT, K_MAX_OBS,
+                   K_MAX_Y0, K_METHOD, K_MIN_Y0, K_N_ON, K_STIFF_N, K_T, L_KIND, L_MAX_OBS, L_MAX_Y0,
+                   L_MIN_Y0, L_OBS, L_T, L_Y0, MAX_STEPS, N_CARRY, ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF,
+                   ROW_ON, ROW_SEGMENT_END, S_ACCEPTED, S_FUN, S_JAC, S_REJECTED, S_ROOT, S_STOP,
+                   S_SWITCH, STEP_UNDERFLOW, SUCCESS, T_T, T_Y0, WS_BRANCH)
 from .calls import jump_at, obsw_at, rates_at, scalar_at
 
 EPS = 2.220446049250313e-16       # the float64 machine epsilon
@@ -69,6 +70,9 @@ def new_carry(h0: float = 0.0) -> np.ndarray:
     c[K_H] = h0
     c[K_T] = np.nan
     c[K_N_ON] = 0.0
+    c[K_METHOD] = AUTO_OFF           # auto's integrate sets its own on its first call
+    c[K_STIFF_N] = 0.0
+    c[K_CALM_N] = 0.0
     return c
 
 

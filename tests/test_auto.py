@@ -1,0 +1,73 @@
+"""``solver.method: auto`` (triggering/solvers/auto.py): the default, which
+stays explicit where the problem is smooth and hands over to Rodas4 where
+it is stiff.  Its agreement with scipy Radau is checked with Rodas4's, in
+test_solver.py (the Fig. 3 scenes, convergence) and test_rate_state.py
+(the stick-slip cycle)."""
+from __future__ import annotations
+
+import numpy as np
+
+import triggering
+from triggering.experiment.load import from_dict, load, read_yaml
+from triggering.experiment.schedule import build_schedule
+from triggering.solvers.base import AUTO_EXPLICIT, AUTO_STIFF, K_METHOD
+from triggering.solvers.integration import Integration
+from triggering.solvers.methods import METHODS
+
+from conftest import PAPER
+from test_rate_state import RSFMODEL_MU, SPECS
+
+
+def test_a_spec_that_names_no_method_runs_auto():
+    d = read_yaml((SPECS / "rsf-velocity-step.yaml").read_text())[0]
+    del d["solver"]["method"]
+    assert from_dict(d).solver.method == "auto"
+    named = dict(d, solver=dict(d["solver"], method="rodas"))
+    assert from_dict(named).solver.method == "rodas"
+
+
+def test_the_velocity_step_stays_explicit():
+    """rsfmodel's velocity step, smooth and barely stiff: every step is
+    DOP853's, the very steps of ``dop853`` named (to the bit), within 1e-8
+    of rsfmodel's truth table."""
+    d = read_yaml((SPECS / "rsf-velocity-step.yaml").read_text())[0]
+    del d["solver"]["method"]
+    r = triggering.run(d)
+    s = r.summary["solver"]
+    assert s["method"] == "auto" and s["method_switches"] == 0
+    assert s["steps_by_method"] == {"dop853": s["steps_accepted"], "rodas": 0}
+    d["solver"]["method"] = "dop853"
+    named = triggering.run(d)
+    assert np.array_equal(r.trajectory.to_numpy(), named.trajectory.to_numpy())
+    assert np.abs(r.trajectory.mu.to_numpy() - RSFMODEL_MU).max() < 1e-8
+
+
+def test_a_run_paused_across_switches_equals_one_run():
+    """Fig. 3 (stiff in stick, fast in slip) cut into 200 intervals and
+    run one interval per call: the method is carried between calls (each
+    of the two runs when some call ends), and the log, the trajectory, the
+    counters and the state equal those of one call to the bit."""
+    exp = load(PAPER / "fig3-frictional-60MPa.yaml")
+    tl = exp.timeline
+    sched = build_schedule(exp, extra_times=np.linspace(tl.t[0], tl.t_end, 201)[1:-1], timeline=tl)
+    m = METHODS["auto"]
+    o = exp.solver
+
+    def start():
+        return Integration(exp.law, m, sched.initial_state(exp), sched.table, rtol=o.rtol,
+                           atol=o.atol_value, max_steps=o.max_steps)
+
+    whole = start()
+    whole.advance()
+    paused = start()
+    at_pause = set()
+    for row in range(1, len(sched.table) + 1):
+        paused.advance(row)
+        at_pause.add(paused.carry[K_METHOD])
+    assert at_pause == {AUTO_EXPLICIT, AUTO_STIFF}
+    a, b = whole.output(), paused.output()
+    assert a.ok and b.ok
+    assert a.stats == b.stats and a.stats["method_switches"] >= 2, a.stats
+    assert min(a.stats["steps_by_method"].values()) > 0, a.stats
+    assert np.array_equal(a.log, b.log) and np.array_equal(a.trajectory, b.trajectory)
+    assert np.array_equal(a.y_reached, b.y_reached)

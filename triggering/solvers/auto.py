@@ -1,0 +1,88 @@
+"""``solver.method: auto``: DOP853 where the problem is not stiff, Rodas4
+where it is, switching on a stiffness test as it goes.
+
+A run starts with the explicit DOP853 (:mod:`.dop853`): on the smooth
+stretches of a scene (a velocity step of a slider above its critical
+stiffness, a slip event's fast part) its eighth order takes long steps for
+no Jacobian and no LU.  Where its step becomes bounded by stability
+instead of accuracy -- Hairer's test of ``dop853.f``, :mod:`.stiffness` --
+the L-stable Rodas4 (:mod:`.rodas`) takes over, and hands back where its
+own step is well inside DOP853's stability bound (LSODA's way back:
+h rho(J) from the Jacobian Rodas already has).
+
+The switch is at an accepted step's end, inside an interval: the method
+that was running ends its :func:`integrate` there (status
+:data:`.base.HAND_OVER`) and the other one starts from that point as it
+starts an interval, with the step size the first one proposed.  So
+nothing is interpolated across a switch: every step, of either method,
+is finished by :func:`.step.finish_step` on its own dense output (event
+location, kinks, trajectory rows), the jumps stay at the interval ends the
+table integrator handles, and the carry (``carry[K_METHOD]`` and the
+test's counters with it) is what a paused run resumes from, so a run
+paused and resumed equals one run in one go.  What a switch restarts is
+what an interval start restarts: the branch of a kinked right-hand side
+is taken from the sign of its switching function there (where the step
+left it), and the count of branch switches that detects sliding along
+the surface starts anew.
+
+The kernel compiles the two methods' interval integrators as calls
+(each compiled once in a process), the table walker and this loop; the
+accepted steps of each method are counted (``stats[S_STIFF]``: Rodas's).
+"""
+from __future__ import annotations
+
+from numba import njit
+
+from . import dop853, rodas
+from .base import AUTO_EXPLICIT, AUTO_OFF, AUTO_STIFF, HAND_OVER, K_METHOD, S_ACCEPTED, S_STIFF
+from .step import table_integrator
+from .tableaus import RODAS4
+
+
+class AutoTableau:
+    """The coefficients of both methods: (DOP853's, Rodas4's)."""
+    name = "auto"
+    reference = ("DOP853 (Hairer, Norsett & Wanner, Solving ODEs I, 1993, Sec. II.10; dop853.f) and "
+                 "Rodas4 (Hairer & Wanner, Solving ODEs II, 1996, Sec. IV.7), switched by dop853.f's "
+                 "stiffness test (Sec. IV.2) and LSODA's way back (Petzold 1983)")
+
+    def as_tuple(self):
+        return (dop853.DOP853.as_tuple(), RODAS4.as_tuple())
+
+
+AUTO = AutoTableau()
+EXPLICIT, STIFF = "dop853", "rodas"      # the methods' names, as the run's summary counts their steps
+
+
+@njit(inline="always")
+def _scratch(n, tab):
+    return dop853._scratch(n, tab[0]), rodas._scratch(n, tab[1])
+
+
+@njit(inline="always")
+def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
+              thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, scratch):
+    """Advance ``y`` (in place) from t0 to t1, the contract and return
+    values of :func:`.rodas.integrate`, with the method ``carry[K_METHOD]``
+    names (the run's first call: DOP853) and the other one from where it
+    hands over.  ``tab``: :meth:`AutoTableau.as_tuple`; ``scratch``:
+    :func:`_scratch`."""
+    if carry[K_METHOD] == AUTO_OFF:
+        carry[K_METHOD] = AUTO_EXPLICIT
+    t = t0
+    while True:
+        if carry[K_METHOD] == AUTO_STIFF:
+            before = stats[S_ACCEPTED]
+            status, t, traj, ntraj, log, nlog = rodas.integrate(
+                fun, obs, sw, obsw, tab[1], t, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
+                thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, scratch[1])
+            stats[S_STIFF] += stats[S_ACCEPTED] - before
+        else:
+            status, t, traj, ntraj, log, nlog = dop853.integrate(
+                fun, obs, sw, obsw, tab[0], t, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
+                thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, scratch[0])
+        if status != HAND_OVER:
+            return status, t, traj, ntraj, log, nlog
+
+
+integrate_table = table_integrator(integrate, _scratch)
