@@ -28,7 +28,10 @@ References: the same plain equations under Radau at rtol 1e-13 (velocity
 step) and 1e-12 (stick-slip); they share no code with the package.
 
 Ours is the whole ``triggering.run`` call (schedule, integration, event
-catalog, regime, summary), best of several round-robin passes; the pandas
+catalog, regime, summary), best of several round-robin passes, for each
+method and for ``auto`` (the default: the figures "with no method named");
+every time, ours and the baselines', is CPU time (``time.process_time``:
+the machine is shared); the pandas
 DataFrames of ``RunResult.events`` and ``.trajectory`` are built later, on
 first access (as in ``work_precision.py``).
 
@@ -65,9 +68,9 @@ T_OUT = np.arange(41.0)
 def _best(f, repeats: int) -> tuple[float, object]:
     best, out = math.inf, None
     for _ in range(repeats):
-        w = time.perf_counter()
+        w = time.process_time()
         out = f()
-        best = min(best, time.perf_counter() - w)
+        best = min(best, time.process_time() - w)
     return best, out
 
 
@@ -157,9 +160,9 @@ def velocity_step(rtols, methods, repeats) -> dict:
     results = {}
     for _ in range(repeats):                  # round robin: one slow moment hits all alike
         for k, e in runs.items():
-            w = time.perf_counter()
+            w = time.process_time()
             res = triggering.run(e)
-            best[k] = min(best[k], time.perf_counter() - w)
+            best[k] = min(best[k], time.process_time() - w)
             results[k] = res
     for (m, r), res in results.items():
         err = float(np.abs(res.trajectory.mu.to_numpy() - ref).max())
@@ -255,9 +258,9 @@ def stick_slip(rtols, methods, baselines, base_rtols, repeats, skip_over_s) -> d
     results = {}
     for _ in range(repeats):
         for k, e in runs.items():
-            w = time.perf_counter()
+            w = time.process_time()
             results[k] = triggering.run(e)
-            best[k] = min(best[k], time.perf_counter() - w)
+            best[k] = min(best[k], time.process_time() - w)
     for (m, r), res in results.items():
         c = res.event_columns
         drops = np.where(np.isfinite(c["end_time_s"]), c["stress_drop_MPa"], np.nan)
@@ -302,6 +305,16 @@ def report(vs, ss, levels_ss) -> tuple[list[str], list[bool]]:
                      f"{ours['who']} rtol {ours['rtol']:.1e}, {ours['ms']:.3f} ms, error {ours['error']:.1e}: "
                      f"**{ratio:.0f}x**" + (f" (target >= {target:.0f}x: {'PASS' if ok else 'FAIL'})"
                                             if target else ""))
+        # with no method named: the default's own cheapest run at that error
+        auto = _cheapest([r for r in vs["rows"] if r["who"] == "auto"], b["error"], False)
+        if auto is not None:
+            ratio = b["ms"] / auto["ms"]
+            ok = target is None or ratio >= target
+            if target:
+                passes.append(ok)
+            lines.append(f"  - with no method named (auto): rtol {auto['rtol']:.1e}, {auto['ms']:.3f} ms, "
+                         f"error {auto['error']:.1e}: **{ratio:.0f}x**"
+                         + (f" (target >= {target:.0f}x: {'PASS' if ok else 'FAIL'})" if target else ""))
     lines += ["", f"## Stick-slip below K_c with radiation damping ({ss['n_events']} events)", "",
               *_table(ss["rows"]), ""]
     for level in levels_ss:
@@ -321,6 +334,10 @@ def report(vs, ss, levels_ss) -> tuple[list[str], list[bool]]:
             lines.append(f"- error {level:.0e}: {bm} rtol {b['rtol']:.1e} ({b['ms']:.1f} ms) / ours "
                          f"{ours['who']} rtol {ours['rtol']:.1e} ({ours['ms']:.3f} ms) = **{ratio:.0f}x**"
                          + (f" (target >= 300x: {'PASS' if ok else 'FAIL'})" if bm == "Radau" else ""))
+            auto = _cheapest([r for r in ss["rows"] if r["who"] == "auto"], level, False)
+            if auto is not None:
+                lines.append(f"  - with no method named (auto): rtol {auto['rtol']:.1e} "
+                             f"({auto['ms']:.3f} ms) = **{b['ms'] / auto['ms']:.0f}x**")
     return lines, passes
 
 
@@ -358,11 +375,11 @@ def main(argv=None) -> int:
     else:
         rtols, repeats = [10.0 ** -k for k in range(5, 13)] + [3e-11], 20
     t0 = time.perf_counter()
-    vs = velocity_step(rtols, ["dop853", "rodas5p", "rodas", "radau5"], repeats)
+    vs = velocity_step(rtols, ["auto", "dop853", "rodas5p", "rodas", "radau5"], repeats)
     # one grid for ours and the baselines (the baselines stop at 1e-9 or 30 s a run)
     grid = [10.0 ** (-k / 2) for k in range(4, 21)]
     ss_rtols = grid if not args.quick else [1e-3, 1e-5, 1e-7]
-    ss = stick_slip(ss_rtols, ["rodas", "rodas5p", "radau5"], ["Radau", "BDF", "LSODA"],
+    ss = stick_slip(ss_rtols, ["auto", "rodas", "rodas5p", "radau5"], ["Radau", "BDF", "LSODA"],
                     [r for r in grid if r >= 1e-9] if not args.quick else [1e-3, 1e-5, 1e-7],
                     max(3, repeats // 4), 30.0)
     lines, passes = report(vs, ss, [1e-4, 1e-6])
@@ -371,6 +388,8 @@ def main(argv=None) -> int:
             f"`python benchmarks/bench_rate_state.py{' --quick' if args.quick else ''}` on "
             f"{platform.node() or 'this machine'} ({platform.machine()}, Python {platform.python_version()}), "
             f"{time.strftime('%Y-%m-%d')}, {time.perf_counter() - t0:.0f} s; baselines in the same run.",
+            f"Load average at the end: {' '.join(f'{x:.2f}' for x in __import__('os').getloadavg())} "
+            "(a shared two-core machine: every time is CPU time, `time.process_time`).",
             "", "Ours is the whole `triggering.run` call, best of round-robin passes; the DataFrames "
             "are built after the timed call. Errors against the plain-numpy references (Radau, rtol "
             "1e-13 and 1e-12).", ""]

@@ -10,12 +10,15 @@ mu = 1e-4, chi = 0.18, without vibration (rho = 0).  It has 19 slip events.
 Two ways of computing it are timed at a ladder of relative tolerances
 ``rtol`` (``atol = 1e-3 rtol`` throughout, the project's default):
 
-1. ``rodas`` and ``radau5`` -- ``triggering.run(spec)`` with ``solver:
-   {method: rodas}`` (or ``radau5``, the compiled Radau IIA) and ``outputs:
-   [events, summary]`` (no trajectory stored), measured in the same
-   round-robin.  The time is
+1. ``auto`` (the default: DOP853 switching to Rodas4 where the problem is
+   stiff), ``rodas`` and ``radau5`` -- ``triggering.run(spec)`` with
+   ``solver: {method: rodas}`` (or ``radau5``, the compiled Radau IIA) and
+   ``outputs: [events, summary]`` (no trajectory stored), measured in the
+   same round-robin.  The time is
    that of the whole call, best of N = 5 repeats after one warm-up run, so
-   numba compilation and cache loading are excluded.  Separately, the wall time of a fresh
+   numba compilation and cache loading are excluded.  Every time of ours
+   and of the baselines is CPU time (``time.process_time``: the machine is
+   shared), except the first-run subprocess's (wall).  Separately, the wall time of a fresh
    ``python -c "import triggering; triggering.run(...)"`` subprocess is
    measured: the first-run cost of a user, with numba's on-disk cache warm.
 2. ``Radau``, ``BDF``, ``LSODA`` -- ``scipy.integrate.solve_ivp`` on a plain
@@ -146,14 +149,14 @@ def project_spec(method: str, rtol: float) -> dict:
 def best_time(fn, repeats):
     """Call ``fn`` ``repeats(first call's time)`` times in all; return
     (best wall time in s, last result, number of calls)."""
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     out = fn()
-    best = time.perf_counter() - t0
+    best = time.process_time() - t0
     n = repeats(best)
     for _ in range(n - 1):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return best, out, n
 
 
@@ -166,15 +169,15 @@ def best_interleaved(calls: dict, repeats: int) -> dict:
     best = {k: (math.inf, None) for k in calls}
     for _ in range(repeats):
         for k, fn in calls.items():
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             out = fn()
-            dt = time.perf_counter() - t0
+            dt = time.process_time() - t0
             if dt < best[k][0]:
                 best[k] = (dt, out)
     return best
 
 
-PROJECT_METHODS = ["rodas", "radau5"]
+PROJECT_METHODS = ["auto", "rodas", "radau5"]      # auto: the default (no method named)
 
 
 def project_run(method: str, rtol: float, wall: float, repeats: int, res) -> Run:

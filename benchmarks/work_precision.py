@@ -28,7 +28,8 @@ section of their own:
 Methods, every rtol from 1e-3 to 1e-10 (one a decade; ``--quick``: 1e-4,
 1e-6, 1e-8), atol = 1e-3 rtol, all measured in the same run:
 
-* ``rodas`` (Rodas4), ``rodas5p`` and ``radau5`` (the compiled Radau IIA
+* ``auto`` (the default: DOP853, and Rodas4 where the problem is stiff),
+  ``rodas`` (Rodas4), ``rodas5p`` and ``radau5`` (the compiled Radau IIA
   of order 5) -- ``triggering.run(spec)`` with
   ``outputs: [events, summary]``, the whole call timed, best of N
   round-robin passes over all (method, rtol) of the scene after one
@@ -120,12 +121,12 @@ RESULTS_MD = HERE / "results" / "work_precision.md"
 RESULTS_PNG = HERE / "results" / "work_precision.png"
 
 REFERENCE = SolverOptions(method="scipy-radau", rtol=1e-12)
-PROJECT_METHODS = ["rodas", "rodas5p", "radau5"]
+PROJECT_METHODS = ["auto", "rodas", "rodas5p", "radau5"]     # auto: the default (no method named)
 BASELINE_METHODS = ["Radau", "BDF", "LSODA"]
 LEVELS = [1e-4, 1e-8]
 RATE_STATE = "rate-and-state"          # the --scenes key of the two rate-and-state scenes
-VS_METHODS = ["dop853", "rodas5p", "rodas", "radau5"]     # the velocity step is smooth: dop853 too
-SS_METHODS = ["rodas", "rodas5p", "radau5"]
+VS_METHODS = ["auto", "dop853", "rodas5p", "rodas", "radau5"]     # the velocity step is smooth: dop853 too
+SS_METHODS = ["auto", "rodas", "rodas5p", "radau5"]
 SS_LEVELS = [1e-4, 1e-6]
 TARGETS = {"Radau": 300.0, "LSODA": 20.0}      # issue 6: at equal error, ours >= N x faster
 ONLY_EVENTS = ("events", "summary")
@@ -630,7 +631,7 @@ class Panel:
     levels: tuple = tuple(LEVELS)
 
 
-STYLES = {"rodas": ("C0", "o"), "rodas5p": ("C1", "s"), "radau5": ("C5", "P"), "dop853": ("C6", "X"),
+STYLES = {"auto": ("k", "*"), "rodas": ("C0", "o"), "rodas5p": ("C1", "s"), "radau5": ("C5", "P"), "dop853": ("C6", "X"),
           "Radau": ("C2", "^"), "BDF": ("C3", "v"), "LSODA": ("C4", "D"),
           "LSODA, rsfmodel's right-hand side": ("C4", "D"), "LSODA, lean math right-hand side": ("C7", "d")}
 
@@ -785,7 +786,7 @@ def main(argv=None) -> int:
         "",
         "Machine: " + "; ".join(f"{k}: {v}" for k, v in info.items()),
         "",
-        "rodas (Rodas4), rodas5p, radau5 (compiled Radau IIA): `triggering.run(spec)` with outputs [events, summary], whole call "
+        "auto (the default: DOP853, Rodas4 where stiff), rodas (Rodas4), rodas5p, radau5 (compiled Radau IIA): `triggering.run(spec)` with outputs [events, summary], whole call "
         "(the event catalog as numpy columns; its pandas DataFrame, built on first access, not timed: see each scene), "
         f"best of {plan.project_repeats} round-robin passes after a warm-up. Radau/BDF/LSODA: "
         "`solve_ivp` on the plain-Python RHS of `_baseline.py` (brentq chi_hat, finite-difference "

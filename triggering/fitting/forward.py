@@ -59,7 +59,7 @@ class Forward:
         m = method(self.base.solver.method)
         if not (m.compiled and m.resumable):
             raise SpecError(fs.source, "solver.method", f"a fit runs the compiled solver: expected one "
-                            f"of rodas, rodas5p, radau5, dop853, got {self.base.solver.method!r}")
+                            f"of auto, rodas, rodas5p, radau5, dop853, got {self.base.solver.method!r}")
         warm_up(self.base.law, m)
         self.t = fs.record.t
         self.calls = 0

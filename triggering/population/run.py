@@ -200,7 +200,7 @@ def run_population(exp, *, threads: int = 2):
 
     m = method_of(exp.solver.method)
     if not m.compiled:
-        raise ValueError(f"solver.method: a population runs a compiled method (rodas, radau5, dop853), "
+        raise ValueError(f"solver.method: a population runs a compiled method (auto, rodas, radau5, dop853), "
                          f"not {exp.solver.method}")
     schedule = build_schedule_for(exp)
     warm_up(exp.law, m)

@@ -35,7 +35,7 @@ from numba import njit
 
 from . import dop853, rodas
 from .base import AUTO_EXPLICIT, AUTO_OFF, AUTO_STIFF, HAND_OVER, K_METHOD, S_ACCEPTED, S_STIFF
-from .step import table_integrator
+from .step import _borrow, table_integrator
 from .tableaus import RODAS4
 
 
@@ -69,18 +69,31 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
     :func:`_scratch`."""
     if carry[K_METHOD] == AUTO_OFF:
         carry[K_METHOD] = AUTO_EXPLICIT
+    # borrowed views (.step._borrow) of what outlives the calls: each
+    # argument array of a call is otherwise reference-counted (atomically)
+    # on entry and exit, some 60 operations a call, and a call is made per
+    # interval (a trajectory sampled every dt makes each sample one)
+    y, P, F, ws, atol, carry, stats = _borrow((y, P, F, ws, atol, carry, stats))
+    sd, sr = _borrow(scratch[0]), _borrow(scratch[1])
+    td, tr = tab
+    # the arrays of the tableaus (dop853: 7 then the stage count; rodas:
+    # gamma, 6 arrays, the error exponent)
+    td = (_borrow(td[0]), _borrow(td[1]), _borrow(td[2]), _borrow(td[3]), _borrow(td[4]),
+          _borrow(td[5]), _borrow(td[6]), td[7])
+    tr = (tr[0], _borrow(tr[1]), _borrow(tr[2]), _borrow(tr[3]), _borrow(tr[4]), _borrow(tr[5]),
+          _borrow(tr[6]), tr[7])
     t = t0
     while True:
         if carry[K_METHOD] == AUTO_STIFF:
             before = stats[S_ACCEPTED]
             status, t, traj, ntraj, log, nlog = rodas.integrate(
-                fun, obs, sw, obsw, tab[1], t, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
-                thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, scratch[1])
+                fun, obs, sw, obsw, tr, t, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
+                thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, sr)
             stats[S_STIFF] += stats[S_ACCEPTED] - before
         else:
             status, t, traj, ntraj, log, nlog = dop853.integrate(
-                fun, obs, sw, obsw, tab[0], t, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
-                thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, scratch[0])
+                fun, obs, sw, obsw, td, t, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
+                thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, sd)
         if status != HAND_OVER:
             return status, t, traj, ntraj, log, nlog
 

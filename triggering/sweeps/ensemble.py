@@ -332,7 +332,7 @@ def _run_group(ensemble: Ensemble, key: str, group: list) -> list[dict]:
     warm_up(base.law, method(base.solver.method))
     if not method(base.solver.method).resumable:
         raise ValueError(f"solver.method {base.solver.method!r}: an ensemble branches runs, which "
-                         "needs a compiled method (rodas, rodas5p, radau5, dop853)")
+                         "needs a compiled method (auto, rodas, rodas5p, radau5, dop853)")
     tl = build_timeline(base)
     # the baseline's cycles: where the arrival phases are, and how long a point must run
     sched0 = build_schedule(base, timeline=tl)
