@@ -29,7 +29,7 @@ step) and 1e-12 (stick-slip); they share no code with the package.
 
 Ours is the whole ``triggering.run`` call (schedule, integration, event
 catalog, regime, summary), best of several round-robin passes, for each
-method and for ``auto`` (the default: the figures "with no method named");
+method, ``auto`` among them (DOP853 switching to Rodas4);
 every time, ours and the baselines', is CPU time (``time.process_time``:
 the machine is shared); the pandas
 DataFrames of ``RunResult.events`` and ``.trajectory`` are built later, on
@@ -305,14 +305,14 @@ def report(vs, ss, levels_ss) -> tuple[list[str], list[bool]]:
                      f"{ours['who']} rtol {ours['rtol']:.1e}, {ours['ms']:.3f} ms, error {ours['error']:.1e}: "
                      f"**{ratio:.0f}x**" + (f" (target >= {target:.0f}x: {'PASS' if ok else 'FAIL'})"
                                             if target else ""))
-        # with no method named: the default's own cheapest run at that error
+        # auto's own cheapest run at that error
         auto = _cheapest([r for r in vs["rows"] if r["who"] == "auto"], b["error"], False)
         if auto is not None:
             ratio = b["ms"] / auto["ms"]
             ok = target is None or ratio >= target
             if target:
                 passes.append(ok)
-            lines.append(f"  - with no method named (auto): rtol {auto['rtol']:.1e}, {auto['ms']:.3f} ms, "
+            lines.append(f"  - auto: rtol {auto['rtol']:.1e}, {auto['ms']:.3f} ms, "
                          f"error {auto['error']:.1e}: **{ratio:.0f}x**"
                          + (f" (target >= {target:.0f}x: {'PASS' if ok else 'FAIL'})" if target else ""))
     lines += ["", f"## Stick-slip below K_c with radiation damping ({ss['n_events']} events)", "",
@@ -336,7 +336,7 @@ def report(vs, ss, levels_ss) -> tuple[list[str], list[bool]]:
                          + (f" (target >= 300x: {'PASS' if ok else 'FAIL'})" if bm == "Radau" else ""))
             auto = _cheapest([r for r in ss["rows"] if r["who"] == "auto"], level, False)
             if auto is not None:
-                lines.append(f"  - with no method named (auto): rtol {auto['rtol']:.1e} "
+                lines.append(f"  - auto: rtol {auto['rtol']:.1e} "
                              f"({auto['ms']:.3f} ms) = **{b['ms'] / auto['ms']:.0f}x**")
     return lines, passes
 

@@ -10,8 +10,7 @@ mu = 1e-4, chi = 0.18, without vibration (rho = 0).  It has 19 slip events.
 Two ways of computing it are timed at a ladder of relative tolerances
 ``rtol`` (``atol = 1e-3 rtol`` throughout, the project's default):
 
-1. ``auto`` (the default: DOP853 switching to Rodas4 where the problem is
-   stiff), ``rodas`` and ``radau5`` -- ``triggering.run(spec)`` with
+1. ``auto`` (DOP853 switching to Rodas4 where the problem is stiff), ``rodas`` and ``radau5`` -- ``triggering.run(spec)`` with
    ``solver: {method: rodas}`` (or ``radau5``, the compiled Radau IIA) and
    ``outputs: [events, summary]`` (no trajectory stored), measured in the
    same round-robin.  The time is
@@ -177,7 +176,7 @@ def best_interleaved(calls: dict, repeats: int) -> dict:
     return best
 
 
-PROJECT_METHODS = ["auto", "rodas", "radau5"]      # auto: the default (no method named)
+PROJECT_METHODS = ["auto", "rodas", "radau5"]      # auto: DOP853 switching to Rodas4
 
 
 def project_run(method: str, rtol: float, wall: float, repeats: int, res) -> Run:

@@ -28,7 +28,7 @@ section of their own:
 Methods, every rtol from 1e-3 to 1e-10 (one a decade; ``--quick``: 1e-4,
 1e-6, 1e-8), atol = 1e-3 rtol, all measured in the same run:
 
-* ``auto`` (the default: DOP853, and Rodas4 where the problem is stiff),
+* ``auto`` (DOP853, and Rodas4 where the problem is stiff),
   ``rodas`` (Rodas4), ``rodas5p`` and ``radau5`` (the compiled Radau IIA
   of order 5) -- ``triggering.run(spec)`` with
   ``outputs: [events, summary]``, the whole call timed, best of N
@@ -121,7 +121,7 @@ RESULTS_MD = HERE / "results" / "work_precision.md"
 RESULTS_PNG = HERE / "results" / "work_precision.png"
 
 REFERENCE = SolverOptions(method="scipy-radau", rtol=1e-12)
-PROJECT_METHODS = ["auto", "rodas", "rodas5p", "radau5"]     # auto: the default (no method named)
+PROJECT_METHODS = ["auto", "rodas", "rodas5p", "radau5"]     # auto: DOP853 switching to Rodas4
 BASELINE_METHODS = ["Radau", "BDF", "LSODA"]
 LEVELS = [1e-4, 1e-8]
 RATE_STATE = "rate-and-state"          # the --scenes key of the two rate-and-state scenes
@@ -786,7 +786,7 @@ def main(argv=None) -> int:
         "",
         "Machine: " + "; ".join(f"{k}: {v}" for k, v in info.items()),
         "",
-        "auto (the default: DOP853, Rodas4 where stiff), rodas (Rodas4), rodas5p, radau5 (compiled Radau IIA): `triggering.run(spec)` with outputs [events, summary], whole call "
+        "auto (DOP853, Rodas4 where stiff), rodas (Rodas4), rodas5p, radau5 (compiled Radau IIA): `triggering.run(spec)` with outputs [events, summary], whole call "
         "(the event catalog as numpy columns; its pandas DataFrame, built on first access, not timed: see each scene), "
         f"best of {plan.project_repeats} round-robin passes after a warm-up. Radau/BDF/LSODA: "
         "`solve_ivp` on the plain-Python RHS of `_baseline.py` (brentq chi_hat, finite-difference "

@@ -1,6 +1,6 @@
-"""``solver.method: auto`` (triggering/solvers/auto.py): the default, which
-stays explicit where the problem is smooth and hands over to Rodas4 where
-it is stiff.  Its agreement with scipy Radau is checked with Rodas4's, in
+"""``solver.method: auto`` (triggering/solvers/auto.py), which stays
+explicit where the problem is smooth and hands over to Rodas4 where it is
+stiff.  Its agreement with scipy Radau is checked with Rodas4's, in
 test_solver.py (the Fig. 3 scenes, convergence) and test_rate_state.py
 (the stick-slip cycle)."""
 from __future__ import annotations
@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 import triggering
-from triggering.experiment.load import from_dict, load, read_yaml
+from triggering.experiment.load import load, read_yaml
 from triggering.experiment.schedule import build_schedule
 from triggering.solvers.base import AUTO_EXPLICIT, AUTO_STIFF, K_METHOD
 from triggering.solvers.integration import Integration
@@ -18,20 +18,12 @@ from conftest import PAPER
 from test_rate_state import RSFMODEL_MU, SPECS
 
 
-def test_a_spec_that_names_no_method_runs_auto():
-    d = read_yaml((SPECS / "rsf-velocity-step.yaml").read_text())[0]
-    del d["solver"]["method"]
-    assert from_dict(d).solver.method == "auto"
-    named = dict(d, solver=dict(d["solver"], method="rodas"))
-    assert from_dict(named).solver.method == "rodas"
-
-
 def test_the_velocity_step_stays_explicit():
     """rsfmodel's velocity step, smooth and barely stiff: every step is
     DOP853's, the very steps of ``dop853`` named (to the bit), within 1e-8
     of rsfmodel's truth table."""
     d = read_yaml((SPECS / "rsf-velocity-step.yaml").read_text())[0]
-    del d["solver"]["method"]
+    d["solver"]["method"] = "auto"
     r = triggering.run(d)
     s = r.summary["solver"]
     assert s["method"] == "auto" and s["method_switches"] == 0

@@ -183,7 +183,9 @@ class StressTable:
 
 @dataclass(frozen=True)
 class SolverOptions:
-    method: str = "auto"        # DOP853, and Rodas4 where the problem is stiff
+    # not yet "auto": DOP853's long steps miss a slip event that crosses the
+    # threshold and back inside one step (docs/choices.md, solver.method: auto)
+    method: str = "rodas"
     rtol: float = 1e-6
     # absolute tolerance on (mu, chi, gamma_pl); None: 1e-3 rtol, i.e. the
     # state's natural scale (mu, chi ~ 0.1-1) times a thousandth

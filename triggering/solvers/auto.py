@@ -34,6 +34,11 @@ from __future__ import annotations
 from numba import njit
 
 from . import dop853, rodas
+# the integrators by name: calls.compiled_sources follows a dispatcher named
+# in the code, not a module's attribute, into the files the kernel's cache
+# key covers
+from .dop853 import _scratch as _dop853_scratch, integrate as _dop853_integrate
+from .rodas import _scratch as _rodas_scratch, integrate as _rodas_integrate
 from .base import AUTO_EXPLICIT, AUTO_OFF, AUTO_STIFF, HAND_OVER, K_METHOD, S_ACCEPTED, S_STIFF
 from .step import _borrow, table_integrator
 from .tableaus import RODAS4
@@ -56,7 +61,7 @@ EXPLICIT, STIFF = "dop853", "rodas"      # the methods' names, as the run's summ
 
 @njit(inline="always")
 def _scratch(n, tab):
-    return dop853._scratch(n, tab[0]), rodas._scratch(n, tab[1])
+    return _dop853_scratch(n, tab[0]), _rodas_scratch(n, tab[1])
 
 
 @njit(inline="always")
@@ -86,12 +91,12 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
     while True:
         if carry[K_METHOD] == AUTO_STIFF:
             before = stats[S_ACCEPTED]
-            status, t, traj, ntraj, log, nlog = rodas.integrate(
+            status, t, traj, ntraj, log, nlog = _rodas_integrate(
                 fun, obs, sw, obsw, tr, t, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
                 thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, sr)
             stats[S_STIFF] += stats[S_ACCEPTED] - before
         else:
-            status, t, traj, ntraj, log, nlog = dop853.integrate(
+            status, t, traj, ntraj, log, nlog = _dop853_integrate(
                 fun, obs, sw, obsw, td, t, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
                 thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, sd)
         if status != HAND_OVER:

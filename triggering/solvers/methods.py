@@ -28,7 +28,7 @@ class Method:
 
 _RODAS4 = Method("rodas", "rodas", RODAS4, rodas.integrate_table, True, RODAS4.reference)
 METHODS = {
-    # the default: DOP853 where the problem is not stiff, Rodas4 where it is (see .auto)
+    # DOP853 where the problem is not stiff, Rodas4 where it is (see .auto)
     "auto": Method("auto", "auto", auto.AUTO, auto.integrate_table, True, auto.AUTO.reference),
     "rodas": _RODAS4,
     "rodas4": _RODAS4,
@@ -42,9 +42,6 @@ METHODS = {
     "scipy-radau": Method("scipy-radau", "", None, None, False,
                           "scipy.integrate.Radau (Hairer & Wanner 1996, Sec. IV.8)"),
 }
-
-
-DEFAULT = "auto"        # where a spec names no method
 
 
 def method(name: str) -> Method:

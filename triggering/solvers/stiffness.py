@@ -12,8 +12,11 @@ t + h), give h |lambda| ~ h ||f(y1) - f(Y12)|| / ||y1 - Y12||: their
 difference is the step's error, which along a stiff direction is what
 stability amplifies.  A step with h |lambda| > 6.1 (DOP853's stability
 region reaches about -6.1 on the real axis) is a stiff vote; 15 votes,
-counted until 6 non-stiff steps in a row reset them, make the problem
-stiff (the counters IASTI and NONSTI of dop853.f).  Unlike dop853.f the
+counted until 15 non-stiff steps in a row reset them, make the problem
+stiff (the counters IASTI and NONSTI of dop853.f, which resets after 6: a
+stability-limited DOP853 run has runs of 6 calm steps after each
+rejection, and on the paper's Fig. 3 the reset after 6 kept DOP853 in
+stick for thousands of steps).  Unlike dop853.f the
 norms are weighted by the error tolerances (atol + rtol |y|), as the
 error estimate is: the state's components here differ by many orders of
 magnitude (a stress ratio, a slip in metres, a state variable in
@@ -45,7 +48,7 @@ from .base import K_CALM_N, K_STIFF_N
 STIFF_HLAMBDA = 6.1        # dop853.f: h |lambda| beyond DOP853's stability on the real axis
 CALM_HRHO = 3.0            # h rho(J) under which the explicit method would do better
 N_VOTES = 15               # dop853.f's IASTI limit; the same count for the way back
-N_RESET = 6                # dop853.f: non-stiff steps in a row that clear the stiff votes
+N_RESET = 15                # non-stiff steps in a row that clear the stiff votes (dop853.f: 6)
 N_POWER = 4                # power iterations for rho(J)
 
 
