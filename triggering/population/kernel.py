@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from ..solvers import dop853, radau5, rodas
+from ..solvers import auto, dop853, radau5, rodas
 from ..solvers.base import (INTERRUPTED, K_MAX_Y0, K_MIN_Y0, K_N_ON, K_N_STOP, ROW_SEGMENT_END, ROW_START,
                             S_STOP, SUCCESS)
 from ..solvers.calls import (FN_JUMP, FN_OBS, FN_OBSW, FN_RATES, FN_SW, compiled_sources,
@@ -39,7 +39,7 @@ from ..solvers.step import _log_row, jump_crossing
 
 # the interval integrator and its scratch allocator of each compiled integrator
 _PARTS = {"rodas": (rodas.integrate, rodas._scratch), "radau5": (radau5.integrate, radau5._scratch),
-          "dop853": (dop853.integrate, dop853._scratch)}
+          "dop853": (dop853.integrate, dop853._scratch), "auto": (auto.integrate, auto._scratch)}
 
 INTEGRATE = NEW_SCRATCH = None     # bound per method in _make (placeholders, never compiled)
 
