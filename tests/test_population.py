@@ -254,3 +254,73 @@ def test_varied_faults_equal_single_runs_with_their_parameters():
         ref = triggering.run(one).events["onset_time_s"].iloc[0]
         got = pop.events.loc[pop.events["slider"] == k, "onset_time_s"].iloc[0]
         assert abs(got - ref) <= 1e-6 * (ref - STEP_T), (k, got, ref)
+
+
+def test_written_spec_yaml_runs_the_same_population(tmp_path):
+    """The run folder's spec.yaml holds the population block: loaded back
+    from another folder it is the same experiment (table, vary, patch
+    radius, rate bins) and runs to the same catalog, to the bit."""
+    import yaml
+
+    from triggering.cli import main
+    from triggering.experiment.load import load
+    exp = from_dict(_spec(3, (20.0, 60.0), 100.0))
+    Y0 = inputs(exp, build_schedule_for(exp)).Y0
+    v = dieterich_velocity(20.0 + (np.arange(3) + 0.5) * 40.0 / 3, A, H, SIGMA, TAU_DOT)
+    (tmp_path / "in").mkdir()
+    np.savetxt(tmp_path / "in" / "t.csv", np.c_[v, DC / V0 * np.exp(Y0[:, 1])], delimiter=",",
+               header="velocity_m_s,theta_s", comments="", fmt="%.17g")
+    d = _spec(3, (0, 1), 100.0, vary={"material.a": {"normal": [A, 1e-4]}},
+              patch_radius={"lognormal": ["50 m", 0.3]}, rate={"bins": 7, "log": True})
+    d["population"]["initial"] = {"table": "t.csv"}
+    (tmp_path / "in" / "p.yaml").write_text(yaml.safe_dump(d))
+    assert main(["run", str(tmp_path / "in" / "p.yaml"), "-o", str(tmp_path / "out"), "-q"]) == 0
+    first = load(tmp_path / "in" / "p.yaml")
+    written = yaml.safe_load((tmp_path / "out" / "spec.yaml").read_text())
+    assert written["population"]["initial"] == {"table": str((tmp_path / "in" / "t.csv").resolve())}
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "elsewhere" / "spec.yaml").write_text((tmp_path / "out" / "spec.yaml").read_text())
+    again = load(tmp_path / "elsewhere" / "spec.yaml")
+    assert again == first and again.population.patch_radius == first.population.patch_radius
+    a, b = triggering.run(first), triggering.run(again)
+    import pandas as pd
+    pd.testing.assert_frame_equal(a.events, b.events, check_exact=True)
+    pd.testing.assert_frame_equal(a.rate, b.rate, check_exact=True)
+    assert "magnitude" in a.events and len(a.rate) == 7
+
+
+def test_magnitudes_follow_the_crack_and_gutenberg_richter(step_population):
+    """patch_radius {pareto: [r_min, alpha]}: each event's M0 = (16/7)
+    dtau r^3 and Mw = (2/3)(log10 M0 - 9.1); the faults run as without
+    radii (the onsets to the bit), each kept event's stress drop is the
+    single run's (the fault runs on to its next onset), and with nearly
+    equal stress drops Mw = 2 log10 r + const, so P(M > m) ~ 10^(-alpha m / 2):
+    b = alpha/2 = 1."""
+    from triggering.analysis.catalog import b_value
+    d = _spec(600, (0.0, 6 * T_A), STEP_T + 3 * T_A, patch_radius={"pareto": ["100 m", 2.0]})
+    res = triggering.run(d)
+    ev, ref = res.events, step_population.events
+    np.testing.assert_array_equal(ev["onset_time_s"], ref["onset_time_s"])
+    np.testing.assert_array_equal(ev["slider"], ref["slider"])
+    assert res.summary["n_events"] == len(ev) == len(ref)
+    done = np.isfinite(ev["end_time_s"]).to_numpy()
+    assert done.mean() > 0.95 and (ev["patch_radius_m"] >= 100.0).all()
+    m0 = 16 / 7 * ev["stress_drop_MPa"] * 1e6 * ev["patch_radius_m"] ** 3
+    np.testing.assert_allclose(ev["seismic_moment_N_m"][done], m0[done], rtol=1e-15)
+    np.testing.assert_allclose(10 ** (1.5 * ev["magnitude"][done] + 9.1), m0[done], rtol=1e-12)
+    assert ev["magnitude"][~done].isna().all()
+    # a fault's stress drop is its single run's (same initial state, to the end of the loading)
+    exp = from_dict(d)
+    Y0 = inputs(exp, build_schedule_for(exp)).Y0
+    k = int(ev["slider"][done].iloc[len(ev) // 2])
+    one = _spec(1, (0, 1), STEP_T + 3 * T_A)
+    del one["population"]
+    s = (Y0[k, 0] - MU0 - B * Y0[k, 1]) / A
+    one["initial"] = {"velocity": A / (ETA / SIGMA) * float(lambertw(ETA / SIGMA * V0 / A * math.exp(s)).real),
+                      "theta": DC / V0 * math.exp(Y0[k, 1])}
+    single = triggering.run(one).events.iloc[0]
+    got = ev[ev["slider"] == k].iloc[0]
+    assert abs(got["stress_drop_MPa"] - single["stress_drop_MPa"]) <= 1e-6 * single["stress_drop_MPa"]
+    spread = ev["stress_drop_MPa"][done].std() / ev["stress_drop_MPa"][done].mean()
+    b = b_value(ev["magnitude"][done], completeness=float(ev["magnitude"][done].quantile(0.05)))
+    assert abs(b.b - 1.0) <= 3 * b.b_se, (b, spread)

@@ -371,7 +371,7 @@ def _pulse_dicts(pulses) -> list:
 # are not here go after "initial".
 SECTION_ORDER = ("name", "model", "material", "friction", "pressure", "spring", "initial", "loading",
                  "vibration", "stress", "solver", "events", "regime", "clock_advance", "trajectory",
-                 "outputs")
+                 "outputs", "population")
 
 
 def to_dict(exp: Experiment) -> dict:
@@ -403,6 +403,9 @@ def to_dict(exp: Experiment) -> dict:
         "outputs": list(exp.outputs),
         **exp.schema.write(exp),
     }
+    if exp.population is not None:
+        from ..population.spec import population_dict
+        out["population"] = population_dict(exp.population)
     after = SECTION_ORDER.index("initial") + 0.5
     return {k: out[k] for k in sorted(out, key=lambda k: SECTION_ORDER.index(k) if k in SECTION_ORDER
                                       else after)}

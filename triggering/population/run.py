@@ -15,6 +15,7 @@ import numpy as np
 from ..model import rate_state as rs
 from ..solvers.base import L_KIND, L_T, ROW_ON, STATUS_NAMES, SUCCESS, log_width
 from .kernel import population_kernel
+from .magnitude import first_events, patch_radii, stop_onsets, with_magnitudes
 from .spec import DieterichInitial, nucleation_h
 
 # parameter slots of the rate-and-state row a population varies
@@ -149,7 +150,7 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
         stats = np.zeros(9, dtype=np.int64)
         log, nlog = kern(fn, tab, tb.t_edges, tb.F, tb.P, tb.thresholds, tb.tscale, inp.Y0, inp.slots,
                          inp.values, law.new_workspace(), float(o.rtol), atol, hmax, int(o.max_steps),
-                         float(exp.population.events_per_slider), slice_steps(law), lo, hi, log,
+                         float(stop_onsets(exp.population)), slice_steps(law), lo, hi, log,
                          offsets, status, t_reached, Y_end, stats)
         return log[:nlog], offsets, status, t_reached, Y_end, stats
 
@@ -209,6 +210,8 @@ def run_population(exp, *, threads: int = 2):
     log, offsets, status, t_reached, Y_end, stats = integrate(exp, schedule, inp, m, threads)
     wall_kernel = time.perf_counter() - wall
     events, n_ev = catalog(log, offsets, exp, schedule)
+    if stop_onsets(exp.population) > exp.population.events_per_slider:     # the onset it stopped at
+        events, n_ev = first_events(events, n_ev, exp.population.events_per_slider)
     wall = time.perf_counter() - wall
     return PopulationResult(exp, schedule, events, status, t_reached, Y_end, n_ev,
                             {"wall_time_s": wall, "kernel_wall_time_s": wall_kernel,
@@ -267,19 +270,24 @@ class PopulationResult:
         self.status, self.t_reached, self.y_reached, self.n_events = status, t_reached, Y_end, n_events
         self.timing = timing
 
-    OUTPUT_NAMES = ("events.csv", "rate.csv", "summary.json")
+    OUTPUT_NAMES = ("events.csv", "rate.csv", "summary.json", "spec.yaml")
 
     def write(self, outdir) -> list:
-        """events.csv, rate.csv, summary.json into ``outdir``, staged and
+        """events.csv, rate.csv, summary.json and spec.yaml (the spec as
+        run, the population's block with it) into ``outdir``, staged and
         committed whole (:func:`triggering.outdir.publish`)."""
         import json
 
+        import yaml
+
+        from ..experiment.spec import to_dict
         from ..outdir import publish
         from ..results import RUN_CLEARS, RUN_SLOT
         with publish(outdir, RUN_SLOT, clears=RUN_CLEARS) as st:
             self.events.to_csv(st.file("events.csv"), index=False)
             self.rate.to_csv(st.file("rate.csv"), index=False)
             st.file("summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
+            st.file("spec.yaml").write_text(yaml.safe_dump(to_dict(self.experiment), sort_keys=False))
         return [st.final_path(n) for n in st.names]
 
     @property
@@ -290,6 +298,9 @@ class PopulationResult:
             if len(df):
                 df = df.sort_values("onset_time_s", kind="stable").reset_index(drop=True)
                 df["event"] = np.arange(len(df))
+            radii = patch_radii(self.experiment.population)
+            if radii is not None:
+                df = with_magnitudes(df, radii)
             self.__dict__["_events"] = df
         return self.__dict__["_events"]
 

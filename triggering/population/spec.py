@@ -7,8 +7,10 @@
       #   or {table: sliders.csv}  (velocity_m_s, theta_s; a parameter column overrides it per fault)
       vary: {material.a: {normal: [0.01, 0.001]}, material.dc: {lognormal: [10 um, 0.5]}}
       events_per_slider: 1       # stop a fault after its first N events
+      patch_radius: {pareto: [100 m, 2]}   # or "100 m": each event's moment and Mw
 
 Every fault shares the spec's loading, stress history and event thresholds.
+:func:`population_dict` writes the block back (``spec.yaml``, ``validate``).
 """
 from __future__ import annotations
 
@@ -17,8 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-POP_KEYS = ("size", "seed", "initial", "vary", "events_per_slider", "rate")
-DISTRIBUTIONS = ("normal", "lognormal", "uniform")
+POP_KEYS = ("size", "seed", "initial", "vary", "events_per_slider", "rate", "patch_radius")
+DISTRIBUTIONS = ("normal", "lognormal", "uniform", "pareto")
 # the parameters a rate-and-state fault may vary: the spec's key -> (section, field)
 RS_VARY = ("material.a", "material.b", "material.dc", "material.v0", "material.mu0",
            "spring.stiffness", "spring.radiation_damping")
@@ -27,7 +29,8 @@ RS_VARY = ("material.a", "material.b", "material.dc", "material.v0", "material.m
 @dataclass(frozen=True)
 class Distribution:
     kind: str                  # one of DISTRIBUTIONS
-    params: tuple[float, float]  # normal: mean, sd; lognormal: median, sigma of ln; uniform: lo, hi
+    params: tuple[float, float]  # normal: mean, sd; lognormal: median, sigma of ln; uniform: lo, hi;
+    #                              pareto: x_min, alpha (P(X > x) = (x / x_min)^-alpha)
 
     def draw(self, rng, size: int, regular: bool = False):
         import numpy as np
@@ -38,7 +41,13 @@ class Distribution:
             return rng.uniform(p, q, size)
         if self.kind == "normal":
             return rng.normal(p, q, size)
+        if self.kind == "pareto":       # numpy's pareto is Lomax's: shifted by one
+            return p * (1.0 + rng.pareto(q, size))
         return p * np.exp(rng.normal(0.0, q, size))
+
+    def as_dict(self) -> dict:
+        """The spec's mapping (canonical units, read back equal)."""
+        return {self.kind: [float(x) for x in self.params]}
 
 
 @dataclass(frozen=True)
@@ -50,10 +59,16 @@ class DieterichInitial:
     omega: float = 1000.0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TableInitial:
-    file: str
+    file: str                  # resolved: the written spec reads it from any folder
     columns: dict              # column name -> numpy array (one row per fault)
+
+    def __eq__(self, other):
+        import numpy as np
+        return (isinstance(other, TableInitial) and self.file == other.file
+                and self.columns.keys() == other.columns.keys()
+                and all(np.array_equal(v, other.columns[c]) for c, v in self.columns.items()))
 
 
 @dataclass(frozen=True)
@@ -70,6 +85,8 @@ class Population:
     vary: tuple[tuple[str, Distribution], ...] = ()
     events_per_slider: int = 1
     rate: RateBins = RateBins()
+    # a fault's circular patch (m), for each event's moment: a value or a distribution
+    patch_radius: float | Distribution | None = None
 
 
 def _distribution(ctx, v: Any, key: str, unit: str = "") -> Distribution:
@@ -99,6 +116,8 @@ def _distribution(ctx, v: Any, key: str, unit: str = "") -> Distribution:
         raise ctx.error(f"{key}.{kind}", f"expected a spread >= 0, got {b:g}")
     if kind == "lognormal" and not a > 0:
         raise ctx.error(f"{key}.{kind}", f"expected a median > 0, got {a:g}")
+    if kind == "pareto" and not (a > 0 and b > 0):
+        raise ctx.error(f"{key}.{kind}", f"expected [x_min > 0, alpha > 0], got [{a:g}, {b:g}]")
     return Distribution(kind, (a, b))
 
 
@@ -115,6 +134,7 @@ def _table(ctx, d: dict, model: str) -> TableInitial:
         df = pd.read_csv(path)
     except (OSError, ValueError) as exc:
         raise ctx.error("population.initial.table", f"cannot read {path}: {exc}".splitlines()[0]) from None
+    path = path.resolve()
     need = ("velocity_m_s", "theta_s") if model == "rate-and-state" else ("mu", "chi")
     missing = [c for c in need if c not in df.columns]
     if missing:
@@ -207,7 +227,43 @@ def population_block(ctx, v: Any, exp) -> Population:
         raise ctx.error("population.rate.bins", f"expected a whole number >= 1, got {_describe(bins)}")
     if not isinstance(r.get("log", False), bool):
         raise ctx.error("population.rate.log", f"expected true or false, got {_describe(r['log'])}")
-    return Population(int(size), seed, initial, tuple(vary), n_stop, RateBins(bins, r.get("log", False)))
+    return Population(int(size), seed, initial, tuple(vary), n_stop, RateBins(bins, r.get("log", False)),
+                      _patch_radius(ctx, d.get("patch_radius")))
+
+
+def _patch_radius(ctx, v: Any) -> float | Distribution | None:
+    """``patch_radius``: a length ("100 m", a number in m) or a
+    distribution of lengths, every value > 0."""
+    from ..experiment.load import _number
+    if v is None:
+        return None
+    if isinstance(v, dict):
+        dist = _distribution(ctx, v, "population.patch_radius", "m")
+        if dist.kind in ("normal", "uniform"):
+            raise ctx.error("population.patch_radius", f"expected a distribution of positive radii "
+                            f"(lognormal or pareto), got {dist.kind}, which can draw r <= 0")
+        return dist
+    return _number(ctx, {"patch_radius": v}, "patch_radius", "population", unit="m", lo=0.0,
+                   lo_open=True)
+
+
+def population_dict(pop: Population) -> dict:
+    """The ``population:`` block of ``pop`` as a spec mapping that
+    :func:`population_block` reads back to an equal :class:`Population`
+    (every default explicit, canonical units; a table by its resolved path)."""
+    ini = pop.initial
+    if isinstance(ini, TableInitial):
+        initial = {"table": ini.file}
+    else:
+        initial = {"kind": "dieterich", "time_to_failure": ini.time_to_failure.as_dict(),
+                   "spacing": ini.spacing, "omega": ini.omega}
+    out = {"size": pop.size, "seed": pop.seed, "initial": initial,
+           "vary": {k: d.as_dict() for k, d in pop.vary}, "events_per_slider": pop.events_per_slider,
+           "rate": {"bins": pop.rate.bins, "log": pop.rate.log}}
+    if pop.patch_radius is not None:
+        r = pop.patch_radius
+        out["patch_radius"] = r.as_dict() if isinstance(r, Distribution) else float(r)
+    return out
 
 
 def _check_nucleation(ctx, exp) -> None:
