@@ -324,3 +324,47 @@ def test_magnitudes_follow_the_crack_and_gutenberg_richter(step_population):
     spread = ev["stress_drop_MPa"][done].std() / ev["stress_drop_MPa"][done].mean()
     b = b_value(ev["magnitude"][done], completeness=float(ev["magnitude"][done].quantile(0.05)))
     assert abs(b.b - 1.0) <= 3 * b.b_se, (b, spread)
+
+
+def test_varied_stz_faults_equal_single_runs(tmp_path):
+    """vary on STZ: each fault's material is packed by the law (G/p, and
+    eps0/epsZ, a slot derived from the varied epsZ); its events are the
+    single run's with that material and its initial state."""
+    base = dict(name="stz-vary", material="angular-quartz-sand", friction=True, pressure=60,
+                loading=[dict(shear_rate=100, until_strain=2)], solver=dict(method="rodas", rtol=1e-8),
+                outputs=["events", "summary"])
+    states = [(1e-4, 0.18), (0.05, 0.2)]
+    (tmp_path / "s.csv").write_text("mu,chi\n" + "".join(f"{m},{c}\n" for m, c in states))
+    d = {**base, "population": dict(size=2, seed=5, events_per_slider=2, initial={"table": "s.csv"},
+                                    vary={"material.shear_modulus": {"normal": ["109 MPa", 10]},
+                                          "material.epsZ": {"uniform": [0.4, 0.6]}})}
+    exp = from_dict(d, base=tmp_path)
+    pop = triggering.run(exp)
+    rng = np.random.default_rng(5)
+    g, ez = rng.normal(109, 10, 2), rng.uniform(0.4, 0.6, 2)
+    inp = inputs(exp, build_schedule_for(exp))
+    from triggering.model.parameters import I_G_OVER_P, I_K_T
+    assert list(inp.slots) == [I_G_OVER_P, I_K_T]     # G/p and eps0/epsZ: epsZ has no slot of its own
+    for k, (m, c) in enumerate(states):
+        one = triggering.run({**base, "material": {"preset": "angular-quartz-sand", "shear_modulus": g[k],
+                                                   "epsZ": ez[k]}, "initial": {"mu": m, "chi": c}}).events
+        got = pop.events[pop.events["slider"] == k]
+        assert len(got) == 2
+        np.testing.assert_allclose(got["onset_time_s"], one["onset_time_s"][:2], rtol=1e-6)
+        np.testing.assert_allclose(got["stress_drop_MPa"].iloc[0], one["stress_drop_MPa"].iloc[0], rtol=1e-6)
+
+
+@pytest.mark.parametrize("vary, loading, key, words", [
+    ({"material.a": {"normal": [1, 0.1]}}, None, "population.vary.material.a", "material.grain_size"),
+    ({"material.preset": {"normal": [1, 0.1]}}, None, "population.vary.material.preset", "no parameter"),
+    ({"material.grain_size": {"lognormal": ["350 um", 0.1]}},
+     [dict(shear_rate=100, until_strain=1), dict(shear_rate=100, until_strain=2, pressure=40)],
+     "population.vary.material.grain_size", "one normal stress"),
+])
+def test_stz_vary_keys_checked_at_load(tmp_path, vary, loading, key, words):
+    (tmp_path / "s.csv").write_text("mu,chi\n1e-4,0.18\n")
+    d = dict(name="p", pressure=60, loading=loading or [dict(shear_rate=100, until_strain=1)],
+             population=dict(size=1, events_per_slider=1, initial={"table": "s.csv"}, vary=vary))
+    with pytest.raises(SpecError) as e:
+        from_dict(d, base=tmp_path)
+    assert e.value.key == key and words in str(e.value) and "\n" not in str(e.value)

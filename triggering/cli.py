@@ -446,7 +446,12 @@ def _population(exp, outdir: Path, quiet: bool) -> int:
     from .outdir import check_writable
     from .population.run import PopulationResult, run_population
     check_writable(outdir, PopulationResult.OUTPUT_NAMES)
-    res = run_population(exp)
+    try:
+        res = run_population(exp)
+    except ValueError as exc:        # a seeded draw out of a parameter's range: the key, one line
+        if not str(exc).startswith("population."):
+            raise
+        return _error(f"{exp.source}: {exc}")
     res.write(outdir)
     s = res.summary
     if not quiet or s["failed_faults"]:

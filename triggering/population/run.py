@@ -59,15 +59,15 @@ class PopulationInputs:
 def inputs(exp, schedule) -> PopulationInputs:
     """Initial states and parameter values of ``exp``'s population, seeded."""
     pop = exp.population
+    rng = np.random.default_rng(pop.seed)
     if exp.model != "rate-and-state":
-        # a table of the law's own initial keys (STZ: mu, chi), nothing varied (refused at load)
+        # a table of the law's own initial keys (STZ: mu, chi)
         Y0 = np.tile(exp.law.initial_state(exp), (pop.size, 1))
         for j, name in enumerate(exp.law.state_names):
             if name in pop.initial.columns:
                 Y0[:, j] = pop.initial.columns[name]
-        return PopulationInputs(np.ascontiguousarray(Y0), np.zeros(0, dtype=np.int64),
-                                np.zeros((pop.size, 0)))
-    rng = np.random.default_rng(pop.seed)
+        slots, vals = packed_slots(exp, {k: d.draw(rng, pop.size) for k, d in pop.vary}, pop.size)
+        return PopulationInputs(np.ascontiguousarray(Y0), slots, vals)
     keys = [k for k, _ in pop.vary]
     values = {k: d.draw(rng, pop.size) for k, d in pop.vary}
     ini = pop.initial
@@ -123,6 +123,30 @@ def inputs(exp, schedule) -> PopulationInputs:
         slot_vals.append(v)
     vals = np.ascontiguousarray(np.stack(slot_vals, axis=1) if slots else np.zeros((pop.size, 0)))
     return PopulationInputs(np.ascontiguousarray(Y0), np.array(slots, dtype=np.int64), vals)
+
+
+def packed_slots(exp, values: dict, size: int):
+    """(slots, values) of the law's parameter row that the varied
+    parameters ``values`` (key -> one value per fault) set, each fault's
+    row packed by the law itself (its own checks, its derived slots: STZ's
+    eps0/epsZ, a sqrt(rho/p)); the slots are those any fault changes."""
+    from .spec import with_values
+    if not values:
+        return np.zeros(0, dtype=np.int64), np.zeros((size, 0))
+    law, p = exp.law, exp.pressure
+    base = law.pack(exp, p)
+    rows = np.empty((size, len(base)))
+    keys = list(values)
+    for i in range(size):
+        one = {k: values[k][i] for k in keys}
+        try:
+            rows[i] = law.pack(with_values(exp, one), p)
+        except ValueError as exc:
+            drew = ", ".join(f"{k} = {v:.6g}" for k, v in one.items())
+            raise ValueError(f"population.vary: fault {i} drew {drew}: {exc}; narrow the "
+                             "distribution") from None
+    slots = np.flatnonzero((rows != base).any(axis=0))
+    return slots.astype(np.int64), np.ascontiguousarray(rows[:, slots])
 
 
 def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):

@@ -210,16 +210,9 @@ def population_block(ctx, v: Any, exp) -> Population:
         _check_nucleation(ctx, exp)
     vary = []
     for k, spec in (_mapping(ctx, d.get("vary") or {}, "population.vary")).items():
-        if exp.model != "rate-and-state" or k not in RS_VARY:
-            raise ctx.error(f"population.vary.{k}", f"the {exp.model} law has no parameter {k!r} a "
-                            f"population can vary" + (f" (expected one of {', '.join(RS_VARY)})"
-                                                      if exp.model == "rate-and-state" else ""))
-        unit = {"material.dc": "m", "material.v0": "m/s", "spring.stiffness": "MPa/m",
-                "spring.radiation_damping": "MPa*s/m"}.get(k, "")
-        vary.append((k, _distribution(ctx, spec, f"population.vary.{k}", unit)))
-    if vary and len({s.pressure for s in exp.loading}) > 1 and any(k.startswith("spring") for k, _ in vary):
-        raise ctx.error("population.vary", "a varied spring needs one normal stress in every loading "
-                        "segment (the law's row holds K/sigma)")
+        vary.append((k, _distribution(ctx, spec, f"population.vary.{k}", vary_unit(ctx, exp, k))))
+    for k, dist in vary:
+        _check_one_pressure(ctx, exp, k, dist)
     r = _mapping(ctx, d.get("rate") or {}, "population.rate")
     _check_keys(ctx, r, ("bins", "log"), "population.rate")
     bins = r.get("bins", 50)
@@ -264,6 +257,84 @@ def population_dict(pop: Population) -> dict:
         r = pop.patch_radius
         out["patch_radius"] = r.as_dict() if isinstance(r, Distribution) else float(r)
     return out
+
+
+# canonical units of the varied parameters whose field metadata has none
+_VARY_UNITS = {"dc": "m", "v0": "m/s", "stiffness": "MPa/m", "radiation_damping": "MPa*s/m",
+               "gamma_dot_star": "1/s", "thickness": "m"}
+
+
+def vary_unit(ctx, exp, key: str) -> str:
+    """The canonical unit of a varied parameter ``key`` (``section.field``:
+    a number of the law's ``material`` or ``spring``); refuses, with the
+    key, one the law lacks."""
+    from dataclasses import fields, is_dataclass
+
+    from ..experiment.load import CANONICAL_UNITS
+    sec, _, name = key.partition(".")
+    obj = getattr(exp, sec, None) if sec in ("material", "spring") else None
+    fs = {f.name: f for f in fields(obj)} if is_dataclass(obj) else {}
+    numeric = [n for n, f in fs.items() if isinstance(getattr(obj, n), float) and not isinstance(
+        getattr(obj, n), bool)]
+    if exp.model == "rate-and-state":      # a row of the law's own (rsf:friction): these only
+        numeric = [n for n in numeric if f"{sec}.{n}" in RS_VARY]
+    if name not in numeric:
+        known = ", ".join(f"{s}.{n}" for s in ("material", "spring") if is_dataclass(getattr(exp, s, None))
+                          for n, f in ({f.name: f for f in fields(getattr(exp, s))}).items()
+                          if isinstance(getattr(getattr(exp, s), n), float)
+                          and (exp.model != "rate-and-state" or f"{s}.{n}" in RS_VARY))
+        raise ctx.error(f"population.vary.{key}", f"the {exp.model} law has no parameter {key!r} a "
+                        f"population can vary (expected one of {known})")
+    unit = fs[name].metadata.get("unit", "") or _VARY_UNITS.get(name, "")
+    return unit if unit in CANONICAL_UNITS else ""
+
+
+def _check_one_pressure(ctx, exp, key: str, dist) -> None:
+    """A varied parameter enters the kernel as one value per fault in every
+    row; one that the law packs with the normal stress (K/sigma; STZ's
+    inertial time and G/p) needs one normal stress all along: refused with
+    several loading pressures or a normal stress step."""
+    import numpy as np
+
+    from ..experiment.spec import StressPulse
+    pressures = {exp.pressure} | {s.pressure for s in exp.loading if s.pressure is not None}
+    normal = any(isinstance(p, StressPulse) and p.kind == "step" and p.component == "normal"
+                 for p in exp.stress)
+    if len(pressures) == 1 and not normal:
+        return
+    p0 = exp.pressure
+    v = dist.params[0] if dist.params[0] != 0 else 1.0
+    try:
+        a, b = (exp.law.pack(with_values(exp, {key: x}), p0) for x in (v, v * 1.01))
+        c = exp.law.pack(with_values(exp, {key: v}), 2 * p0)
+    except ValueError as exc:
+        raise ctx.error(f"population.vary.{key}", f"at {v:g}: {exc}") from None
+    slots = np.flatnonzero(a != b)        # the slots this parameter sets
+    if (c[slots] != a[slots]).any():
+        raise ctx.error(f"population.vary.{key}", "the law packs this parameter with the normal stress, "
+                        "so a varied one needs one normal stress all along (no second loading pressure, "
+                        "no normal stress step)")
+
+
+class _With:
+    """``exp`` with some sections replaced: what ``law.pack`` reads."""
+    def __init__(self, exp, sections):
+        self._exp, self._sections = exp, sections
+
+    def __getattr__(self, name):
+        return self._sections[name] if name in self._sections else getattr(self._exp, name)
+
+
+def with_values(exp, values: dict):
+    """``exp`` (for :attr:`law.pack`) with the parameters ``values``
+    (``section.field`` -> number) set; the sections' own checks apply
+    (ValueError)."""
+    import dataclasses
+    changes: dict = {}
+    for k, x in values.items():
+        sec, _, name = k.partition(".")
+        changes.setdefault(sec, {})[name] = float(x)
+    return _With(exp, {sec: dataclasses.replace(getattr(exp, sec), **ch) for sec, ch in changes.items()})
 
 
 def _check_nucleation(ctx, exp) -> None:
