@@ -28,6 +28,18 @@ Reads whatever a run left in OUTDIR and writes PNG figures into
   ``trajectory.parquet``): the rate over the background R/r (log scale),
   the expected count against the background's r t, and the Coulomb stress
   change, against time;
+* ``population.png`` (a population's folder: ``rate.csv``, ``events.csv``,
+  ``summary.json``): (a) the rate against time in the run's bins with its
+  Garwood interval and the theory beside it (``rate_theory_per_s``, where
+  the run wrote it), the stress perturbations marked, static (steps) solid
+  and dynamic (pulses, records, vibration) dashed; (b) the cumulative count
+  and the theory's; (c) the rate change at each perturbation, per
+  mechanism: Matthews & Reasenberg's beta of the rate after it against
+  the rate before it, in equal windows bounded by the neighbouring
+  perturbations (or the run's start and end), |beta| = 2 marked, the rate
+  ratio written;
+  ``frequency_magnitude.png`` with magnitudes (``patch_radius``): the
+  number of events of magnitude >= M, and the b-value (Aki 1965);
 * ``ensemble.png`` (from the ``sweep.parquet`` of an ensemble of records,
   :mod:`triggering.sweeps.ensemble`): the triggering probability (binned,
   with the counts) and the clock advance against each peak measure of the
@@ -49,7 +61,7 @@ from pathlib import Path
 
 FIGURE_DIR = "figures"
 FIGURES = ("stress_strain.png", "stress_displacement.png", "clock_advance.png", "threshold.png", "events.png",
-           "ensemble.png", "seismicity_rate.png")
+           "ensemble.png", "seismicity_rate.png", "population.png", "frequency_magnitude.png")
 DPI = 300
 MIN_EVENTS = 3
 SINGLE_COLUMN, DOUBLE_COLUMN = 3.4, 7.0      # in (Phys. Rev.)
@@ -135,6 +147,11 @@ def report(outdir, *, dpi: int = DPI) -> list[Path]:
     if _model_of(outdir) == "seismicity-rate":
         data = _seismicity_inputs(outdir)
         plots = [("seismicity_rate.png", _seismicity_rate, (data["trajectory"], data["summary"]))]
+    elif _is_population(outdir):
+        data = _population_inputs(outdir)
+        plots = [("population.png", _population, (data["rate"], data["events"], data["summary"]))]
+        if "magnitude" in data["events"] and data["events"]["magnitude"].notna().sum() >= MIN_EVENTS:
+            plots.append(("frequency_magnitude.png", _frequency_magnitude, (data["events"],)))
     else:
         data, plots = _inputs(outdir), None
     plots = _law_plots(data) if plots is None else plots
@@ -246,6 +263,55 @@ def _seismicity_inputs(outdir: Path) -> dict:
                           "trajectory.parquet (outputs: [trajectory])")
     summary = _summary(outdir)
     return {"trajectory": _read(p, TRAJECTORY_COLUMNS, pd.read_parquet), "summary": summary}
+
+
+def _is_population(outdir: Path) -> bool:
+    """A population's folder: its spec.yaml has a population: block."""
+    spec = outdir / "spec.yaml"
+    if not (spec.is_file() and (outdir / "rate.csv").is_file()):
+        return False
+    import yaml
+    try:
+        return "population" in (yaml.safe_load(spec.read_text()) or {})
+    except (OSError, yaml.YAMLError, TypeError):
+        return False
+
+
+RATE_COLUMNS = ("bin_start_s", "bin_end_s", "count", "rate_per_s", "rate_ci_low", "rate_ci_high")
+
+
+def _population_inputs(outdir: Path) -> dict:
+    import pandas as pd
+    ev = outdir / "events.csv"
+    events = (_read(ev, ("onset_time_s", "slider"), pd.read_csv) if ev.is_file() and ev.stat().st_size > 1
+              else pd.DataFrame({"onset_time_s": [], "slider": []}))
+    return {"rate": _read(outdir / "rate.csv", RATE_COLUMNS, pd.read_csv), "events": events,
+            "summary": _summary(outdir) or {}}
+
+
+def rate_changes(onsets, perturbations, t_start: float, t_end: float) -> list[dict]:
+    """Matthews & Reasenberg's rate change at each perturbation
+    (:func:`triggering.analysis.catalog.rate_change`) in two windows of
+    equal length before and after it, as long as the neighbouring
+    perturbations (or ``t_start``, ``t_end``) allow: equal windows keep a
+    steady trend (an earlier step's decay) from weighing on one side more;
+    the perturbation's dict with ``beta``, ``rate_ratio`` and ``p_value``
+    (NaN where a window is empty of time)."""
+    import numpy as np
+
+    from .analysis.catalog import CatalogError, rate_change
+    times = [p["time_s"] for p in perturbations]
+    out = []
+    for i, p in enumerate(perturbations):
+        lo = times[i - 1] if i > 0 else t_start
+        hi = times[i + 1] if i + 1 < len(times) else t_end
+        w = min(p["time_s"] - lo, hi - p["time_s"])
+        try:
+            rc = rate_change(np.asarray(onsets, dtype=float), p["time_s"], p["time_s"] - w, p["time_s"] + w)
+            out.append({**p, "beta": rc.beta, "rate_ratio": rc.rate_ratio, "p_value": rc.p_value})
+        except CatalogError:
+            out.append({**p, "beta": math.nan, "rate_ratio": math.nan, "p_value": math.nan})
+    return out
 
 
 def _clock_table(clock, outdir: Path):
@@ -439,6 +505,108 @@ def _seismicity_rate(fig, traj, summary) -> None:
         ta = summary["aftershock_duration_s"]
         fig.suptitle(f"$t_a$ = {ta / (365.25 * 86400):.4g} yr" if ta > 365.25 * 86400 else
                      f"$t_a$ = {ta / 3600:.4g} h", fontsize=7)
+
+
+def _time_axis(span: float) -> tuple[float, str]:
+    """A factor and unit for a time axis spanning ``span`` seconds."""
+    return next(((1 / s, u) for s, u in ((365.25 * 86400, "yr"), (86400, "d"), (3600, "h"), (60, "min"))
+                 if span >= 3 * s), (1.0, "s"))
+
+
+MECHANISM_STYLE = {"static": dict(color=COLORS[0], ls="-"), "dynamic": dict(color=COLORS[1], ls="--")}
+
+
+def _population(fig, rate, events, summary) -> None:
+    """A population's (a) rate with the theory, (b) cumulative count, (c)
+    rate change per perturbation and mechanism (see the module doc)."""
+    import numpy as np
+
+    a, b = rate["bin_start_s"].to_numpy(dtype=float), rate["bin_end_s"].to_numpy(dtype=float)
+    t0 = float(summary.get("start_time_s", a[0]))
+    t1 = float(summary.get("end_time_s", b[-1]))
+    factor, unit = _time_axis(t1 - t0)
+    pert = summary.get("perturbations") or []
+    changes = rate_changes(events["onset_time_s"], pert, t0, t1) if pert else []
+    fig.set_size_inches(SINGLE_COLUMN, 5.2 if changes else 3.6)
+    axes = fig.subplots(3 if changes else 2, 1, gridspec_kw={"height_ratios": [3, 2, 2][:3 if changes else 2]})
+    ax_r, ax_n = axes[0], axes[1]
+    edges = np.r_[a, b[-1]] * factor
+    widths = b - a
+    geometric = len(widths) > 2 and widths[-1] > 1.5 * widths[0]
+    r = rate["rate_per_s"].to_numpy(dtype=float)
+    ax_r.stairs(r, edges, color=COLORS[0], lw=0.8, label=f"catalog ({int(rate['count'].sum())} events)")
+    ax_r.stairs(rate["rate_ci_high"].to_numpy(dtype=float), edges, baseline=rate["rate_ci_low"].to_numpy(
+        dtype=float), fill=True, color=COLORS[0], alpha=0.2, lw=0, label="95 % interval")
+    theory = "rate_theory_per_s" in rate and rate["rate_theory_per_s"].notna().any()
+    if theory:
+        ax_r.stairs(rate["rate_theory_per_s"].to_numpy(dtype=float), edges, color="k", lw=0.7, ls=":",
+                    label="theory")
+    if (r > 0).sum() >= 2 and r[r > 0].max() > 30 * r[r > 0].min():
+        ax_r.set_yscale("log")
+    ax_r.set_ylabel("Rate (events/s)")
+    ax_r.legend(loc="best")
+    t = np.sort(events["onset_time_s"].to_numpy(dtype=float))
+    ax_n.step(np.r_[t0, t, t1] * factor, np.r_[0, np.arange(1, len(t) + 1), len(t)], where="post",
+              color=COLORS[0], label="catalog")
+    if theory:
+        n_th = np.r_[0.0, np.cumsum(rate["rate_theory_per_s"].to_numpy(dtype=float) * widths)]
+        ax_n.plot(edges, n_th + np.count_nonzero(t < a[0]), color="k", lw=0.7, ls=":", label="theory")
+        ax_n.legend(loc="upper left")
+    ax_n.set_ylabel("Cumulative count")
+    for ax in (ax_r, ax_n):
+        for p in pert:
+            ax.axvline(p["time_s"] * factor, lw=0.5, alpha=0.7, **MECHANISM_STYLE[p["mechanism"]])
+        ax.set_xlim(edges[0] if geometric else t0 * factor, t1 * factor)
+        if geometric and edges[0] > 0:
+            ax.set_xscale("log")
+        ax.set_xlabel(f"Time ({unit})")
+    if changes:
+        ax_c = axes[2]
+        x = np.arange(len(changes))
+        beta = np.array([c["beta"] for c in changes], dtype=float)
+        for m, st in MECHANISM_STYLE.items():
+            sel = [i for i, c in enumerate(changes) if c["mechanism"] == m]
+            if sel:
+                ax_c.bar(x[sel], np.nan_to_num(beta[sel]), color=st["color"], width=0.6, label=m)
+        for i, c in enumerate(changes):
+            if math.isfinite(c["rate_ratio"]):
+                ax_c.annotate(f"x{c['rate_ratio']:.3g}", (i, np.nan_to_num(beta[i])), ha="center",
+                              va="bottom" if beta[i] >= 0 else "top", fontsize=6)
+        ax_c.set_xlim(-1.0, len(changes))
+        ax_c.margins(y=0.25)
+        for y in (-2, 2):
+            ax_c.axhline(y, color="0.5", lw=0.5, ls="--")
+        ax_c.axhline(0, color="k", lw=0.5)
+        ax_c.set_xticks(x, [f"{c['component']} {c['kind']}\n{c['time_s'] * factor:.3g} {unit}"
+                            for c in changes], fontsize=6)
+        ax_c.minorticks_off()
+        ax_c.set_ylabel(r"Rate change $\beta$")
+        ax_c.legend(loc="best")
+    for ax, letter in zip(axes, "abc"):
+        _panel_label(ax, letter)
+    fig.align_ylabels(axes)
+
+
+def _frequency_magnitude(fig, events) -> None:
+    """N(>= M) against M (log scale) and the b-value of the magnitudes
+    above the smallest (Aki 1965, :func:`triggering.analysis.catalog.b_value`)."""
+    import numpy as np
+
+    from .analysis.catalog import b_value
+    m = np.sort(events["magnitude"].to_numpy(dtype=float))
+    m = m[np.isfinite(m)]
+    fig.set_size_inches(SINGLE_COLUMN, 2.6)
+    ax = fig.subplots()
+    n = len(m) - np.arange(len(m))
+    ax.plot(m, n, ls="none", marker="o", ms=2.0, mfc=COLORS[0], mec="none", label=f"{len(m)} events")
+    bv = b_value(m, float(m[0]))
+    mm = np.linspace(m[0], m[-1], 50)
+    ax.plot(mm, len(m) * 10 ** (-bv.b * (mm - m[0])), color="k", lw=0.7, ls=":",
+            label=rf"b = {bv.b:.3g} $\pm$ {bv.b_se:.2g}")
+    ax.set_yscale("log")
+    ax.set_xlabel("Magnitude $M_w$")
+    ax.set_ylabel(r"Events with $M \geq M_w$")
+    ax.legend(loc="best")
 
 
 def _events(fig, events, traj) -> None:

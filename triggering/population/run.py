@@ -335,10 +335,14 @@ class PopulationResult:
 
     @property
     def summary(self) -> dict:
+        from .mechanism import perturbations
         bad = self.status != SUCCESS
+        tl = self.schedule.timeline
         return {"name": self.experiment.name, "model": self.experiment.model, "size": len(self.status),
                 "n_events": int(self.n_events.sum()),
                 "faults_with_events": int(np.count_nonzero(self.n_events)),
                 "failed_faults": {STATUS_NAMES[int(s)]: int(np.count_nonzero(self.status == s))
                                   for s in np.unique(self.status[bad])},
+                "start_time_s": float(tl.t[0]), "end_time_s": float(tl.t_end),
+                "perturbations": perturbations(self.experiment, tl),
                 **self.timing}
