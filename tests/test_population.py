@@ -389,3 +389,59 @@ def test_stz_vary_keys_checked_at_load(tmp_path, vary, loading, key, words):
     with pytest.raises(SpecError) as e:
         from_dict(d, base=tmp_path)
     assert e.value.key == key and words in str(e.value) and "\n" not in str(e.value)
+
+
+def test_shards_on_a_dask_cluster_equal_one_process_and_resume(tmp_path):
+    """A population on Dask (two worker processes, one killed, SIGKILL,
+    while it holds a shard): the merged catalog is the one-process run's to
+    the bit; the shards are in the run folder; a rerun through the command
+    line with two shards gone runs only those two."""
+    import json
+    import os
+    import signal
+    import threading
+    import time
+
+    import pandas as pd
+    import yaml
+
+    from triggering.cli import main
+    from triggering.population.shards import SHARD_DIR, run_sharded
+    distributed = pytest.importorskip("distributed")
+    d = _spec(40, (0.0, 4 * T_A), STEP_T + 2 * T_A)
+    one = triggering.run(from_dict(d))
+    killed = []
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        pids = client.run(os.getpid)
+
+        def kill_a_busy_worker():
+            deadline = time.time() + 120
+            while time.time() < deadline and not killed:
+                busy = [w for w, tasks in client.processing().items() if tasks and w in pids]
+                if busy:
+                    os.kill(pids[busy[0]], signal.SIGKILL)
+                    killed.append(busy[0])
+                time.sleep(0.02)
+        killer = threading.Thread(target=kill_a_busy_worker, daemon=True)
+        killer.start()
+        res = run_sharded(from_dict(d), tmp_path / "out", client, shard_size=5)
+        killer.join()
+        assert killed and res.timing["shards"] == {"size": 5, "count": 8, "run_now": 8, "finished_before": 0,
+                                                    "workers": res.timing["shards"]["workers"]}
+        pd.testing.assert_frame_equal(res.events, one.events, check_exact=True)
+        pd.testing.assert_frame_equal(res.rate, one.rate, check_exact=True)
+        np.testing.assert_array_equal(res.y_reached, one.y_reached)
+        shards = sorted((tmp_path / "out" / SHARD_DIR).glob("*.npz"))
+        assert len(shards) == 8
+        for f in shards[2:4]:
+            f.unlink()
+        (tmp_path / "p.yaml").write_text(yaml.safe_dump(d))
+        assert main(["run", str(tmp_path / "p.yaml"), "-o", str(tmp_path / "out"), "-q",
+                     "--scheduler", cluster.scheduler_address]) == 0
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["shards"]["run_now"] == 2 and s["shards"]["finished_before"] == 6
+    one.write(tmp_path / "one")
+    for name in ("events.csv", "rate.csv"):
+        pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "out" / name), pd.read_csv(tmp_path / "one" / name),
+                                      check_exact=True)

@@ -57,6 +57,12 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("spec", help="experiment spec (YAML)")
     r.add_argument("-o", "--outdir", help="output folder (default: results/<name>)")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    r.add_argument("--scheduler", metavar="ADDRESS", help="a population: run its shards of faults on "
+                   "this Dask scheduler ('local': a LocalCluster of one worker per core); resumable")
+    r.add_argument("--dask-local", type=_int_in(1, MAX_WORKERS), metavar="N",
+                   help="a population: start a Dask LocalCluster of N worker processes and run on it")
+    r.add_argument("--shard-size", type=_int_in(1, 10_000_000), metavar="N",
+                   help="faults per shard on Dask (default: 4 shards per worker, at most 10000 faults)")
     _limit_option(r)
     v = sub.add_parser("validate", help="check a spec and print it as it would run")
     v.add_argument("spec", nargs="+", help="experiment spec(s) (YAML)")
@@ -440,24 +446,71 @@ def _first_line(exc) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
-def _population(exp, outdir: Path, quiet: bool) -> int:
+def _population(exp, outdir: Path, quiet: bool, args=None) -> int:
     """``triggering run`` of a spec with a ``population``: events.csv (the
-    merged catalog), rate.csv and summary.json."""
+    merged catalog), rate.csv, summary.json and spec.yaml; on Dask
+    (``--scheduler``, ``--dask-local``) in shards written to OUTDIR/shards
+    as they finish, a rerun skipping those it finds."""
     from .outdir import check_writable
     from .population.run import PopulationResult, run_population
     check_writable(outdir, PopulationResult.OUTPUT_NAMES)
+    dask = args is not None and (args.scheduler or args.dask_local)
     try:
-        res = run_population(exp)
+        res = _population_on_dask(exp, outdir, args) if dask else run_population(exp)
     except ValueError as exc:        # a seeded draw out of a parameter's range: the key, one line
         if not str(exc).startswith("population."):
             raise
         return _error(f"{exp.source}: {exc}")
+    except _DaskUnavailable as exc:
+        return _error(exc)
+    except KeyboardInterrupt:
+        if not dask:
+            raise
+        print(f"error: interrupted; the finished shards are in {outdir / 'shards'} and the same "
+              "command resumes from them", file=sys.stderr)
+        return 130
     res.write(outdir)
     s = res.summary
     if not quiet or s["failed_faults"]:
+        sh = s.get("shards")
+        where = (f"; {sh['count']} shards of {sh['size']} on {sh['workers']} Dask workers, "
+                 f"{sh['run_now']} run now, {sh['finished_before']} finished before" if sh else "")
         print(f"{exp.name}: {s['size']} faults, {s['n_events']} events, failed: "
-              f"{s['failed_faults'] or 'none'} ({s['wall_time_s']:.2f} s)")
+              f"{s['failed_faults'] or 'none'} ({s['wall_time_s']:.2f} s{where})")
     return 1 if s["failed_faults"] else 0
+
+
+class _DaskUnavailable(RuntimeError):
+    """--scheduler without Dask, or a scheduler that does not answer."""
+
+
+def _population_on_dask(exp, outdir: Path, args):
+    """A population's shards on the Dask cluster the options name."""
+    if args.scheduler and args.dask_local:
+        raise _DaskUnavailable("give --scheduler or --dask-local, not both")
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise _DaskUnavailable("--scheduler needs Dask: pip install -e \".[dask]\"") from None
+    from .population.shards import run_sharded
+    cluster = None
+    if args.dask_local or args.scheduler == "local":
+        import os
+        cluster = LocalCluster(n_workers=args.dask_local or os.cpu_count() or 1, threads_per_worker=1,
+                               processes=True, dashboard_address=None)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(args.scheduler, timeout=SCHEDULER_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
+            raise _DaskUnavailable(f"--scheduler {args.scheduler}: cannot reach it within "
+                                   f"{SCHEDULER_TIMEOUT_S} s ({type(exc).__name__}: {_first_line(exc)})") from None
+    try:
+        return run_sharded(exp, outdir, client, shard_size=args.shard_size)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -532,6 +585,9 @@ def _command(args) -> int:
         return _error(f"{args.spec}: fit: this spec fits a law to a record; run it with "
                       f"`triggering fit {args.spec}` (or remove its fit: block to run the experiment)")
     exp = load(args.spec, limits)
+    if (args.scheduler or args.dask_local or args.shard_size) and getattr(exp, "population", None) is None:
+        return _error(f"{args.spec}: --scheduler, --dask-local and --shard-size run a population's "
+                      "shards (a spec with population:); a sweep takes them with `triggering sweep`")
     outdir = Path(args.outdir) if args.outdir else Path("results") / exp.name
     from .outdir import check_writable
     if exp.model == "seismicity-rate":
@@ -541,7 +597,7 @@ def _command(args) -> int:
         check_writable(outdir, ClockAdvanceResult.OUTPUT_NAMES)     # before the runs
         return _clock_advance(exp, outdir, args.quiet)
     if exp.population is not None:
-        return _population(exp, outdir, args.quiet)
+        return _population(exp, outdir, args.quiet, args)
     from .results import output_names
     from .runner import run
 

@@ -217,9 +217,8 @@ def build_schedule_for(exp):
     return build_schedule(exp, extra_times=np.linspace(tl.t[0], tl.t_end, CHECKS + 1)[1:-1], timeline=tl)
 
 
-def run_population(exp, *, threads: int = 2):
-    """The :class:`PopulationResult` of ``exp`` (an experiment with a
-    ``population``)."""
+def compiled_method(exp):
+    """The population's compiled method, warmed up for its law."""
     from ..solvers.bound import warm_up
     from ..solvers.methods import method as method_of
 
@@ -227,19 +226,37 @@ def run_population(exp, *, threads: int = 2):
     if not m.compiled:
         raise ValueError(f"solver.method: a population runs a compiled method (rodas, radau5, dop853), "
                          f"not {exp.solver.method}")
-    schedule = build_schedule_for(exp)
     warm_up(exp.law, m)
+    return m
+
+
+def run_population(exp, *, threads: int = 2):
+    """The :class:`PopulationResult` of ``exp`` (an experiment with a
+    ``population``)."""
+    m = compiled_method(exp)
+    schedule = build_schedule_for(exp)
     inp = inputs(exp, schedule)
+    wall = time.perf_counter()
+    events, n_ev, status, t_reached, Y_end, stats, wall_kernel = faults(exp, schedule, inp, m, threads)
+    wall = time.perf_counter() - wall
+    return PopulationResult(exp, schedule, events, status, t_reached, Y_end, n_ev,
+                            {"wall_time_s": wall, "kernel_wall_time_s": wall_kernel,
+                             "steps_accepted": int(stats[0]), "steps_rejected": int(stats[1])})
+
+
+def faults(exp, schedule, inp: PopulationInputs, m, threads: int = 2):
+    """The faults of ``inp`` (all, or a shard's rows) integrated and
+    tabulated: (event columns with ``slider`` the row in ``inp``, events
+    per fault, status, time and state reached, step counters, the kernel's
+    wall time).  A fault's outcome depends on its row only, so shards
+    joined in order are the whole population's, to the bit."""
     wall = time.perf_counter()
     log, offsets, status, t_reached, Y_end, stats = integrate(exp, schedule, inp, m, threads)
     wall_kernel = time.perf_counter() - wall
     events, n_ev = catalog(log, offsets, exp, schedule)
     if stop_onsets(exp.population) > exp.population.events_per_slider:     # the onset it stopped at
         events, n_ev = first_events(events, n_ev, exp.population.events_per_slider)
-    wall = time.perf_counter() - wall
-    return PopulationResult(exp, schedule, events, status, t_reached, Y_end, n_ev,
-                            {"wall_time_s": wall, "kernel_wall_time_s": wall_kernel,
-                             "steps_accepted": int(stats[0]), "steps_rejected": int(stats[1])})
+    return events, n_ev, status, t_reached, Y_end, stats, wall_kernel
 
 
 # what a cut event (stopped at its onset by the stop rule) has not reached
