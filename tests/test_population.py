@@ -295,19 +295,21 @@ def test_written_spec_yaml_runs_the_same_population(tmp_path):
 
 def test_rate_change_per_perturbation_in_equal_windows():
     """The report's rate change at each perturbation: beta of Matthews &
-    Reasenberg (1988) in equal windows bounded by the neighbours; for
-    equal windows beta = (n_a - n/2) / sqrt(n/4)."""
+    Reasenberg (1988) in equal windows, bounded by the neighbours and a
+    transient's duration; for equal windows beta = (n_a - n/2) / sqrt(n/4)."""
     from triggering.report import rate_changes
     rng = np.random.default_rng(0)
-    t = np.sort(np.r_[rng.uniform(0, 100, 200), rng.uniform(40, 50, 60), rng.uniform(70, 100, 30)])
-    pert = [{"time_s": 40.0, "mechanism": "static"}, {"time_s": 70.0, "mechanism": "dynamic"}]
+    t = np.sort(np.r_[rng.uniform(0, 100, 200), rng.uniform(40, 50, 60), rng.uniform(70, 75, 30)])
+    pert = [{"time_s": 40.0, "start_time_s": 40.0, "end_time_s": None, "mechanism": "static"},
+            {"time_s": 72.0, "start_time_s": 70.0, "end_time_s": 74.0, "mechanism": "dynamic"}]
     got = rate_changes(t, pert, 0.0, 100.0)
-    for p, (lo, hi) in zip(got, [(10.0, 70.0), (40.0, 100.0)]):
-        n_b = np.count_nonzero((t >= lo) & (t < p["time_s"]))
-        n_a = np.count_nonzero((t >= p["time_s"]) & (t < hi))
+    for p, (lo, split, hi) in zip(got, [(10.0, 40.0, 70.0), (66.0, 70.0, 74.0)]):
+        n_b = np.count_nonzero((t >= lo) & (t < split))
+        n_a = np.count_nonzero((t >= split) & (t < hi))
         n = n_b + n_a
+        assert p["split_s"] == split and p["window_s"] == pytest.approx(hi - split, rel=1e-12)
         assert p["beta"] == pytest.approx((n_a - n / 2) / math.sqrt(n / 4), rel=1e-12)
-        assert p["rate_ratio"] == pytest.approx(n_a / n_b, rel=1e-12) and p["mechanism"] in p.values()
+        assert p["rate_ratio"] == pytest.approx(n_a / n_b, rel=1e-12) and p["beta"] > 2
 
 
 def test_magnitudes_follow_the_crack_and_gutenberg_richter(step_population):

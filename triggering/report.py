@@ -34,10 +34,10 @@ Reads whatever a run left in OUTDIR and writes PNG figures into
   the run wrote it), the stress perturbations marked, static (steps) solid
   and dynamic (pulses, records, vibration) dashed; (b) the cumulative count
   and the theory's; (c) the rate change at each perturbation, per
-  mechanism: Matthews & Reasenberg's beta of the rate after it against
-  the rate before it, in equal windows bounded by the neighbouring
-  perturbations (or the run's start and end), |beta| = 2 marked, the rate
-  ratio written;
+  mechanism: Matthews & Reasenberg's beta of the rate after its start
+  against the rate before, in equal windows bounded by the neighbouring
+  perturbations (or the run's start and end) and, for a transient, by its
+  own duration; |beta| = 2 marked, the rate ratio written;
   ``frequency_magnitude.png`` with magnitudes (``patch_radius``): the
   number of events of magnitude >= M, and the b-value (Aki 1965);
 * ``ensemble.png`` (from the ``sweep.parquet`` of an ensemble of records,
@@ -292,25 +292,32 @@ def _population_inputs(outdir: Path) -> dict:
 def rate_changes(onsets, perturbations, t_start: float, t_end: float) -> list[dict]:
     """Matthews & Reasenberg's rate change at each perturbation
     (:func:`triggering.analysis.catalog.rate_change`) in two windows of
-    equal length before and after it, as long as the neighbouring
-    perturbations (or ``t_start``, ``t_end``) allow: equal windows keep a
-    steady trend (an earlier step's decay) from weighing on one side more;
-    the perturbation's dict with ``beta``, ``rate_ratio`` and ``p_value``
-    (NaN where a window is empty of time)."""
+    equal length w before and after its start: a static step's as long
+    as the neighbouring perturbations (or ``t_start``, ``t_end``) allow, a
+    transient's (with an end) no longer than the transient itself, so
+    that the slow decay of an earlier step's aftershocks does not read as
+    the transient's effect.  Equal windows keep a steady trend from
+    weighing on one side more.  Each perturbation's dict with ``split_s``,
+    ``window_s``, ``beta``, ``rate_ratio`` and ``p_value`` (NaN where a
+    window has no length)."""
     import numpy as np
 
     from .analysis.catalog import CatalogError, rate_change
-    times = [p["time_s"] for p in perturbations]
     out = []
     for i, p in enumerate(perturbations):
-        lo = times[i - 1] if i > 0 else t_start
-        hi = times[i + 1] if i + 1 < len(times) else t_end
-        w = min(p["time_s"] - lo, hi - p["time_s"])
+        t = p["start_time_s"] if p.get("end_time_s") is not None else p["time_s"]
+        lo = perturbations[i - 1]["time_s"] if i > 0 else t_start
+        hi = perturbations[i + 1]["start_time_s"] if i + 1 < len(perturbations) else t_end
+        w = min(t - lo, hi - t)
+        if p.get("end_time_s") is not None:
+            w = min(w, p["end_time_s"] - t)
         try:
-            rc = rate_change(np.asarray(onsets, dtype=float), p["time_s"], p["time_s"] - w, p["time_s"] + w)
-            out.append({**p, "beta": rc.beta, "rate_ratio": rc.rate_ratio, "p_value": rc.p_value})
+            rc = rate_change(np.asarray(onsets, dtype=float), t, t - w, t + w)
+            out.append({**p, "split_s": t, "window_s": w, "beta": rc.beta, "rate_ratio": rc.rate_ratio,
+                        "p_value": rc.p_value})
         except CatalogError:
-            out.append({**p, "beta": math.nan, "rate_ratio": math.nan, "p_value": math.nan})
+            out.append({**p, "split_s": t, "window_s": w, "beta": math.nan, "rate_ratio": math.nan,
+                        "p_value": math.nan})
     return out
 
 
