@@ -12,7 +12,7 @@ spring: {stiffness: 1e-3 MPa/um, radiation_damping: 5 MPa*s/m}
 loading: [{velocity: 1 um/s, until_time: 200 s}]
 stress:
   - {kind: step, component: shear, amplitude: 0.1 MPa, start_time: 10 s}
-  - {kind: gaussian, component: shear, amplitude: 0.02 MPa, sigma: 2 s, center_time: 100 s}
+  - {kind: gaussian, component: shear, amplitude: 0.05 MPa, sigma: 2 s, center_time: 100 s}
 events: {on: 100, off: 2}
 population:
   size: 2000

@@ -4,9 +4,10 @@ summary (``perturbations``) and the report's rate change per mechanism.
 A step of the shear or normal stress is **static** (a permanent change);
 a pulse (window, hann, tukey, gaussian), a record (``kind: waveform``,
 a table) and vibration are **dynamic** (transient).  Each entry is placed
-on the run's timeline as the schedule places it; its time is its start
-(a Gaussian's centre: its start is GAUSS_CUT sigma before, where it has
-no effect yet).
+on the run's timeline as the schedule places it; its time is its start,
+a Gaussian's its centre, and a Gaussian spans centre -+ 2 sigma (95 % of
+its area: the schedule's cut at GAUSS_CUT sigma is where it has no effect
+left).
 """
 from __future__ import annotations
 
@@ -39,7 +40,11 @@ def perturbations(exp, timeline) -> list[dict]:
                     add(key, "step", component, a + k * (p.period or 0.0), math.inf)
             elif isinstance(p, (StressPulse, Pulse)):
                 for a, b in pulse_times(p, timeline, key):
-                    add(key, p.kind, component, a, b, 0.5 * (a + b) if p.kind == "gaussian" else None)
+                    if p.kind == "gaussian":
+                        c = 0.5 * (a + b)
+                        add(key, p.kind, component, c - 2 * p.sigma, c + 2 * p.sigma, c)
+                    else:
+                        add(key, p.kind, component, a, b)
             else:        # a record or a table: its first sample (a table's from its file)
                 a = _record_start(p, timeline, key)
                 if a is not None:
