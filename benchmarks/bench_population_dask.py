@@ -9,9 +9,12 @@ every worker (each worker process loads the kernels from numba's cache once),
 then the population, best of ``--repeat`` (each into an empty folder).
 The merged catalog is checked equal to the one-process run's, to the bit.
 
-Times are wall clock (the workers are other processes) on a shared machine:
-the load average is printed beside them; speed-ups are ratios to the
-one-process run measured in the same invocation.
+Times are wall clock (the workers are other processes) on a shared machine,
+the load average printed beside them; speed-ups are ratios to the
+one-process run measured in the same invocation.  The CPU column is the
+process time of the one-process run, and of the tasks summed (each shard's
+schedule, integration and catalog, in its worker): their ratio is the
+sharding's cost in work, which a loaded machine does not blur.
 
 Usage::
 
@@ -60,12 +63,12 @@ def main() -> None:
     from triggering.population.shards import run_sharded, run_shard
     d = spec(args.size)
     triggering.run(from_dict(spec(8)))                     # kernels loaded
-    best = float("inf")
+    best, cpu1 = float("inf"), float("inf")
     for _ in range(args.repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         one = run_population(from_dict(d), threads=1)
-        best = min(best, time.perf_counter() - t)
-    rows = [("one process, 1 thread", "", best, 1.0, one.timing["kernel_wall_time_s"], os.getloadavg()[0])]
+        best, cpu1 = min(best, time.perf_counter() - t), min(cpu1, time.process_time() - c)
+    rows = [("one process, 1 thread", "", best, 1.0, cpu1, os.getloadavg()[0])]
     for n in (1, 2):
         t = time.perf_counter()
         with distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
@@ -87,13 +90,13 @@ def main() -> None:
                     t = time.perf_counter()
                     res = run_sharded(from_dict(d), tmp, client, shard_size=args.shard_size)
                     if time.perf_counter() - t < wall:
-                        wall, kernel = time.perf_counter() - t, res.timing["kernel_wall_time_s"]
+                        wall, kernel = time.perf_counter() - t, res.timing["tasks_cpu_time_s"]
             pd.testing.assert_frame_equal(res.events, one.events, check_exact=True)
         rows.append((f"Dask LocalCluster, {n} worker{'s' * (n > 1)}", f"{start:.1f}", wall, best / wall,
                      kernel, os.getloadavg()[0]))
     out = [f"{args.size} faults, shards of {args.shard_size} ({-(-args.size // args.shard_size)} tasks); "
            "wall clock, best of " f"{args.repeat}; catalog equal to the one-process run's to the bit", "",
-           "| run | cluster start (s) | wall (s) | speed-up | ms/fault | kernels' wall, summed over tasks (s) "
+           "| run | cluster start (s) | wall (s) | speed-up | ms/fault | CPU (s; Dask: summed over its tasks) "
            "| load avg (1 min) |", "|---|---:|---:|---:|---:|---:|---:|"]
     for name, start, wall, speed, kernel, load in rows:
         out.append(f"| {name} | {start} | {wall:.2f} | {speed:.2f} | {1e3 * wall / args.size:.3f} | "

@@ -57,13 +57,14 @@ def run_shard(exp, Y0, slots, values) -> dict:
     # a copy binds the law: the shared one (scattered) must stay picklable, the
     # scheduler may copy it from this worker to another
     exp = copy.copy(exp)
+    cpu = time.process_time()
     m = compiled_method(exp)
     schedule = build_schedule_for(exp)
     events, n_ev, status, t_reached, Y_end, stats, wall = faults(
         exp, schedule, PopulationInputs(Y0, slots, values), m, threads=1)
     return {**{f"ev:{c}": v for c, v in events.items()}, "n_events": n_ev, "status": status,
             "t_reached": t_reached, "y_reached": Y_end, "stats": stats,
-            "kernel_wall_time_s": np.array(wall)}
+            "kernel_wall_time_s": np.array(wall), "cpu_time_s": np.array(time.process_time() - cpu)}
 
 
 class ShardStore:
@@ -159,5 +160,7 @@ def merge(exp, schedule, bounds, parts):
                             cat("n_events"), {"wall_time_s": math.nan,
                                               "kernel_wall_time_s": float(sum(float(p["kernel_wall_time_s"])
                                                                               for p in parts)),
+                                              "tasks_cpu_time_s": float(sum(float(p["cpu_time_s"])
+                                                                            for p in parts)),
                                               "steps_accepted": int(stats[0]),
                                               "steps_rejected": int(stats[1])})
