@@ -393,6 +393,32 @@ def test_stz_vary_keys_checked_at_load(tmp_path, vary, loading, key, words):
     assert e.value.key == key and words in str(e.value) and "\n" not in str(e.value)
 
 
+def test_varied_cns_faults_equal_single_runs(tmp_path):
+    """vary on CNS (the same path as STZ's): a_tilde and the spring's
+    stiffness per fault, from a table of (mu, phi); each fault's first
+    onset is the single run's with its parameters and initial state."""
+    base = dict(name="cns-vary", model="cns", pressure=5,
+                material=dict(a_tilde=0.02, mu_star=0.4, thickness="0.1 mm", creep=[{"A": "1e-10 /Pa/s"}]),
+                spring=dict(stiffness="2e9 Pa/m", radiation_damping="3 MPa*s/m"),
+                loading=[dict(velocity="1 um/s", until_time=3000)], events=dict(on=100, off=2),
+                solver=dict(method="rodas", rtol=1e-8), outputs=["events", "summary"])
+    states = [(0.6, 0.25), (0.62, 0.24)]
+    (tmp_path / "s.csv").write_text("mu,phi\n" + "".join(f"{m},{p}\n" for m, p in states))
+    d = {**base, "population": dict(size=2, seed=2, events_per_slider=1, initial={"table": "s.csv"},
+                                    vary={"material.a_tilde": {"uniform": [0.018, 0.022]},
+                                          "spring.stiffness": {"lognormal": ["2e9 Pa/m", 0.1]}})}
+    pop = triggering.run(from_dict(d, base=tmp_path))
+    rng = np.random.default_rng(2)
+    a, k = rng.uniform(0.018, 0.022, 2), 2e3 * np.exp(rng.normal(0.0, 0.1, 2))     # MPa/m
+    assert pop.summary["failed_faults"] == {} and len(pop.events) == 2
+    for j, (m, p) in enumerate(states):
+        one = triggering.run({**base, "material": {**base["material"], "a_tilde": a[j]},
+                              "spring": {**base["spring"], "stiffness": k[j]},
+                              "initial": {"shear_stress": m * 5, "porosity": p}}).events
+        got = pop.events.loc[pop.events["slider"] == j, "onset_time_s"].iloc[0]
+        assert abs(got - one["onset_time_s"].iloc[0]) <= 1e-6 * one["onset_time_s"].iloc[0], (j, got, one)
+
+
 def test_shards_on_a_dask_cluster_equal_one_process_and_resume(tmp_path):
     """A population on Dask (two worker processes, one killed, SIGKILL,
     while it holds a shard): the merged catalog is the one-process run's to

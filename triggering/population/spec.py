@@ -121,7 +121,7 @@ def _distribution(ctx, v: Any, key: str, unit: str = "") -> Distribution:
     return Distribution(kind, (a, b))
 
 
-def _table(ctx, d: dict, model: str) -> TableInitial:
+def _table(ctx, d: dict, exp) -> TableInitial:
     import numpy as np
     import pandas as pd
     from ..experiment.load import _check_keys
@@ -135,7 +135,10 @@ def _table(ctx, d: dict, model: str) -> TableInitial:
     except (OSError, ValueError) as exc:
         raise ctx.error("population.initial.table", f"cannot read {path}: {exc}".splitlines()[0]) from None
     path = path.resolve()
-    need = ("velocity_m_s", "theta_s") if model == "rate-and-state" else ("mu", "chi")
+    model = exp.model
+    # a law's first two states are its dynamical ones (STZ: mu, chi; CNS: mu, phi); the
+    # others (plastic strain, slip, load point) are accumulators that start at 0
+    need = ("velocity_m_s", "theta_s") if model == "rate-and-state" else tuple(exp.law.state_names[:2])
     missing = [c for c in need if c not in df.columns]
     if missing:
         raise ctx.error("population.initial.table", f"{path.name} lacks the column(s) "
@@ -182,7 +185,7 @@ def population_block(ctx, v: Any, exp) -> Population:
                         f"{_describe(n_stop)}")
     ini = _mapping(ctx, d["initial"], "population.initial")
     if "table" in ini:
-        initial = _table(ctx, ini, exp.model)
+        initial = _table(ctx, ini, exp)
         if len(next(iter(initial.columns.values()))) != int(size):
             raise ctx.error("population.initial.table", f"{Path(initial.file).name} has "
                             f"{len(next(iter(initial.columns.values())))} rows, population.size is "
