@@ -205,6 +205,11 @@ def test_cli_run_writes_catalog_and_rate(tmp_path, capsys):
     assert main(["run", str(tmp_path / "big.yaml"), "-o", str(tmp_path / "o2")]) == 2
     err = capsys.readouterr().err.strip()
     assert "population.size" in err and "--limit population=N" in err and "\n" not in err
+    del d["population"]          # a single fault: no shards to run on Dask
+    (tmp_path / "one.yaml").write_text(yaml.safe_dump(d))
+    assert main(["run", str(tmp_path / "one.yaml"), "-o", str(tmp_path / "o3"), "--dask-local", "2"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "population:" in err and "\n" not in err and not (tmp_path / "o3").exists()
 
 
 def test_stz_population_from_a_table_equals_single_runs(tmp_path):

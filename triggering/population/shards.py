@@ -34,10 +34,15 @@ TASKS_PER_WORKER = 4        # by default: enough shards to balance the load
 
 
 def population_key(exp) -> str:
-    """A content hash of the population's spec as run (the shards' names)."""
+    """A content hash of the population's spec as run and of its table's
+    values (an edited table is another population): the shards' names."""
     from ..experiment.spec import to_dict
-    blob = json.dumps(to_dict(exp), sort_keys=True, default=str)
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+    from .spec import TableInitial
+    h = hashlib.sha256(json.dumps(to_dict(exp), sort_keys=True, default=str).encode())
+    if isinstance(exp.population.initial, TableInitial):
+        for c, v in sorted(exp.population.initial.columns.items()):
+            h.update(c.encode() + np.ascontiguousarray(v, dtype=float).tobytes())
+    return h.hexdigest()[:16]
 
 
 def shard_bounds(size: int, shard_size: int) -> list[tuple[int, int]]:
