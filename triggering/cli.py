@@ -463,6 +463,12 @@ def _population(exp, outdir: Path, quiet: bool, args=None) -> int:
         return _error(f"{exp.source}: {exc}")
     except _DaskUnavailable as exc:
         return _error(exc)
+    except RuntimeError as exc:
+        from .population.shards import ShardError
+        if not isinstance(exc, ShardError):
+            raise
+        print(f"error: {exp.source}: a shard failed: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         if not dask:
             raise

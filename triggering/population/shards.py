@@ -11,7 +11,9 @@ atomically (a temporary file renamed into place), so a run stopped at any
 instant leaves only whole shards; ``<key>`` is a hash of the spec as run,
 so a rerun of the same spec skips the shards it finds, and shards of
 another spec are ignored (never deleted).  A worker that dies loses only
-its task: Dask runs it again on another worker.  When every shard is
+its task: Dask runs it again on another worker (the experiment goes to the
+workers as a task's result, which Dask can recompute, not as scattered
+data, which a dead worker loses for good).  When every shard is
 there, the merged catalog (the shards in fault order: each fault's outcome
 depends on its own row only) is the one-process run's to the bit, and the
 folder gets events.csv, rate.csv, summary.json and spec.yaml as
@@ -59,8 +61,8 @@ def run_shard(exp, Y0, slots, values) -> dict:
     import copy
 
     from .run import PopulationInputs, build_schedule_for, compiled_method, faults
-    # a copy binds the law: the shared one (scattered) must stay picklable, the
-    # scheduler may copy it from this worker to another
+    # a copy binds the law: the shared one must stay picklable, the scheduler
+    # may copy it from this worker to another
     exp = copy.copy(exp)
     cpu = time.process_time()
     m = compiled_method(exp)
@@ -70,6 +72,14 @@ def run_shard(exp, Y0, slots, values) -> dict:
     return {**{f"ev:{c}": v for c, v in events.items()}, "n_events": n_ev, "status": status,
             "t_reached": t_reached, "y_reached": Y_end, "stats": stats,
             "kernel_wall_time_s": np.array(wall), "cpu_time_s": np.array(time.process_time() - cpu)}
+
+
+class ShardError(RuntimeError):
+    """A shard that failed (its task raised, or Dask gave it up)."""
+
+
+def _same(x):
+    return x
 
 
 class ShardStore:
@@ -119,7 +129,9 @@ def run_sharded(exp, outdir, client, *, shard_size: int | None = None, progress=
     done = store.finished(bounds)
     todo = [b for b in bounds if b not in done]
     exp.__dict__.pop("law", None)        # a bound law does not pickle: each worker binds its own
-    [exp_f] = client.scatter([exp], broadcast=True)
+    # the experiment as a task's result, not scattered: Dask recomputes a
+    # result lost with its worker, but scattered data it cannot
+    exp_f = client.submit(_same, exp, pure=False)
     window = TASKS_PER_WORKER * n_workers
     queue = list(reversed(todo))
     futures = {}
@@ -135,7 +147,16 @@ def run_sharded(exp, outdir, client, *, shard_size: int | None = None, progress=
         submit()
     for f in ac:
         lo, hi = futures.pop(f)
-        store.write(lo, hi, f.result())
+        try:
+            part = f.result()
+        except Exception as exc:      # the task raised, or Dask gave it up (KilledWorker ...)
+            for other in futures:
+                other.cancel()
+            n = len(store.finished(bounds))
+            raise ShardError(f"faults {lo} to {hi - 1}: {type(exc).__name__}: {' '.join(str(exc).split())}; "
+                             f"{n} of {len(bounds)} shards are finished in {store.dir} and the same "
+                             "command resumes from them") from exc
+        store.write(lo, hi, part)
         f.release()
         if progress is not None:
             progress(hi - lo)
