@@ -117,7 +117,7 @@ def run_sharded(exp, outdir, client, *, shard_size: int | None = None, progress=
     shards finished are kept for the rerun."""
     from distributed import as_completed
 
-    from .run import PopulationResult, build_schedule_for, inputs
+    from .run import build_schedule_for, inputs
     t0 = time.perf_counter()
     schedule = build_schedule_for(exp)
     inp = inputs(exp, schedule)
