@@ -479,7 +479,8 @@ def _population(exp, outdir: Path, quiet: bool, args=None) -> int:
     s = res.summary
     if not quiet or s["failed_faults"]:
         sh = s.get("shards")
-        where = (f"; {sh['count']} shards of {sh['size']} on {sh['workers']} Dask workers, "
+        where = (f"; {sh['count']} shards of {sh['size']} on {sh['workers']} Dask "
+                 f"worker{'s' * (sh['workers'] != 1)}, "
                  f"{sh['run_now']} run now, {sh['finished_before']} finished before" if sh else "")
         print(f"{exp.name}: {s['size']} faults, {s['n_events']} events, failed: "
               f"{s['failed_faults'] or 'none'} ({s['wall_time_s']:.2f} s{where})")

@@ -9,8 +9,9 @@ and tabulates their catalog (:func:`~.run.faults`).  As each shard comes
 back the driver writes it to ``OUTDIR/shards/<key>-<first>-<end>.npz``
 atomically (a temporary file renamed into place), so a run stopped at any
 instant leaves only whole shards; ``<key>`` is a hash of the spec as run,
-so a rerun of the same spec skips the shards it finds, and shards of
-another spec are ignored (never deleted).  A worker that dies loses only
+so a rerun of the same spec skips the shards it finds (in their shard
+size, unless another is given), and shards of another spec are ignored
+(never deleted).  A worker that dies loses only
 its task: Dask runs it again on another worker (the experiment goes to the
 workers as a task's result, which Dask can recompute, not as scattered
 data, which a dead worker loses for good).  When every shard is
@@ -92,6 +93,12 @@ class ShardStore:
     def path(self, lo: int, hi: int) -> Path:
         return self.dir / f"{self.key}-{lo:010d}-{hi:010d}.npz"
 
+    def shard_size(self) -> int | None:
+        """The shard size of this population's shards already here (its
+        first shard's), so a rerun on another cluster resumes them."""
+        first = sorted(self.dir.glob(f"{self.key}-0000000000-*.npz")) if self.dir.is_dir() else []
+        return int(first[0].stem.rsplit("-", 1)[1]) if first else None
+
     def finished(self, bounds) -> set:
         return {b for b in bounds if self.path(*b).is_file()}
 
@@ -123,9 +130,9 @@ def run_sharded(exp, outdir, client, *, shard_size: int | None = None, progress=
     inp = inputs(exp, schedule)
     size = inp.Y0.shape[0]
     n_workers = max(1, sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values()))
-    shard_size = shard_size or default_shard_size(size, n_workers)
-    bounds = shard_bounds(size, shard_size)
     store = ShardStore(outdir, population_key(exp))
+    shard_size = shard_size or store.shard_size() or default_shard_size(size, n_workers)
+    bounds = shard_bounds(size, shard_size)
     done = store.finished(bounds)
     todo = [b for b in bounds if b not in done]
     exp.__dict__.pop("law", None)        # a bound law does not pickle: each worker binds its own
