@@ -216,6 +216,11 @@ def test_cli_run_writes_catalog_and_rate(tmp_path, capsys):
     assert main(["run", str(tmp_path / "big.yaml"), "-o", str(tmp_path / "o2")]) == 2
     err = capsys.readouterr().err.strip()
     assert "population.size" in err and "--limit population=N" in err and "\n" not in err
+    del d["population"]          # a single fault: no shards to run on Dask
+    (tmp_path / "one.yaml").write_text(yaml.safe_dump(d))
+    assert main(["run", str(tmp_path / "one.yaml"), "-o", str(tmp_path / "o3"), "--dask-local", "2"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "population:" in err and "\n" not in err and not (tmp_path / "o3").exists()
 
 
 def test_stz_population_from_a_table_equals_single_runs(tmp_path):
@@ -486,3 +491,221 @@ def test_dop853_rejects_a_step_whose_stages_overflow():
     y0 = res.trajectory.iloc[0]
     ref = _reference_onset(float(y0["mu"]), float(y0["theta_s"]))
     assert abs(got - ref) <= 1e-3 * (ref - STEP_T), (got, ref)
+
+def test_written_spec_yaml_runs_the_same_population(tmp_path):
+    """The run folder's spec.yaml holds the population block: loaded back
+    from another folder it is the same experiment (table, vary, patch
+    radius, rate bins) and runs to the same catalog, to the bit."""
+    import yaml
+
+    from triggering.cli import main
+    from triggering.experiment.load import load
+    exp = from_dict(_spec(3, (20.0, 60.0), 100.0))
+    Y0 = inputs(exp, build_schedule_for(exp)).Y0
+    v = dieterich_velocity(20.0 + (np.arange(3) + 0.5) * 40.0 / 3, A, H, SIGMA, TAU_DOT)
+    (tmp_path / "in").mkdir()
+    np.savetxt(tmp_path / "in" / "t.csv", np.c_[v, DC / V0 * np.exp(Y0[:, 1])], delimiter=",",
+               header="velocity_m_s,theta_s", comments="", fmt="%.17g")
+    d = _spec(3, (0, 1), 100.0, vary={"material.a": {"normal": [A, 1e-4]}},
+              patch_radius={"lognormal": ["50 m", 0.3]}, rate={"bins": 7, "log": True})
+    d["population"]["initial"] = {"table": "t.csv"}
+    (tmp_path / "in" / "p.yaml").write_text(yaml.safe_dump(d))
+    assert main(["run", str(tmp_path / "in" / "p.yaml"), "-o", str(tmp_path / "out"), "-q"]) == 0
+    first = load(tmp_path / "in" / "p.yaml")
+    written = yaml.safe_load((tmp_path / "out" / "spec.yaml").read_text())
+    assert written["population"]["initial"] == {"table": str((tmp_path / "in" / "t.csv").resolve())}
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "elsewhere" / "spec.yaml").write_text((tmp_path / "out" / "spec.yaml").read_text())
+    again = load(tmp_path / "elsewhere" / "spec.yaml")
+    assert again == first and again.population.patch_radius == first.population.patch_radius
+    a, b = triggering.run(first), triggering.run(again)
+    import pandas as pd
+    pd.testing.assert_frame_equal(a.events, b.events, check_exact=True)
+    pd.testing.assert_frame_equal(a.rate, b.rate, check_exact=True)
+    assert "magnitude" in a.events and len(a.rate) == 7
+    # triggering report draws the population's rate and, with magnitudes, their distribution
+    assert main(["report", str(tmp_path / "out"), "--dpi", "50", "-q"]) == 0
+    assert {p.name for p in (tmp_path / "out" / "figures").glob("*.png")} == {"population.png",
+                                                                        "frequency_magnitude.png"}
+
+
+def test_rate_change_per_perturbation_in_equal_windows():
+    """The report's rate change at each perturbation: beta of Matthews &
+    Reasenberg (1988) in equal windows, bounded by the neighbours and a
+    transient's duration; for equal windows beta = (n_a - n/2) / sqrt(n/4)."""
+    from triggering.report import rate_changes
+    rng = np.random.default_rng(0)
+    t = np.sort(np.r_[rng.uniform(0, 100, 200), rng.uniform(40, 50, 60), rng.uniform(70, 75, 30)])
+    pert = [{"time_s": 40.0, "start_time_s": 40.0, "end_time_s": None, "mechanism": "static"},
+            {"time_s": 72.0, "start_time_s": 70.0, "end_time_s": 74.0, "mechanism": "dynamic"}]
+    got = rate_changes(t, pert, 0.0, 100.0)
+    for p, (lo, split, hi) in zip(got, [(10.0, 40.0, 70.0), (66.0, 70.0, 74.0)]):
+        n_b = np.count_nonzero((t >= lo) & (t < split))
+        n_a = np.count_nonzero((t >= split) & (t < hi))
+        n = n_b + n_a
+        assert p["split_s"] == split and p["window_s"] == pytest.approx(hi - split, rel=1e-12)
+        assert p["beta"] == pytest.approx((n_a - n / 2) / math.sqrt(n / 4), rel=1e-12)
+        assert p["rate_ratio"] == pytest.approx(n_a / n_b, rel=1e-12) and p["beta"] > 2
+
+
+def test_magnitudes_follow_the_crack_and_gutenberg_richter(step_population):
+    """patch_radius {pareto: [r_min, alpha]}: each event's M0 = (16/7)
+    dtau r^3 and Mw = (2/3)(log10 M0 - 9.1); the faults run as without
+    radii (the onsets to the bit), each kept event's stress drop is the
+    single run's (the fault runs on to its next onset), and with nearly
+    equal stress drops Mw = 2 log10 r + const, so P(M > m) ~ 10^(-alpha m / 2):
+    b = alpha/2 = 1."""
+    from triggering.analysis.catalog import b_value
+    d = _spec(600, (0.0, 6 * T_A), STEP_T + 3 * T_A, patch_radius={"pareto": ["100 m", 2.0]})
+    res = triggering.run(d)
+    ev, ref = res.events, step_population.events
+    np.testing.assert_array_equal(ev["onset_time_s"], ref["onset_time_s"])
+    np.testing.assert_array_equal(ev["slider"], ref["slider"])
+    assert res.summary["n_events"] == len(ev) == len(ref)
+    done = np.isfinite(ev["end_time_s"]).to_numpy()
+    assert done.mean() > 0.95 and (ev["patch_radius_m"] >= 100.0).all()
+    m0 = 16 / 7 * ev["stress_drop_MPa"] * 1e6 * ev["patch_radius_m"] ** 3
+    np.testing.assert_allclose(ev["seismic_moment_N_m"][done], m0[done], rtol=1e-15)
+    np.testing.assert_allclose(10 ** (1.5 * ev["magnitude"][done] + 9.1), m0[done], rtol=1e-12)
+    assert ev["magnitude"][~done].isna().all()
+    # a fault's stress drop is its single run's (same initial state, to the end of the loading)
+    exp = from_dict(d)
+    Y0 = inputs(exp, build_schedule_for(exp)).Y0
+    k = int(ev["slider"][done].iloc[len(ev) // 2])
+    one = _spec(1, (0, 1), STEP_T + 3 * T_A)
+    del one["population"]
+    s = (Y0[k, 0] - MU0 - B * Y0[k, 1]) / A
+    one["initial"] = {"velocity": A / (ETA / SIGMA) * float(lambertw(ETA / SIGMA * V0 / A * math.exp(s)).real),
+                      "theta": DC / V0 * math.exp(Y0[k, 1])}
+    single = triggering.run(one).events.iloc[0]
+    got = ev[ev["slider"] == k].iloc[0]
+    assert abs(got["stress_drop_MPa"] - single["stress_drop_MPa"]) <= 1e-6 * single["stress_drop_MPa"]
+    spread = ev["stress_drop_MPa"][done].std() / ev["stress_drop_MPa"][done].mean()
+    b = b_value(ev["magnitude"][done], completeness=float(ev["magnitude"][done].quantile(0.05)))
+    assert abs(b.b - 1.0) <= 3 * b.b_se, (b, spread)
+
+
+def test_varied_stz_faults_equal_single_runs(tmp_path):
+    """vary on STZ: each fault's material is packed by the law (G/p, and
+    eps0/epsZ, a slot derived from the varied epsZ); its events are the
+    single run's with that material and its initial state."""
+    base = dict(name="stz-vary", material="angular-quartz-sand", friction=True, pressure=60,
+                loading=[dict(shear_rate=100, until_strain=2)], solver=dict(method="rodas", rtol=1e-8),
+                outputs=["events", "summary"])
+    states = [(1e-4, 0.18), (0.05, 0.2)]
+    (tmp_path / "s.csv").write_text("mu,chi\n" + "".join(f"{m},{c}\n" for m, c in states))
+    d = {**base, "population": dict(size=2, seed=5, events_per_slider=2, initial={"table": "s.csv"},
+                                    vary={"material.shear_modulus": {"normal": ["109 MPa", 10]},
+                                          "material.epsZ": {"uniform": [0.4, 0.6]}})}
+    exp = from_dict(d, base=tmp_path)
+    pop = triggering.run(exp)
+    rng = np.random.default_rng(5)
+    g, ez = rng.normal(109, 10, 2), rng.uniform(0.4, 0.6, 2)
+    inp = inputs(exp, build_schedule_for(exp))
+    from triggering.model.parameters import I_G_OVER_P, I_K_T
+    assert list(inp.slots) == [I_G_OVER_P, I_K_T]     # G/p and eps0/epsZ: epsZ has no slot of its own
+    for k, (m, c) in enumerate(states):
+        one = triggering.run({**base, "material": {"preset": "angular-quartz-sand", "shear_modulus": g[k],
+                                                   "epsZ": ez[k]}, "initial": {"mu": m, "chi": c}}).events
+        got = pop.events[pop.events["slider"] == k]
+        assert len(got) == 2
+        np.testing.assert_allclose(got["onset_time_s"], one["onset_time_s"][:2], rtol=1e-6)
+        np.testing.assert_allclose(got["stress_drop_MPa"].iloc[0], one["stress_drop_MPa"].iloc[0], rtol=1e-6)
+
+
+@pytest.mark.parametrize("vary, loading, key, words", [
+    ({"material.a": {"normal": [1, 0.1]}}, None, "population.vary.material.a", "material.grain_size"),
+    ({"material.preset": {"normal": [1, 0.1]}}, None, "population.vary.material.preset", "no parameter"),
+    ({"material.grain_size": {"lognormal": ["350 um", 0.1]}},
+     [dict(shear_rate=100, until_strain=1), dict(shear_rate=100, until_strain=2, pressure=40)],
+     "population.vary.material.grain_size", "one normal stress"),
+])
+def test_stz_vary_keys_checked_at_load(tmp_path, vary, loading, key, words):
+    (tmp_path / "s.csv").write_text("mu,chi\n1e-4,0.18\n")
+    d = dict(name="p", pressure=60, loading=loading or [dict(shear_rate=100, until_strain=1)],
+             population=dict(size=1, events_per_slider=1, initial={"table": "s.csv"}, vary=vary))
+    with pytest.raises(SpecError) as e:
+        from_dict(d, base=tmp_path)
+    assert e.value.key == key and words in str(e.value) and "\n" not in str(e.value)
+
+
+def test_varied_cns_faults_equal_single_runs(tmp_path):
+    """vary on CNS (the same path as STZ's): a_tilde and the spring's
+    stiffness per fault, from a table of (mu, phi); each fault's first
+    onset is the single run's with its parameters and initial state."""
+    base = dict(name="cns-vary", model="cns", pressure=5,
+                material=dict(a_tilde=0.02, mu_star=0.4, thickness="0.1 mm", creep=[{"A": "1e-10 /Pa/s"}]),
+                spring=dict(stiffness="2e9 Pa/m", radiation_damping="3 MPa*s/m"),
+                loading=[dict(velocity="1 um/s", until_time=3000)], events=dict(on=100, off=2),
+                solver=dict(method="rodas", rtol=1e-8), outputs=["events", "summary"])
+    states = [(0.6, 0.25), (0.62, 0.24)]
+    (tmp_path / "s.csv").write_text("mu,phi\n" + "".join(f"{m},{p}\n" for m, p in states))
+    d = {**base, "population": dict(size=2, seed=2, events_per_slider=1, initial={"table": "s.csv"},
+                                    vary={"material.a_tilde": {"uniform": [0.018, 0.022]},
+                                          "spring.stiffness": {"lognormal": ["2e9 Pa/m", 0.1]}})}
+    pop = triggering.run(from_dict(d, base=tmp_path))
+    rng = np.random.default_rng(2)
+    a, k = rng.uniform(0.018, 0.022, 2), 2e3 * np.exp(rng.normal(0.0, 0.1, 2))     # MPa/m
+    assert pop.summary["failed_faults"] == {} and len(pop.events) == 2
+    for j, (m, p) in enumerate(states):
+        one = triggering.run({**base, "material": {**base["material"], "a_tilde": a[j]},
+                              "spring": {**base["spring"], "stiffness": k[j]},
+                              "initial": {"shear_stress": m * 5, "porosity": p}}).events
+        got = pop.events.loc[pop.events["slider"] == j, "onset_time_s"].iloc[0]
+        assert abs(got - one["onset_time_s"].iloc[0]) <= 1e-6 * one["onset_time_s"].iloc[0], (j, got, one)
+
+
+def test_shards_on_a_dask_cluster_equal_one_process_and_resume(tmp_path):
+    """A population on Dask (two worker processes, one killed, SIGKILL,
+    while it holds a shard): the merged catalog is the one-process run's to
+    the bit; the shards are in the run folder; a rerun through the command
+    line with two shards gone runs only those two."""
+    import json
+    import os
+    import signal
+    import threading
+    import time
+
+    import pandas as pd
+    import yaml
+
+    from triggering.cli import main
+    from triggering.population.shards import SHARD_DIR, run_sharded
+    distributed = pytest.importorskip("distributed")
+    d = _spec(40, (0.0, 4 * T_A), STEP_T + 2 * T_A)
+    one = triggering.run(from_dict(d))
+    killed = []
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        pids = client.run(os.getpid)
+
+        def kill_a_busy_worker():
+            deadline = time.time() + 120
+            while time.time() < deadline and not killed:
+                busy = [w for w, tasks in client.processing().items() if tasks and w in pids]
+                if busy:
+                    os.kill(pids[busy[0]], signal.SIGKILL)
+                    killed.append(busy[0])
+                time.sleep(0.02)
+        killer = threading.Thread(target=kill_a_busy_worker, daemon=True)
+        killer.start()
+        res = run_sharded(from_dict(d), tmp_path / "out", client, shard_size=5)
+        killer.join()
+        assert killed and res.timing["shards"] == {"size": 5, "count": 8, "run_now": 8, "finished_before": 0,
+                                                    "workers": res.timing["shards"]["workers"]}
+        pd.testing.assert_frame_equal(res.events, one.events, check_exact=True)
+        pd.testing.assert_frame_equal(res.rate, one.rate, check_exact=True)
+        np.testing.assert_array_equal(res.y_reached, one.y_reached)
+        shards = sorted((tmp_path / "out" / SHARD_DIR).glob("*.npz"))
+        assert len(shards) == 8
+        for f in shards[2:4]:
+            f.unlink()
+        (tmp_path / "p.yaml").write_text(yaml.safe_dump(d))
+        assert main(["run", str(tmp_path / "p.yaml"), "-o", str(tmp_path / "out"), "-q",
+                     "--scheduler", cluster.scheduler_address]) == 0
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["shards"]["run_now"] == 2 and s["shards"]["finished_before"] == 6
+    one.write(tmp_path / "one")
+    for name in ("events.csv", "rate.csv"):
+        pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "out" / name), pd.read_csv(tmp_path / "one" / name),
+                                      check_exact=True)

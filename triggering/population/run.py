@@ -15,6 +15,7 @@ import numpy as np
 from ..model import rate_state as rs
 from ..solvers.base import L_T, STATUS_NAMES, SUCCESS, log_width
 from .kernel import population_kernel
+from .magnitude import first_events, patch_radii, stop_onsets, with_magnitudes
 from .spec import CycleInitial, DieterichInitial, nucleation_h
 
 # parameter slots of the rate-and-state row a population varies
@@ -62,15 +63,15 @@ def inputs(exp, schedule) -> PopulationInputs:
         from .cycle import draw_phases, phase_states
         Y0 = phase_states(exp, pop.initial.cycle, draw_phases(pop.initial, pop.size, pop.seed))
         return PopulationInputs(Y0, np.zeros(0, dtype=np.int64), np.zeros((pop.size, 0)))
+    rng = np.random.default_rng(pop.seed)
     if exp.model != "rate-and-state":
-        # a table of the law's own initial keys (STZ: mu, chi), nothing varied (refused at load)
+        # a table of the law's own initial keys (STZ: mu, chi)
         Y0 = np.tile(exp.law.initial_state(exp), (pop.size, 1))
         for j, name in enumerate(exp.law.state_names):
             if name in pop.initial.columns:
                 Y0[:, j] = pop.initial.columns[name]
-        return PopulationInputs(np.ascontiguousarray(Y0), np.zeros(0, dtype=np.int64),
-                                np.zeros((pop.size, 0)))
-    rng = np.random.default_rng(pop.seed)
+        slots, vals = packed_slots(exp, {k: d.draw(rng, pop.size) for k, d in pop.vary}, pop.size)
+        return PopulationInputs(np.ascontiguousarray(Y0), slots, vals)
     keys = [k for k, _ in pop.vary]
     values = {k: d.draw(rng, pop.size) for k, d in pop.vary}
     ini = pop.initial
@@ -128,6 +129,30 @@ def inputs(exp, schedule) -> PopulationInputs:
     return PopulationInputs(np.ascontiguousarray(Y0), np.array(slots, dtype=np.int64), vals)
 
 
+def packed_slots(exp, values: dict, size: int):
+    """(slots, values) of the law's parameter row that the varied
+    parameters ``values`` (key -> one value per fault) set, each fault's
+    row packed by the law itself (its own checks, its derived slots: STZ's
+    eps0/epsZ, a sqrt(rho/p)); the slots are those any fault changes."""
+    from .spec import with_values
+    if not values:
+        return np.zeros(0, dtype=np.int64), np.zeros((size, 0))
+    law, p = exp.law, exp.pressure
+    base = law.pack(exp, p)
+    rows = np.empty((size, len(base)))
+    keys = list(values)
+    for i in range(size):
+        one = {k: values[k][i] for k in keys}
+        try:
+            rows[i] = law.pack(with_values(exp, one), p)
+        except ValueError as exc:
+            drew = ", ".join(f"{k} = {v:.6g}" for k, v in one.items())
+            raise ValueError(f"population.vary: fault {i} drew {drew}: {exc}; narrow the "
+                             "distribution") from None
+    slots = np.flatnonzero((rows != base).any(axis=0))
+    return slots.astype(np.int64), np.ascontiguousarray(rows[:, slots])
+
+
 def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
     """All faults through ``schedule.table``: ``threads`` shards run the
     kernel at once (it releases the GIL), each fault ending with the step
@@ -147,7 +172,7 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
     hmax = math.inf if o.max_step is None else float(o.max_step)
     carry0 = new_carry(0.0 if o.first_step is None else float(o.first_step))
     carry0[K_T] = tb.t_edges[0]
-    carry0[K_N_STOP] = float(exp.population.events_per_slider)
+    carry0[K_N_STOP] = float(stop_onsets(exp.population))   # one more with patch radii (.magnitude)
     size = inp.Y0.shape[0]
     edges = np.linspace(0, size, max(1, min(threads, size)) + 1).astype(int)
 
@@ -184,9 +209,8 @@ def build_schedule_for(exp):
     return build_schedule(exp)
 
 
-def run_population(exp, *, threads: int = 2):
-    """The :class:`PopulationResult` of ``exp`` (an experiment with a
-    ``population``)."""
+def compiled_method(exp):
+    """The population's compiled method, warmed up for its law."""
     from ..solvers.bound import warm_up
     from ..solvers.methods import method as method_of
 
@@ -194,17 +218,37 @@ def run_population(exp, *, threads: int = 2):
     if not m.compiled:
         raise ValueError(f"solver.method: a population runs a compiled method (auto, rodas, radau5, dop853), "
                          f"not {exp.solver.method}")
-    schedule = build_schedule_for(exp)
     warm_up(exp.law, m)
+    return m
+
+
+def run_population(exp, *, threads: int = 2):
+    """The :class:`PopulationResult` of ``exp`` (an experiment with a
+    ``population``)."""
+    m = compiled_method(exp)
+    schedule = build_schedule_for(exp)
     inp = inputs(exp, schedule)
     wall = time.perf_counter()
-    log, offsets, status, t_reached, Y_end, stats = integrate(exp, schedule, inp, m, threads)
-    wall_kernel = time.perf_counter() - wall
-    events, n_ev = catalog(log, offsets, exp, schedule)
+    events, n_ev, status, t_reached, Y_end, stats, wall_kernel = faults(exp, schedule, inp, m, threads)
     wall = time.perf_counter() - wall
     return PopulationResult(exp, schedule, events, status, t_reached, Y_end, n_ev,
                             {"wall_time_s": wall, "kernel_wall_time_s": wall_kernel,
                              "steps_accepted": int(stats[0]), "steps_rejected": int(stats[1])})
+
+
+def faults(exp, schedule, inp: PopulationInputs, m, threads: int = 2):
+    """The faults of ``inp`` (all, or a shard's rows) integrated and
+    tabulated: (event columns with ``slider`` the row in ``inp``, events
+    per fault, status, time and state reached, step counters, the kernel's
+    wall time).  A fault's outcome depends on its row only, so shards
+    joined in order are the whole population's, to the bit."""
+    wall = time.perf_counter()
+    log, offsets, status, t_reached, Y_end, stats = integrate(exp, schedule, inp, m, threads)
+    wall_kernel = time.perf_counter() - wall
+    events, n_ev = catalog(log, offsets, exp, schedule)
+    if stop_onsets(exp.population) > exp.population.events_per_slider:     # the onset it stopped at
+        events, n_ev = first_events(events, n_ev, exp.population.events_per_slider)
+    return events, n_ev, status, t_reached, Y_end, stats, wall_kernel
 
 
 # what a cut event (stopped at its onset by the stop rule) has not reached
@@ -255,19 +299,24 @@ class PopulationResult:
         self.status, self.t_reached, self.y_reached, self.n_events = status, t_reached, Y_end, n_events
         self.timing = timing
 
-    OUTPUT_NAMES = ("events.csv", "rate.csv", "summary.json")
+    OUTPUT_NAMES = ("events.csv", "rate.csv", "summary.json", "spec.yaml")
 
     def write(self, outdir) -> list:
-        """events.csv, rate.csv, summary.json into ``outdir``, staged and
+        """events.csv, rate.csv, summary.json and spec.yaml (the spec as
+        run, the population's block with it) into ``outdir``, staged and
         committed whole (:func:`triggering.outdir.publish`)."""
         import json
 
+        import yaml
+
+        from ..experiment.spec import to_dict
         from ..outdir import publish
         from ..results import RUN_CLEARS, RUN_SLOT
         with publish(outdir, RUN_SLOT, clears=RUN_CLEARS) as st:
             self.events.to_csv(st.file("events.csv"), index=False)
             self.rate.to_csv(st.file("rate.csv"), index=False)
             st.file("summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
+            st.file("spec.yaml").write_text(yaml.safe_dump(to_dict(self.experiment), sort_keys=False))
         return [st.final_path(n) for n in st.names]
 
     @property
@@ -278,6 +327,9 @@ class PopulationResult:
             if len(df):
                 df = df.sort_values("onset_time_s", kind="stable").reset_index(drop=True)
                 df["event"] = np.arange(len(df))
+            radii = patch_radii(self.experiment.population)
+            if radii is not None:
+                df = with_magnitudes(df, radii)
             self.__dict__["_events"] = df
         return self.__dict__["_events"]
 
@@ -288,10 +340,14 @@ class PopulationResult:
 
     @property
     def summary(self) -> dict:
+        from .mechanism import perturbations
         bad = self.status != SUCCESS
+        tl = self.schedule.timeline
         return {"name": self.experiment.name, "model": self.experiment.model, "size": len(self.status),
                 "n_events": int(self.n_events.sum()),
                 "faults_with_events": int(np.count_nonzero(self.n_events)),
                 "failed_faults": {STATUS_NAMES[int(s)]: int(np.count_nonzero(self.status == s))
                                   for s in np.unique(self.status[bad])},
+                "start_time_s": float(tl.t[0]), "end_time_s": float(tl.t_end),
+                "perturbations": perturbations(self.experiment, tl),
                 **self.timing}

@@ -8,8 +8,10 @@
       #   or {kind: cycle-phase, phase: {uniform: [0, 1]}, spacing: regular, tolerance: 1e-4}
       vary: {material.a: {normal: [0.01, 0.001]}, material.dc: {lognormal: [10 um, 0.5]}}
       events_per_slider: 1       # stop a fault after its first N events
+      patch_radius: {pareto: [100 m, 2]}   # or "100 m": each event's moment and Mw
 
 Every fault shares the spec's loading, stress history and event thresholds.
+:func:`population_dict` writes the block back (``spec.yaml``, ``validate``).
 """
 from __future__ import annotations
 
@@ -18,8 +20,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-POP_KEYS = ("size", "seed", "initial", "vary", "events_per_slider", "rate")
-DISTRIBUTIONS = ("normal", "lognormal", "uniform")
+POP_KEYS = ("size", "seed", "initial", "vary", "events_per_slider", "rate", "patch_radius")
+DISTRIBUTIONS = ("normal", "lognormal", "uniform", "pareto")
 # the parameters a rate-and-state fault may vary: the spec's key -> (section, field)
 RS_VARY = ("material.a", "material.b", "material.dc", "material.v0", "material.mu0",
            "spring.stiffness", "spring.radiation_damping")
@@ -28,7 +30,8 @@ RS_VARY = ("material.a", "material.b", "material.dc", "material.v0", "material.m
 @dataclass(frozen=True)
 class Distribution:
     kind: str                  # one of DISTRIBUTIONS
-    params: tuple[float, float]  # normal: mean, sd; lognormal: median, sigma of ln; uniform: lo, hi
+    params: tuple[float, float]  # normal: mean, sd; lognormal: median, sigma of ln; uniform: lo, hi;
+    #                              pareto: x_min, alpha (P(X > x) = (x / x_min)^-alpha)
 
     def draw(self, rng, size: int, regular: bool = False):
         import numpy as np
@@ -39,7 +42,13 @@ class Distribution:
             return rng.uniform(p, q, size)
         if self.kind == "normal":
             return rng.normal(p, q, size)
+        if self.kind == "pareto":       # numpy's pareto is Lomax's: shifted by one
+            return p * (1.0 + rng.pareto(q, size))
         return p * np.exp(rng.normal(0.0, q, size))
+
+    def as_dict(self) -> dict:
+        """The spec's mapping (canonical units, read back equal)."""
+        return {self.kind: [float(x) for x in self.params]}
 
 
 @dataclass(frozen=True)
@@ -63,10 +72,16 @@ class CycleInitial:
     cycle: Any = field(default=None, compare=False)      # the .cycle.LimitCycle found at load
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TableInitial:
-    file: str
+    file: str                  # resolved: the written spec reads it from any folder
     columns: dict              # column name -> numpy array (one row per fault)
+
+    def __eq__(self, other):
+        import numpy as np
+        return (isinstance(other, TableInitial) and self.file == other.file
+                and self.columns.keys() == other.columns.keys()
+                and all(np.array_equal(v, other.columns[c]) for c, v in self.columns.items()))
 
 
 @dataclass(frozen=True)
@@ -83,6 +98,8 @@ class Population:
     vary: tuple[tuple[str, Distribution], ...] = ()
     events_per_slider: int = 1
     rate: RateBins = RateBins()
+    # a fault's circular patch (m), for each event's moment: a value or a distribution
+    patch_radius: float | Distribution | None = None
 
 
 def _distribution(ctx, v: Any, key: str, unit: str = "") -> Distribution:
@@ -112,10 +129,12 @@ def _distribution(ctx, v: Any, key: str, unit: str = "") -> Distribution:
         raise ctx.error(f"{key}.{kind}", f"expected a spread >= 0, got {b:g}")
     if kind == "lognormal" and not a > 0:
         raise ctx.error(f"{key}.{kind}", f"expected a median > 0, got {a:g}")
+    if kind == "pareto" and not (a > 0 and b > 0):
+        raise ctx.error(f"{key}.{kind}", f"expected [x_min > 0, alpha > 0], got [{a:g}, {b:g}]")
     return Distribution(kind, (a, b))
 
 
-def _table(ctx, d: dict, model: str) -> TableInitial:
+def _table(ctx, d: dict, exp) -> TableInitial:
     import numpy as np
     import pandas as pd
     from ..experiment.load import _check_keys
@@ -128,7 +147,11 @@ def _table(ctx, d: dict, model: str) -> TableInitial:
         df = pd.read_csv(path)
     except (OSError, ValueError) as exc:
         raise ctx.error("population.initial.table", f"cannot read {path}: {exc}".splitlines()[0]) from None
-    need = ("velocity_m_s", "theta_s") if model == "rate-and-state" else ("mu", "chi")
+    path = path.resolve()
+    model = exp.model
+    # a law's first two states are its dynamical ones (STZ: mu, chi; CNS: mu, phi); the
+    # others (plastic strain, slip, load point) are accumulators that start at 0
+    need = ("velocity_m_s", "theta_s") if model == "rate-and-state" else tuple(exp.law.state_names[:2])
     missing = [c for c in need if c not in df.columns]
     if missing:
         raise ctx.error("population.initial.table", f"{path.name} lacks the column(s) "
@@ -175,7 +198,7 @@ def population_block(ctx, v: Any, exp) -> Population:
                         f"{_describe(n_stop)}")
     ini = _mapping(ctx, d["initial"], "population.initial")
     if "table" in ini:
-        initial = _table(ctx, ini, exp.model)
+        initial = _table(ctx, ini, exp)
         if len(next(iter(initial.columns.values()))) != int(size):
             raise ctx.error("population.initial.table", f"{Path(initial.file).name} has "
                             f"{len(next(iter(initial.columns.values())))} rows, population.size is "
@@ -202,16 +225,9 @@ def population_block(ctx, v: Any, exp) -> Population:
         _check_nucleation(ctx, exp)
     vary = []
     for k, spec in (_mapping(ctx, d.get("vary") or {}, "population.vary")).items():
-        if exp.model != "rate-and-state" or k not in RS_VARY:
-            raise ctx.error(f"population.vary.{k}", f"the {exp.model} law has no parameter {k!r} a "
-                            f"population can vary" + (f" (expected one of {', '.join(RS_VARY)})"
-                                                      if exp.model == "rate-and-state" else ""))
-        unit = {"material.dc": "m", "material.v0": "m/s", "spring.stiffness": "MPa/m",
-                "spring.radiation_damping": "MPa*s/m"}.get(k, "")
-        vary.append((k, _distribution(ctx, spec, f"population.vary.{k}", unit)))
-    if vary and len({s.pressure for s in exp.loading}) > 1 and any(k.startswith("spring") for k, _ in vary):
-        raise ctx.error("population.vary", "a varied spring needs one normal stress in every loading "
-                        "segment (the law's row holds K/sigma)")
+        vary.append((k, _distribution(ctx, spec, f"population.vary.{k}", vary_unit(ctx, exp, k))))
+    for k, dist in vary:
+        _check_one_pressure(ctx, exp, k, dist)
     r = _mapping(ctx, d.get("rate") or {}, "population.rate")
     _check_keys(ctx, r, ("bins", "log"), "population.rate")
     bins = r.get("bins", 50)
@@ -219,7 +235,124 @@ def population_block(ctx, v: Any, exp) -> Population:
         raise ctx.error("population.rate.bins", f"expected a whole number >= 1, got {_describe(bins)}")
     if not isinstance(r.get("log", False), bool):
         raise ctx.error("population.rate.log", f"expected true or false, got {_describe(r['log'])}")
-    return Population(int(size), seed, initial, tuple(vary), n_stop, RateBins(bins, r.get("log", False)))
+    return Population(int(size), seed, initial, tuple(vary), n_stop, RateBins(bins, r.get("log", False)),
+                      _patch_radius(ctx, d.get("patch_radius")))
+
+
+def _patch_radius(ctx, v: Any) -> float | Distribution | None:
+    """``patch_radius``: a length ("100 m", a number in m) or a
+    distribution of lengths, every value > 0."""
+    from ..experiment.load import _number
+    if v is None:
+        return None
+    if isinstance(v, dict):
+        dist = _distribution(ctx, v, "population.patch_radius", "m")
+        if dist.kind in ("normal", "uniform"):
+            raise ctx.error("population.patch_radius", f"expected a distribution of positive radii "
+                            f"(lognormal or pareto), got {dist.kind}, which can draw r <= 0")
+        return dist
+    return _number(ctx, {"patch_radius": v}, "patch_radius", "population", unit="m", lo=0.0,
+                   lo_open=True)
+
+
+def population_dict(pop: Population) -> dict:
+    """The ``population:`` block of ``pop`` as a spec mapping that
+    :func:`population_block` reads back to an equal :class:`Population`
+    (every default explicit, canonical units; a table by its resolved path)."""
+    ini = pop.initial
+    if isinstance(ini, TableInitial):
+        initial = {"table": ini.file}
+    elif isinstance(ini, CycleInitial):
+        initial = {"kind": "cycle-phase", "phase": ini.phase.as_dict(), "spacing": ini.spacing,
+                   "tolerance": ini.tolerance}
+    else:
+        initial = {"kind": "dieterich", "time_to_failure": ini.time_to_failure.as_dict(),
+                   "spacing": ini.spacing, "omega": ini.omega}
+    out = {"size": pop.size, "seed": pop.seed, "initial": initial,
+           "vary": {k: d.as_dict() for k, d in pop.vary}, "events_per_slider": pop.events_per_slider,
+           "rate": {"bins": pop.rate.bins, "log": pop.rate.log}}
+    if pop.patch_radius is not None:
+        r = pop.patch_radius
+        out["patch_radius"] = r.as_dict() if isinstance(r, Distribution) else float(r)
+    return out
+
+
+# canonical units of the varied parameters whose field metadata has none
+_VARY_UNITS = {"dc": "m", "v0": "m/s", "stiffness": "MPa/m", "radiation_damping": "MPa*s/m",
+               "gamma_dot_star": "1/s", "thickness": "m"}
+
+
+def vary_unit(ctx, exp, key: str) -> str:
+    """The canonical unit of a varied parameter ``key`` (``section.field``:
+    a number of the law's ``material`` or ``spring``); refuses, with the
+    key, one the law lacks."""
+    from dataclasses import fields, is_dataclass
+
+    from ..experiment.load import CANONICAL_UNITS
+    sec, _, name = key.partition(".")
+    obj = getattr(exp, sec, None) if sec in ("material", "spring") else None
+    fs = {f.name: f for f in fields(obj)} if is_dataclass(obj) else {}
+    numeric = [n for n, f in fs.items() if isinstance(getattr(obj, n), float) and not isinstance(
+        getattr(obj, n), bool)]
+    if exp.model == "rate-and-state":      # a row of the law's own (rsf:friction): these only
+        numeric = [n for n in numeric if f"{sec}.{n}" in RS_VARY]
+    if name not in numeric:
+        known = ", ".join(f"{s}.{n}" for s in ("material", "spring") if is_dataclass(getattr(exp, s, None))
+                          for n, f in ({f.name: f for f in fields(getattr(exp, s))}).items()
+                          if isinstance(getattr(getattr(exp, s), n), float)
+                          and (exp.model != "rate-and-state" or f"{s}.{n}" in RS_VARY))
+        raise ctx.error(f"population.vary.{key}", f"the {exp.model} law has no parameter {key!r} a "
+                        f"population can vary (expected one of {known})")
+    unit = fs[name].metadata.get("unit", "") or _VARY_UNITS.get(name, "")
+    return unit if unit in CANONICAL_UNITS else ""
+
+
+def _check_one_pressure(ctx, exp, key: str, dist) -> None:
+    """A varied parameter enters the kernel as one value per fault in every
+    row; one that the law packs with the normal stress (K/sigma; STZ's
+    inertial time and G/p) needs one normal stress all along: refused with
+    several loading pressures or a normal stress step."""
+    import numpy as np
+
+    from ..experiment.spec import StressPulse
+    pressures = {exp.pressure} | {s.pressure for s in exp.loading if s.pressure is not None}
+    normal = any(isinstance(p, StressPulse) and p.kind == "step" and p.component == "normal"
+                 for p in exp.stress)
+    if len(pressures) == 1 and not normal:
+        return
+    p0 = exp.pressure
+    v = dist.params[0] if dist.params[0] != 0 else 1.0
+    try:
+        a, b = (exp.law.pack(with_values(exp, {key: x}), p0) for x in (v, v * 1.01))
+        c = exp.law.pack(with_values(exp, {key: v}), 2 * p0)
+    except ValueError as exc:
+        raise ctx.error(f"population.vary.{key}", f"at {v:g}: {exc}") from None
+    slots = np.flatnonzero(a != b)        # the slots this parameter sets
+    if (c[slots] != a[slots]).any():
+        raise ctx.error(f"population.vary.{key}", "the law packs this parameter with the normal stress, "
+                        "so a varied one needs one normal stress all along (no second loading pressure, "
+                        "no normal stress step)")
+
+
+class _With:
+    """``exp`` with some sections replaced: what ``law.pack`` reads."""
+    def __init__(self, exp, sections):
+        self._exp, self._sections = exp, sections
+
+    def __getattr__(self, name):
+        return self._sections[name] if name in self._sections else getattr(self._exp, name)
+
+
+def with_values(exp, values: dict):
+    """``exp`` (for :attr:`law.pack`) with the parameters ``values``
+    (``section.field`` -> number) set; the sections' own checks apply
+    (ValueError)."""
+    import dataclasses
+    changes: dict = {}
+    for k, x in values.items():
+        sec, _, name = k.partition(".")
+        changes.setdefault(sec, {})[name] = float(x)
+    return _With(exp, {sec: dataclasses.replace(getattr(exp, sec), **ch) for sec, ch in changes.items()})
 
 
 def _spacing(ctx, ini: dict) -> str:
