@@ -709,3 +709,13 @@ def test_shards_on_a_dask_cluster_equal_one_process_and_resume(tmp_path):
     for name in ("events.csv", "rate.csv"):
         pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "out" / name), pd.read_csv(tmp_path / "one" / name),
                                       check_exact=True)
+
+
+def test_a_cycle_phase_population_is_written_back_equal():
+    """spec.yaml of a cycle-phase population reads back to the same block
+    (its phases, spacing and tolerance), so a rerun takes the same faults."""
+    from triggering.experiment.spec import to_dict
+    exp = from_dict(_cycle_spec(5, 400.0, spacing="random", tolerance=1e-5))
+    again = from_dict(to_dict(exp))
+    assert again.population == exp.population
+    assert again.population.initial.spacing == "random" and again.population.initial.tolerance == 1e-5
