@@ -35,7 +35,7 @@ from .base import (AUTO_OFF, AUTO_STIFF, DOMAIN_ERROR, HAND_OVER, K_H, K_METHOD,
                    S_REJECTED, S_TO_STIFF, SUCCESS)
 from .calls import rates_at, scalar_at
 from .stiffness import stiff_vote
-from .step import _borrow, _initial_step, finish_step, interval_start, outside, step_guard, \
+from .step import _borrow, _initial_step, finish_step, interval_branch, outside, step_guard, \
     table_integrator
 
 # Step-size controller of dop853.f: 1/3 <= h_new/h <= 6, safety 0.9, exponent 1/8.
@@ -129,7 +129,11 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
     y, P, F, ws = _borrow((y, P, F, ws))
 
     t = t0
-    ok, g_prev = interval_start(fun, obs, sw, t, y, P, F, ws, f0, J, stats)
+    # f only: an explicit method has no use for the Jacobian (an interval
+    # starts at every breakpoint: a trajectory sample, a kink, a jump)
+    g_prev = interval_branch(obs, sw, t, y, P, F, ws)
+    ok = rates_at(fun, t, y, P, F, ws, f0, J, False)
+    stats[S_FUN] += 1
     if not ok:
         return DOMAIN_ERROR, t, traj, ntraj, log, nlog
     s_prev = scalar_at(sw, t, y, P, F)
