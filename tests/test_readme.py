@@ -94,7 +94,7 @@ def test_the_more_commands_run(tour, monkeypatch, capsys):
     monkeypatch.chdir(tour)
     more = README.split("**More**")[1].split("\n\n")[0]
     commands = re.findall(r"`(triggering [^`]+)`", more.replace("\n", " "))
-    assert len(commands) == 3, commands
+    assert len(commands) == 4, commands
     for c in commands:
         if not c.startswith("triggering fit "):
             assert main(shlex.split(c)[1:] + ["-q"]) == 0, c
