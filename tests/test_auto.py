@@ -6,7 +6,6 @@ test_solver.py (the Fig. 3 scenes, convergence) and test_rate_state.py
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 import triggering
 from triggering.experiment.load import load, read_yaml
@@ -66,17 +65,16 @@ def test_a_run_paused_across_switches_equals_one_run():
     assert np.array_equal(a.y_reached, b.y_reached)
 
 
-@pytest.mark.xfail(strict=True, reason="DOP853's long steps step over slip events whose rate "
-                   "crosses the threshold and falls back inside one step (docs/choices.md): "
-                   "why auto is not the default")
 def test_auto_sees_every_slip_event_of_a_vibrated_scene():
     """The Fig. 6 scene (50 MPa, 240/s, vibration for 6 < strain < 8):
     scipy Radau at rtol 1e-12 finds 67 events, and so does Rodas4 at 1e-6
-    (benchmarks/results/work_precision.md); auto at 1e-6 finds 53."""
+    (benchmarks/results/work_precision.md); auto and DOP853 at 1e-6 found
+    53 and 49 while they looked only at their steps' ends, 67 since they
+    look at their stages too (dop853._excursion)."""
     d = dict(name="fig6", pressure=50, loading=[dict(shear_rate=240, until_strain=10)],
              vibration=[dict(rho=5e-4, chi_tilde=0.18, start_strain=6, end_strain=8)],
              outputs=["events", "summary"])
     counts = {m: triggering.run(dict(d, solver=dict(method=m, rtol=1e-6))).summary["n_events"]
-              for m in ("rodas", "auto")}
+              for m in ("rodas", "auto", "dop853")}
     assert counts["rodas"] == 67
-    assert counts["auto"] == counts["rodas"], counts
+    assert counts["auto"] == counts["dop853"] == counts["rodas"], counts

@@ -68,6 +68,9 @@ def test_example_is_valid_and_the_rates_finite(name):
     assert o2 == obs and (sw2 == sw or (math.isnan(sw2) and math.isnan(sw)))
     # the stress ratio follows the drive: d mu/dt = P[elastic_index] (drive rate - obs)
     assert f[0] == pytest.approx(P[law.elastic_index] * (F[FT_GDOT] - obs), rel=1e-12, abs=1e-300)
+    # the unknown whose rate is the observable (what an explicit method reads at its stages)
+    k = law.obs_rate_index
+    assert k == -1 or (0 <= k < law.n and f[k] == pytest.approx(obs, rel=1e-12)), (k, f, obs)
     # outside the domain: False and NaN, not an exception
     bad = y.copy()
     bad[0] = np.nan

@@ -233,4 +233,5 @@ def bind() -> Law:
         example=_example,
         names=NAMES,
         spec=SPEC,
+        obs_rate_index=2,             # d slip/dt is the observable
     )

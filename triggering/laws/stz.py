@@ -173,4 +173,5 @@ def bind() -> Law:
         example=_example,
         names=NAMES,
         spec=SPEC,
+        obs_rate_index=2,             # d plastic strain/dt is the observable
     )

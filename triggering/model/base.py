@@ -132,6 +132,12 @@ class Law:
     Compiled (signatures in :mod:`triggering.solvers.base`): ``rates``
     (``fun``), ``obs``, ``switch`` (``sw``), ``obsw``, ``jump``.
 
+    ``obs_rate_index``: an unknown whose rate is the observable (f[k] =
+    obs, or obs times a factor within [1/2, 2]: STZ's plastic strain rate
+    under a stress perturbation), -1 if none.  An explicit method reads
+    f[k] at its stages to see an event inside a step whose two ends do not
+    show it (:mod:`triggering.solvers.dop853`).
+
     ``stress_slots``: the indices in the parameter row of the static shear
     stress so far (the steps, and the jumps of sampled forcing at its
     ends), of the transient normal stress perturbation at the interval's
@@ -161,6 +167,7 @@ class Law:
     example: Example
     names: Names
     spec: SpecSchema
+    obs_rate_index: int = -1
 
     @property
     def drive(self) -> str:

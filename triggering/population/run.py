@@ -170,7 +170,7 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
     o = exp.solver
     atol = np.ascontiguousarray(np.broadcast_to(o.atol_value * law.atol_scale(exp), (law.n,)), dtype=float)
     hmax = math.inf if o.max_step is None else float(o.max_step)
-    carry0 = new_carry(0.0 if o.first_step is None else float(o.first_step))
+    carry0 = new_carry(0.0 if o.first_step is None else float(o.first_step), law.obs_rate_index)
     carry0[K_T] = tb.t_edges[0]
     carry0[K_N_STOP] = float(stop_onsets(exp.population))   # one more with patch radii (.magnitude)
     size = inp.Y0.shape[0]

@@ -148,6 +148,10 @@ WS_BRANCH = 1
 # kernel ends there (inf for a single run: never).  Appended to the layout.
 K_N_STOP = N_CARRY
 N_CARRY += 1
+# The law's obs_rate_index (triggering.model.base.Law), -1 for none: where an
+# explicit method reads the observable's rate at its stages.
+K_OBS_RATE = N_CARRY
+N_CARRY += 1
 
 
 def log_width(n: int) -> int:

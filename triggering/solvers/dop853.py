@@ -31,8 +31,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .base import (AUTO_OFF, AUTO_STIFF, DOMAIN_ERROR, HAND_OVER, K_H, K_METHOD, S_ACCEPTED, S_FUN,
-                   S_REJECTED, S_TO_STIFF, SUCCESS)
+from .base import (AUTO_OFF, AUTO_STIFF, DOMAIN_ERROR, HAND_OVER, K_H, K_IN_EVENT, K_METHOD, K_OBS_RATE,
+                   S_ACCEPTED, S_FUN, S_REJECTED, S_TO_STIFF, SUCCESS)
 from .calls import rates_at, scalar_at
 from .stiffness import stiff_vote
 from .step import _borrow, _initial_step, finish_step, interval_branch, outside, step_guard, \
@@ -115,6 +115,50 @@ def _straddles(a, b, thr):
     return (a - thr) * (b - thr) <= 0.0
 
 
+@njit(inline="always")
+def _stage_obs(obs, TA, TC, K, st, t, h, y, u, P, F):
+    """obs at stage ``st``'s argument (rebuilt in ``u`` from K)."""
+    for i in range(y.shape[0]):
+        acc = 0.0
+        for j in range(st):
+            acc += TA[st, j] * K[j, i]
+        u[i] = y[i] + h * acc
+    return scalar_at(obs, t + TC[st] * h, u, P, F)
+
+
+@njit(inline="always")
+def _excursion(obs, TA, TC, K, s, t, h, y, u, P, F, g0, g1, thr_on, thr_off, carry):
+    """The stage inside a step at which the observable is past an event
+    threshold that neither end of the step is past (a slip event that
+    starts and ends, or an end and a new start, inside one long explicit
+    step: the ends alone would not show it), or 0.  The stages' rates of
+    the unknown ``carry[K_OBS_RATE]`` (the law's ``obs_rate_index``: the
+    observable within a factor 2) say where to look; obs there decides, so
+    the step is cut only where the observable is past the threshold."""
+    k = int(carry[K_OBS_RATE])
+    if k < 0:
+        return 0
+    if carry[K_IN_EVENT] == 0.0:
+        if not (g0 < thr_on and g1 < thr_on):
+            return 0
+        jx, fx = 0, 0.5 * thr_on
+        for j in range(1, s):
+            if K[j, k] > fx:
+                jx, fx = j, K[j, k]
+        if jx > 0 and _stage_obs(obs, TA, TC, K, jx, t, h, y, u, P, F) >= thr_on:
+            return jx
+    else:
+        if not (g0 > thr_off and g1 > thr_off):
+            return 0
+        jx, fx = 0, 2.0 * thr_off
+        for j in range(1, s):
+            if K[j, k] < fx:
+                jx, fx = j, K[j, k]
+        if jx > 0 and _stage_obs(obs, TA, TC, K, jx, t, h, y, u, P, F) <= thr_off:
+            return jx
+    return 0
+
+
 @njit(error_model="numpy")
 def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, hmax, max_steps,
               thr_on, thr_off, thr_ext, carry, store, traj, ntraj, log, nlog, stats, scratch):
@@ -190,7 +234,17 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
             continue
 
         fac = min(FAC_MAX, max(FAC_MIN, SAFE * err ** -expo)) if err > 0.0 else FAC_MAX
-        if err <= 1.0:
+        # a slip event inside the step that its ends do not show: the step
+        # ends at that stage instead (then its end is past the threshold)
+        jx = 0 if err > 1.0 else _excursion(obs, TA, TC, K, s, t, h, y, fk, P, F, g_prev, gs_new[0],
+                                            thr_on, thr_off, carry)
+        if jx > 0:
+            stats[S_REJECTED] += 1
+            reject = True
+            # at most half (a stage at c = 1 disagrees with the step's end:
+            # a shorter step, whose stages are closer to the solution, decides)
+            h *= min(TC[jx], 0.5)
+        elif err <= 1.0:
             stats[S_ACCEPTED] += 1
             n_accepted_here += 1
             hnew = h * (min(fac, 1.0) if reject else fac)

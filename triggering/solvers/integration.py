@@ -41,7 +41,7 @@ class Integration:
         self.rtol, self.max_steps, self.store = float(rtol), int(max_steps), bool(store)
         self.atol = np.full(n, atol) if np.ndim(atol) == 0 else np.array(atol, dtype=float)
         self.hmax = np.inf if max_step is None else float(max_step)
-        self.carry = new_carry(0.0 if first_step is None else float(first_step))
+        self.carry = new_carry(0.0 if first_step is None else float(first_step), law.obs_rate_index)
         self.carry[K_T] = float(table.t_edges[0])
         self.traj = np.empty((4096 if store else 1, traj_width(n)))
         self.log = np.empty((64, log_width(n)))

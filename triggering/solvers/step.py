@@ -58,13 +58,16 @@ from .base import (AUTO_OFF, DOMAIN_ERROR, INTERRUPTED, K_CALM_N, K_H, K_IN_EVEN
                    ROW_ON, ROW_SEGMENT_END, S_ACCEPTED, S_FUN, S_JAC, S_REJECTED, S_ROOT, S_STOP,
                    S_SWITCH, STEP_UNDERFLOW, SUCCESS, T_T, T_Y0, WS_BRANCH)
 from .calls import jump_at, obsw_at, rates_at, scalar_at
-from .base import K_N_STOP   # noqa: E402 (apart: the layout's appended slot)
+from .base import K_N_STOP, K_OBS_RATE   # noqa: E402 (apart: the layout's appended slots)
 
 EPS = 2.220446049250313e-16       # the float64 machine epsilon
 
-def new_carry(h0: float = 0.0) -> np.ndarray:
+def new_carry(h0: float = 0.0, obs_rate: int = -1) -> np.ndarray:
+    """A run's carry: ``h0`` its first step (0: chosen), ``obs_rate`` its
+    law's :attr:`~triggering.model.base.Law.obs_rate_index`."""
     c = np.empty(N_CARRY)
     c[K_N_STOP] = np.inf
+    c[K_OBS_RATE] = float(obs_rate)
     c[K_IN_EVENT] = 0.0
     c[K_MAX_Y0] = -np.inf
     c[K_MIN_Y0] = np.inf
