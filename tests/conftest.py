@@ -1,5 +1,14 @@
-"""Shared fixtures.  Runs are cached per session: the suite runs in one
-process so numba's compiled kernels load once."""
+"""Shared fixtures, and how the suite is spread over processes.
+
+``python3 -m pytest`` with no paths (the README's command, CI's) runs on
+two pytest-xdist workers where the plugin is installed (the test extra)
+and the machine has two cores; naming tests (``pytest tests/test_x.py``)
+or ``-n`` runs as asked.  The tests that share a costly result are one
+``xdist_group``, run by one worker in order: the Radau5 kernel is
+compiled in that worker (so test_radau5's uncached generic integrator
+reuses what it compiled), and scipy's reference of Fig. 3 at 60 MPa is
+computed there once (:func:`reference_run`).
+"""
 from __future__ import annotations
 
 import dataclasses
@@ -37,9 +46,41 @@ def paper_run(name: str, method: str = "rodas", rtol: float = 1e-6, trajectory: 
     return triggering.run(exp)
 
 
+@functools.lru_cache(maxsize=None)
+def reference_run(name: str, rtol: float = 1e-11):
+    """scipy Radau on a paper scene, the independent reference, once per
+    process (test_solver and test_radau5 compare against the same ones;
+    a scipy solve of Fig. 3 at rtol 1e-11 costs ~12 s of CPU)."""
+    return paper_run(name, "scipy-radau", rtol, trajectory=False)
+
+
+# test_radau5, test_stress and test_solver's tests against reference_run of
+# fig3-frictional-60MPa or the smooth scene of test_solver.observed_order
+SHARED = "radau5-and-references"
+
+
 @pytest.fixture
 def run_paper():
     return paper_run
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_cmdline_main(config):
+    """Two workers for the whole suite (see the module's docstring)."""
+    import os
+    if config.args_source != pytest.Config.ArgsSource.TESTPATHS or config.getoption("usepdb"):
+        return
+    if not config.pluginmanager.hasplugin("xdist") or config.option.numprocesses is not None \
+            or config.option.tx:
+        return
+    if config.option.dist == "no" and (os.cpu_count() or 1) >= 2:
+        config.option.numprocesses = 2
+        config.option.dist = "loadgroup"
+
+
+def pytest_configure(config):
+    # xdist registers the mark itself; without the plugin it is an unknown mark
+    config.addinivalue_line("markers", "xdist_group(name): tests run by one xdist worker, in order")
 
 
 def pytest_addoption(parser):

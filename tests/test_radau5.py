@@ -11,7 +11,10 @@ import pytest
 import triggering
 from triggering.solvers.base import L_KIND, L_OBS, L_T, ROW_OFF, ROW_ON, ROW_SEGMENT_END
 
+from conftest import SHARED, reference_run
 from test_solver import _final, _spec, observed_order
+
+pytestmark = pytest.mark.xdist_group(SHARED)     # the Radau5 kernel compiled in one worker
 
 
 def _rel(a, b):
@@ -22,7 +25,7 @@ def test_agrees_with_scipy_radau_on_fig3(run_paper):
     """Fig. 3, 60 MPa frictional: the stick-slip regime with its 19 slips;
     at rtol 1e-8 the onset times, stress drops and final state within
     1e-7 relative of scipy's Radau at rtol 1e-11."""
-    ref = run_paper("fig3-frictional-60MPa", "scipy-radau", 1e-11, trajectory=False)
+    ref = reference_run("fig3-frictional-60MPa")
     got = run_paper("fig3-frictional-60MPa", "radau5", 1e-8, trajectory=False)
     assert got.ok and ref.ok
     assert got.summary["solver"]["method"] == "radau5"
@@ -35,7 +38,7 @@ def test_agrees_with_scipy_radau_on_fig3(run_paper):
 def test_error_is_proportional_to_the_tolerance(run_paper):
     """Onset-time error of Fig. 3 (60 MPa frictional, through the yield
     kink) within a small multiple of rtol, and falling with it."""
-    ref = run_paper("fig3-frictional-60MPa", "scipy-radau", 1e-11, trajectory=False)
+    ref = reference_run("fig3-frictional-60MPa")
     errs = []
     for rtol in (1e-5, 1e-7):
         got = run_paper("fig3-frictional-60MPa", "radau5", rtol, trajectory=False)

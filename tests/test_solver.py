@@ -12,7 +12,7 @@ import pytest
 import triggering
 from triggering.solvers.base import L_KIND, L_T, ROW_SEGMENT_END
 
-from conftest import FIG3_SCENES
+from conftest import FIG3_SCENES, SHARED, reference_run
 
 
 def _spec(method="rodas", rtol=1e-6, vib=True, until=3.0, **extra):
@@ -31,6 +31,7 @@ def _final(summary):
 
 @functools.lru_cache(maxsize=None)
 def _smooth_reference():
+    # shared with test_radau5's order test: its users are one xdist group
     return _final(triggering.run(_spec("scipy-radau", 1e-12)).summary)
 
 
@@ -49,6 +50,7 @@ def observed_order(method, rtols):
     return -np.polyfit(np.log(steps), np.log(errs), 1)[0], steps, errs
 
 
+@pytest.mark.xdist_group(SHARED)
 def test_convergence_order_is_four():
     """Rodas4 is fourth order: error ~ steps^-4."""
     order, steps, errs = observed_order("rodas", (1e-5, 1e-6, 1e-7, 1e-8, 1e-9))
@@ -58,6 +60,7 @@ def test_convergence_order_is_four():
     assert errs[-1] < 20 * 1e-9
 
 
+@pytest.mark.xdist_group(SHARED)
 def test_auto_converges_as_rtol_shrinks():
     """``auto`` (DOP853 and Rodas4 by turns, a mixed order): the final-state
     error against Radau falls with rtol and stays within a small multiple
@@ -67,13 +70,14 @@ def test_auto_converges_as_rtol_shrinks():
     assert all(e < 20 * r for e, r in zip(errs, (1e-5, 1e-7, 1e-9))), errs
 
 
-@pytest.mark.parametrize("scene", FIG3_SCENES)
+@pytest.mark.parametrize("scene", [pytest.param(s, marks=pytest.mark.xdist_group(SHARED))
+                                   if s == "fig3-frictional-60MPa" else s for s in FIG3_SCENES])
 def test_agrees_with_scipy_radau_on_fig3(scene, run_paper):
     """Slip onset times at rtol 1e-9 within 1e-6 relative of Radau at 1e-11,
     with Rodas4 and with ``auto`` (at this rtol DOP853's steps are short
     enough for its stability on most of the run: it switches at looser
     ones, test_auto.py)."""
-    ref = run_paper(scene, "scipy-radau", 1e-11, trajectory=False)
+    ref = reference_run(scene)              # 60 MPa frictional: test_radau5's too
     for method in ("rodas", "auto"):
         got = run_paper(scene, method, 1e-9, trajectory=False)
         assert got.ok and ref.ok

@@ -78,6 +78,11 @@ import triggering
 from triggering.experiment.load import from_dict
 from triggering.experiment.schedule import build_timeline
 
+from conftest import SHARED
+
+# with test_radau5 (the Radau5 kernel compiled in one worker, conftest.py)
+pytestmark = pytest.mark.xdist_group(SHARED)
+
 # --- the box -------------------------------------------------------------
 
 P_MIN, P_MAX = 1.0, 1000.0          # MPa
@@ -136,30 +141,41 @@ def log_uniform(lo: float, hi: float):
     return st.one_of(st.sampled_from([lo, hi]), inner)
 
 
+# built once: a strategy made inside a draw is made again for every case, and
+# hypothesis digests each new one's lambda from its source (a third of the
+# box's generation time); the same strategies, so the same cases
+PRESSURES = log_uniform(P_MIN, P_MAX)
+RATES = log_uniform(RATE_MIN, RATE_MAX)
+RUN_LENGTHS = log_uniform(K_MIN, K_MAX)
+HOLDS = log_uniform(1e-3, 10.0)
+RHOS = log_uniform(RHO_MIN, RHO_MAX)
+RTOLS = log_uniform(RTOL_MIN, RTOL_MAX)
+
+
 @st.composite
 def loading_histories(draw, p: float):
     """(loading list, total strain, total time, pressures used)."""
-    rate = draw(log_uniform(RATE_MIN, RATE_MAX))
-    total = draw(log_uniform(K_MIN, K_MAX)) * p / G_MPA
+    rate = draw(RATES)
+    total = draw(RUN_LENGTHS) * p / G_MPA
     shape = draw(st.sampled_from(["constant", "constant", "rate-step", "ramp", "hold", "pressure-step"]))
     if shape == "constant":
         return [dict(shear_rate=rate, until_strain=total)], total, total / rate, (p,)
     s1 = draw(st.floats(0.1, 0.9)) * total
     t1 = s1 / rate
     if shape == "rate-step":
-        r2 = draw(log_uniform(RATE_MIN, RATE_MAX))
+        r2 = draw(RATES)
         return ([dict(shear_rate=rate, until_strain=s1), dict(shear_rate=r2, until_strain=total)],
                 total, t1 + (total - s1) / r2, (p,))
     if shape == "ramp":
-        r2 = draw(log_uniform(RATE_MIN, RATE_MAX))
+        r2 = draw(RATES)
         return ([dict(shear_rate=rate, shear_rate_end=r2, until_strain=total)],
                 total, 2.0 * total / (rate + r2), (p,))
     if shape == "hold":
-        hold = t1 * draw(log_uniform(1e-3, 10.0))
+        hold = t1 * draw(HOLDS)
         return ([dict(shear_rate=rate, until_strain=s1), dict(shear_rate=0.0, duration=hold),
                  dict(shear_rate=rate, until_strain=total)],
                 total, t1 + hold + (total - s1) / rate, (p,))
-    p2 = draw(log_uniform(P_MIN, P_MAX))
+    p2 = draw(PRESSURES)
     return ([dict(shear_rate=rate, until_strain=s1), dict(shear_rate=rate, until_strain=total, pressure=p2)],
             total, total / rate, (p, p2))
 
@@ -168,7 +184,7 @@ def loading_histories(draw, p: float):
 def pulses(draw, total_strain: float, total_time: float, tau: float):
     """One vibration pulse (or train) somewhere in the run, as short as tau."""
     kind = draw(st.sampled_from(["window", "hann", "tukey", "gaussian"]))
-    d: dict = dict(kind=kind, rho=draw(log_uniform(RHO_MIN, RHO_MAX)))
+    d: dict = dict(kind=kind, rho=draw(RHOS))
     ct = draw(st.one_of(st.none(), st.floats(CHI_MIN, CHI_MAX)))
     if ct is not None:
         d["chi_tilde"] = ct
@@ -197,13 +213,13 @@ def pulses(draw, total_strain: float, total_time: float, tau: float):
 
 @st.composite
 def experiments(draw) -> dict:
-    p = draw(log_uniform(P_MIN, P_MAX))
+    p = draw(PRESSURES)
     loading, total, t_end, pressures = draw(loading_histories(p))
     tau = float(inertial_time(max(pressures)))
     n_pulses = draw(st.sampled_from([0, 0, 1, 1, 2, 3]))
     vibration = [draw(pulses(total, t_end, tau)) for _ in range(n_pulses)]
     solver = dict(method=draw(st.sampled_from(["rodas", "rodas", "rodas5p", "radau5"])),
-                  rtol=draw(log_uniform(RTOL_MIN, RTOL_MAX)), max_steps=MAX_STEPS)
+                  rtol=draw(RTOLS), max_steps=MAX_STEPS)
     if draw(st.integers(0, 4)) == 0:
         solver["max_step"] = t_end * 10.0 ** -draw(st.floats(0.0, 3.0))
     return dict(
