@@ -178,9 +178,13 @@ def test_pulse_placed_by_strain_or_time_gives_the_same_run(kind):
 
 # --- records ------------------------------------------------------------
 
-def _seismic(until):
+def _seismic(until, start=None):
+    """The shipped K-NET scene to strain ``until``, the record arriving at
+    strain ``start`` (the spec's 6 if None)."""
     exp = load(ROOT / "experiments" / "seismic" / "knet-akt013-50MPa.yaml")
-    return dataclasses.replace(exp, loading=(dataclasses.replace(exp.loading[0], until_drive=until),))
+    vib = exp.vibration if start is None else (dataclasses.replace(exp.vibration[0], start_strain=start),)
+    return dataclasses.replace(exp, loading=(dataclasses.replace(exp.loading[0], until_drive=until),),
+                               vibration=vib)
 
 
 def test_sampled_record_is_resolved_sample_by_sample():
@@ -207,20 +211,25 @@ def test_sampled_record_is_resolved_sample_by_sample():
 @pytest.mark.parametrize("scene", ["window-1ms", "knet-record"])
 def test_agrees_with_scipy_radau(scene):
     """A 1 ms window pulse, and a real record, both at rtol 1e-9 against
-    Radau at 1e-11: slip onsets within 1e-6 relative."""
+    Radau at 1e-11: slip onsets within 1e-6 relative.  Both arrive at
+    strain 1.5, a few cycles into the stick-slip, and the run ends at 3
+    (the window: 18 slips, the record: 11).  (At strain 6, the shipped
+    spec's arrival, scipy spent ~13 s of CPU on the cycles before it.)"""
+    start = 1.5
     if scene == "window-1ms":
-        exp = _exp([{"shear_rate": 240, "until_strain": 7.5}],
-                   [{"kind": "window", "rho": 5e-4, "chi_tilde": 0.18, "start_strain": 6, "duration": "1 ms"}],
+        exp = _exp([{"shear_rate": 240, "until_strain": 3.0}],
+                   [{"kind": "window", "rho": 5e-4, "chi_tilde": 0.18, "start_strain": start,
+                     "duration": "1 ms"}],
                    p=50, outputs=["events", "summary"])
-    else:
-        exp = dataclasses.replace(_seismic(7.5), outputs=("events", "summary"))
+    else:       # the record lasts 5.9 ms, 1.42 strain
+        exp = dataclasses.replace(_seismic(3.0, start), outputs=("events", "summary"))
     runs = {m: triggering.run(exp.with_solver(method=m, rtol=rt))
             for m, rt in (("scipy-radau", 1e-11), ("rodas", 1e-9))}
     a, b = runs["rodas"].events, runs["scipy-radau"].events
     assert len(a) == len(b) >= 5
     assert np.max(np.abs(a.onset_time_s.values / b.onset_time_s.values - 1)) < 1e-6
     # the pulse changed the run: some event lies inside or after it
-    assert a.onset_time_s.max() > 6 / 240
+    assert a.onset_time_s.max() > start / 240
 
 
 def test_compiled_record_pieces_and_breakpoints_equal_numpy_to_the_bit():
