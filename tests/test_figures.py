@@ -356,7 +356,9 @@ def test_fig8_from_a_small_sweep(tmp_path):
     assert cells[(240, 45)] == "only 0.002"
     assert cells[(150, 80)] == "amplified"
     again = mod.compute(spec, workdir=tmp_path)        # resumes from tmp_path/fig8-sweep
-    assert (again["table"]["key"] == d["table"]["key"]).all() and again["wall_time_s"] < d["wall_time_s"]
+    # read back, not run again: each point's own wall time too (a timing
+    # comparison of the two calls failed on a loaded machine)
+    assert again["table"].equals(d["table"]) and "wall_time_s" in d["table"]
     path = figures.render(8, tmp_path / "out", data=d)
     check_png(path)
 
