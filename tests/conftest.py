@@ -68,6 +68,8 @@ def run_paper():
 def pytest_cmdline_main(config):
     """Two workers for the whole suite (see the module's docstring)."""
     import os
+    if hasattr(config, "workerinput") or os.environ.get("PYTEST_XDIST_WORKER"):
+        return              # a worker: never workers of its own
     if config.args_source != pytest.Config.ArgsSource.TESTPATHS or config.getoption("usepdb"):
         return
     if not config.pluginmanager.hasplugin("xdist") or config.option.numprocesses is not None \
