@@ -52,11 +52,17 @@ def test_ctrl_c_stops_a_running_kernel_at_once():
     import triggering
     spec = {"pressure": 60, "loading": [{"shear_rate": 100, "until_strain": 1e5}],
             "outputs": ["events", "summary"]}
-    threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT)).start()
-    t0 = time.perf_counter()
-    with pytest.raises(KeyboardInterrupt):
-        triggering.run(spec, progress=lambda **kw: None)
-    assert time.perf_counter() - t0 < 2.0       # the whole run: about a minute
+    # Ctrl-C as in a user's shell: a test worker process (pytest-xdist)
+    # ignores SIGINT, which leaves its parent to stop it
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT)).start()
+        t0 = time.perf_counter()
+        with pytest.raises(KeyboardInterrupt):
+            triggering.run(spec, progress=lambda **kw: None)
+        assert time.perf_counter() - t0 < 2.0       # the whole run: about a minute
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def test_progress_of_a_run_that_stops_early():
