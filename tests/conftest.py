@@ -80,6 +80,20 @@ def pytest_cmdline_main(config):
         config.option.dist = "loadgroup"
 
 
+def pytest_collection_modifyitems(config, items):
+    """On xdist workers, the long units first: the shared group (one
+    worker's, in order) and the notebooks (a minute each), so that the
+    short tests fill both workers at the end instead of one long test
+    running alone.  Stable: both workers collect the same order."""
+    if not hasattr(config, "workerinput"):
+        return
+
+    def first(item):
+        shared = any(m.args and m.args[0] == SHARED for m in item.iter_markers("xdist_group"))
+        return 0 if shared or item.name.endswith("notebook_runs") else 1
+    items.sort(key=first)
+
+
 def pytest_configure(config):
     # xdist registers the mark itself; without the plugin it is an unknown mark
     config.addinivalue_line("markers", "xdist_group(name): tests run by one xdist worker, in order")
