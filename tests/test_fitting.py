@@ -119,12 +119,17 @@ def test_stz_recovery(tmp_path):
     spec = {**stz, "material": {"preset": "frictionless-beads", "mu1": 0.32, "eps1": 0.35},
             "fit": {"data": {"file": str(tmp_path / "stz.csv"), "time_offset": 0}, "detrend": "none",
                     "parameters": {"material.mu1": [0.2, 0.4], "material.eps1": [0.1, 0.6]}}}
-    res = triggering.fit(spec)
+    _assert_recovered(triggering.fit(spec), {"material.mu1": 0.3, "material.eps1": 0.3}, 0.02, 2e-3)
+
+
+def _assert_recovered(res, truth, se_fraction, noise):
+    """Each true value within two standard errors, each error under
+    ``se_fraction`` of its value, and the residuals the noise (15 %)."""
     p = res.parameters
-    for key, value in {"material.mu1": 0.3, "material.eps1": 0.3}.items():
+    for key, value in truth.items():
         assert abs(p.loc[key, "value"] - value) < 2 * p.loc[key, "std_error"], p
-        assert p.loc[key, "std_error"] < 0.02 * value
-    assert abs(res.rms / 2e-3 - 1) < 0.15
+        assert p.loc[key, "std_error"] < se_fraction * value
+    assert abs(res.rms / noise - 1) < 0.15
 
 
 def test_cns_recovery(tmp_path):
@@ -141,12 +146,7 @@ def test_cns_recovery(tmp_path):
     spec = {**cns, "material": {**cns["material"], "a_tilde": 0.017, "mu_star": 0.42},
             "fit": {"data": {"file": str(tmp_path / "cns.csv"), "time_offset": 0}, "detrend": "none",
                     "parameters": {"material.a_tilde": [0.005, 0.05], "material.mu_star": [0.3, 0.5]}}}
-    res = triggering.fit(spec)
-    p = res.parameters
-    for key, value in {"material.a_tilde": 0.02, "material.mu_star": 0.4}.items():
-        assert abs(p.loc[key, "value"] - value) < 2 * p.loc[key, "std_error"], p
-        assert p.loc[key, "std_error"] < 0.05 * value
-    assert abs(res.rms / 2e-4 - 1) < 0.15
+    _assert_recovered(triggering.fit(spec), {"material.a_tilde": 0.02, "material.mu_star": 0.4}, 0.05, 2e-4)
 
 
 def _radau_mu(spec: dict, tq: np.ndarray) -> np.ndarray:
