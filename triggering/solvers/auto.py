@@ -33,7 +33,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from . import dop853, rodas
+from . import dop853
 # the integrators by name: calls.compiled_sources follows a dispatcher named
 # in the code, not a module's attribute, into the files the kernel's cache
 # key covers
