@@ -53,12 +53,11 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from .base import (AUTO_OFF, DOMAIN_ERROR, INTERRUPTED, K_CALM_N, K_H, K_IN_EVENT, K_MAX_OBS,
-                   K_MAX_Y0, K_METHOD, K_MIN_Y0, K_N_ON, K_STIFF_N, K_T, L_KIND, L_MAX_OBS, L_MAX_Y0,
-                   L_MIN_Y0, L_OBS, L_T, L_Y0, MAX_STEPS, N_CARRY, ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF,
-                   ROW_ON, ROW_SEGMENT_END, S_ACCEPTED, S_FUN, S_JAC, S_REJECTED, S_ROOT, S_STOP,
-                   S_SWITCH, STEP_UNDERFLOW, SUCCESS, T_T, T_Y0, WS_BRANCH)
+                   K_MAX_Y0, K_METHOD, K_MIN_Y0, K_N_ON, K_N_STOP, K_OBS_RATE, K_STIFF_N, K_T,
+                   L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, MAX_STEPS, N_CARRY,
+                   ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF, ROW_ON, ROW_SEGMENT_END, S_ACCEPTED, S_FUN, S_JAC,
+                   S_REJECTED, S_ROOT, S_STOP, S_SWITCH, STEP_UNDERFLOW, SUCCESS, T_T, T_Y0, WS_BRANCH)
 from .calls import jump_at, obsw_at, rates_at, scalar_at
-from .base import K_N_STOP, K_OBS_RATE   # noqa: E402 (apart: the layout's appended slots)
 
 EPS = 2.220446049250313e-16       # the float64 machine epsilon
 
