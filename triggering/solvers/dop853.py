@@ -94,18 +94,23 @@ def _scratch(n, tab):
 
 
 @njit(inline="always")
-def _stage(fun, TA, TC, K, st, t, h, y, u, fk, P, F, ws, J):
-    """Stage ``st``: K[st] = f(t + c h, y + h sum_j a_j K[j]); False outside
-    the domain.  ``fk`` is a borrowed vector: a row view of K per call would
-    cost reference counting."""
-    n = y.shape[0]
-    for i in range(n):
+def _stage_argument(TA, K, st, h, y, u):
+    """u = y + h sum_j a_{st,j} K[j]: the argument of stage ``st``."""
+    for i in range(y.shape[0]):
         acc = 0.0
         for j in range(st):
             acc += TA[st, j] * K[j, i]
         u[i] = y[i] + h * acc
+
+
+@njit(inline="always")
+def _stage(fun, TA, TC, K, st, t, h, y, u, fk, P, F, ws, J):
+    """Stage ``st``: K[st] = f(t + c h, y + h sum_j a_j K[j]); False outside
+    the domain.  ``fk`` is a borrowed vector: a row view of K per call would
+    cost reference counting."""
+    _stage_argument(TA, K, st, h, y, u)
     ok = rates_at(fun, t + TC[st] * h, u, P, F, ws, fk, J, False)
-    for i in range(n):
+    for i in range(y.shape[0]):
         K[st, i] = fk[i]
     return ok
 
@@ -118,11 +123,7 @@ def _straddles(a, b, thr):
 @njit(inline="always")
 def _stage_obs(obs, TA, TC, K, st, t, h, y, u, P, F):
     """obs at stage ``st``'s argument (rebuilt in ``u`` from K)."""
-    for i in range(y.shape[0]):
-        acc = 0.0
-        for j in range(st):
-            acc += TA[st, j] * K[j, i]
-        u[i] = y[i] + h * acc
+    _stage_argument(TA, K, st, h, y, u)
     return scalar_at(obs, t + TC[st] * h, u, P, F)
 
 
