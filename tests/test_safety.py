@@ -553,7 +553,9 @@ def test_real_sigint_during_a_run_leaves_one_whole_result(two_results, tmp_path)
     a, _ = two_results
     folder = _fresh(tmp_path, a)
     a_files = _result_files(folder)
-    spec = _write(tmp_path, "s.yaml", SPEC.format(name="new", strain=400))
+    # long enough that most signals land mid-run with today's kernels (strain 400 took ~0.4 s:
+    # every signal came after the run or at its start)
+    spec = _write(tmp_path, "s.yaml", SPEC.format(name="new", strain=4000))
     outcomes = []
     for delay in (0.3, 1.5, 2.5, 3.5, 5.0):
         p, _ = _sigint_after(delay, ["run", str(spec), "-o", str(folder), "-q"], tmp_path)
