@@ -185,3 +185,50 @@ def test_the_tables_are_the_files_pandas_writes(tmp_path):
         assert ours.equals(theirs.replace_schema_metadata(None))
         pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / f"{name}.parquet"), pd.DataFrame(cols),
                                       check_exact=True)
+
+
+def test_the_kernel_compiled_ahead_is_the_one_a_run_calls():
+    """:mod:`triggering.solvers.ahead` compiles a kernel for
+    :func:`~triggering.solvers.bound.kernel_signature`, with no run at hand;
+    a run must call it with that signature and no other (else the child's
+    work is lost and the run compiles again), as must the catalog pass
+    compiled meanwhile."""
+    import triggering
+    from triggering.analysis.events import compile_catalog_pass
+    from triggering.analysis.scan import scan
+    from triggering.solvers.bound import KERNELS, kernel_signature
+    from triggering.solvers.methods import METHODS
+
+    for name in ("rodas", "auto"):
+        triggering.run({"pressure": 60, "loading": [{"shear_rate": 100, "until_strain": 0.5}],
+                        "solver": {"method": name}, "outputs": ["events", "summary"]})
+        assert KERNELS.dispatcher(METHODS[name]).signatures == [kernel_signature(METHODS[name])]
+    compile_catalog_pass()
+    assert len(scan.signatures) == 1
+
+
+def test_a_child_compiling_ahead_finds_a_cached_kernel_and_leaves_it(monkeypatch):
+    """The child's second look under its lock: a kernel cached meanwhile
+    (by another process) is not compiled again; and no child is started
+    for a cached kernel, or when switched off."""
+    import glob
+    import os
+
+    import triggering
+    from triggering.solvers import ahead
+    from triggering.solvers.bound import KERNELS
+    from triggering.solvers.methods import METHODS
+
+    m = METHODS["rodas"]
+    triggering.run({"pressure": 60, "loading": [{"shear_rate": 100, "until_strain": 0.5}],
+                    "solver": {"method": "rodas"}, "outputs": ["summary"]})
+    d = KERNELS.dispatcher(m)
+    index = glob.glob(os.path.join(d._cache._cache_path, f"*{d.__qualname__}-*.nbi"))
+    stamps = {p: os.stat(p).st_mtime_ns for p in index}
+    out = subprocess.run([sys.executable, "-m", "triggering.solvers.ahead", "rodas"], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert out.returncode == 0 and not out.stderr, out.stderr
+    assert stamps and {p: os.stat(p).st_mtime_ns for p in index} == stamps
+    assert ahead.start(KERNELS, m) is None                  # cached: nothing to do
+    monkeypatch.setenv(ahead.ENV_SWITCH, "0")
+    assert not ahead.wanted()

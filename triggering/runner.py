@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis.events import sampled, tally
+from .analysis.events import compile_catalog_pass, sampled, tally
 from .analysis.regime import Regime, RegimeCriteria, classify, classify_final, may_decide
 from .analysis.scan import ST_MEAN_DROP, ST_MEAN_RECURRENCE
 from .experiment.given import experiment
@@ -20,7 +20,7 @@ from .seismicity.spec import SeismicityExperiment
 from .solvers import radau
 from .solvers.base import (INTERRUPTED, K_IN_EVENT, K_N_ON, L_KIND, ROW_EXT_DOWN, ROW_EXT_UP,
                            ROW_ON, STATUS_NAMES, STATUS_WHY, SUCCESS, T_Y0)
-from .solvers.bound import warm_up
+from .solvers.bound import KERNELS, compile_ahead, warm_up
 from .solvers.calls import FN_OBS, observe
 from .solvers.integration import Integration
 from .solvers.methods import method
@@ -54,6 +54,7 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
         from .population.run import run_population
         return run_population(exp)
     m = method(exp.solver.method)
+    compile_ahead(m)            # a cold kernel: compiled by a child on the second core from here
     early = exp.stops_when_classified and m.resumable
     chunks = ()
     tl = exp.timeline
@@ -64,6 +65,8 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
     # samples come with a trajectory, chunks only without (the run stops early)
     schedule = build_schedule(exp, extra_times=chunks if samples is None else samples, timeline=tl)
     if m.compiled:
+        if KERNELS.compiling_ahead(m):
+            compile_catalog_pass()      # what this process needs after the kernel, compiled meanwhile
         warm_up(exp.law, m)
     wall = time.perf_counter()
     if not m.resumable:

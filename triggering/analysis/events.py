@@ -108,6 +108,17 @@ _NONE = np.zeros(0)
 _NO_SEGMENTS = (_NONE,) * 5
 
 
+def compile_catalog_pass() -> None:
+    """Compile (or load from numba's cache) the catalog pass for the one
+    signature :func:`_tally` calls it with, before a run needs it: a
+    first run does it while another process compiles the kernel
+    (:mod:`triggering.solvers.ahead`)."""
+    from numba import typeof
+
+    table, vector = np.zeros((1, 2)), np.zeros(1)
+    scan.compile(tuple(typeof(a) for a in (table, *(vector,) * 7, 0.0, 0, 0.0)))
+
+
 def _tally(log, law, p, drive, segments, min_duration, criteria):
     C, X, is_max, S = scan(log, p, drive, *segments, float(min_duration), int(criteria.cycles),
                            float(criteria.settle))

@@ -56,16 +56,38 @@ class KernelCache:
     def __init__(self):
         self._kernels: dict = {}
         self.warm: set = set()          # (law, integrator) already called in this process
+        self._ahead: dict = {}          # integrator -> the child compiling its kernel (.ahead)
 
-    def kernel(self, method):
-        """The cached kernel of ``method`` (a :class:`.methods.Method` with
-        a compiled integrator)."""
+    def dispatcher(self, method):
+        """The kernel of ``method`` (a :class:`.methods.Method` with a
+        compiled integrator) as numba's dispatcher, compiled or not."""
         key = method.integrator
         if key not in self._kernels:
             digest = sources_digest(compiled_sources(method.table_integrator))
             self._kernels[key] = _make_kernel(digest, f"integrate_{method.integrator}",
                                               method.table_integrator)
         return self._kernels[key]
+
+    def compile_ahead(self, method) -> None:
+        """Start compiling ``method``'s kernel in a child process if it is
+        not cached (:mod:`.ahead`); :meth:`kernel` waits for it."""
+        from . import ahead
+
+        if method.compiled and method.integrator not in self._ahead:
+            self._ahead[method.integrator] = ahead.start(self, method)
+
+    def compiling_ahead(self, method) -> bool:
+        """Whether a child is compiling ``method``'s kernel now."""
+        return bool(self._ahead.get(method.integrator))
+
+    def kernel(self, method):
+        """The kernel of ``method``, ready to call: if a child is compiling
+        it, once the child is done (a failed child: compiled here)."""
+        child = self._ahead.get(method.integrator)
+        if child:
+            child.wait()
+            self._ahead[method.integrator] = False      # done: never started again
+        return self.dispatcher(method)
 
 
 KERNELS = KernelCache()
@@ -74,6 +96,27 @@ KERNELS = KernelCache()
 def kernel(method):
     """:meth:`KernelCache.kernel` of this process's cache."""
     return KERNELS.kernel(method)
+
+
+def compile_ahead(method) -> None:
+    """:meth:`KernelCache.compile_ahead` of this process's cache."""
+    KERNELS.compile_ahead(method)
+
+
+def kernel_signature(method):
+    """The numba signature every run calls ``method``'s kernel with (as
+    :class:`.integration.Integration` builds its arguments): what
+    :mod:`.ahead` compiles without a law or a run at hand."""
+    import numpy as np
+    from numba import typeof
+
+    from .base import N_STATS
+    from .step import new_carry
+
+    v, m = np.zeros(2), np.zeros((1, 2))            # float64 vectors and C-ordered tables
+    args = (np.zeros(5, dtype=np.int64), method.tableau.as_tuple(), v, m, m, m, v, v, v, 1e-6, v, np.inf,
+            1, new_carry(), True, m, 1, m, 1, np.zeros(N_STATS, dtype=np.int64))
+    return tuple(typeof(a) for a in args)
 
 
 def warm_up(law=None, method=None) -> None:
@@ -92,7 +135,8 @@ def warm_up(law=None, method=None) -> None:
     law = law or bound_law("stz")
     method = method or METHODS["rodas"]
     KERNELS.warm.add((law.name, method.integrator))
-    law.callbacks.addresses                     # compile or load the law's callbacks
+    KERNELS.compile_ahead(method)               # the kernel on the second core, if cold ...
+    law.callbacks.addresses                     # ... while this one compiles the law's callbacks
     if kernel(method).signatures:
         return
     from .base import IntervalTable
