@@ -893,10 +893,11 @@ def test_known_bug_subresolution_taper_late_in_a_run():
     max(1, t) (3.6e-14 s here), so the joints a + half and b - half merge
     into a and b, and the envelope's rise of 0 -> rho now lies inside an
     interval integrated as smooth (df/dt by central differences across
-    the jump).  Either keep the joints or treat such a taper as 0."""
+    the jump).  Either keep the joints or treat such a taper as 0.  (Rodas4
+    named: ``auto`` runs it on DOP853, which takes no df/dt, and passes.)"""
     base = {"pressure": 1.0, "friction": False, "initial": {"mu": 0.0387, "chi": 0.857},
             "loading": [{"shear_rate": 1e-4, "until_strain": 0.0228}],
-            "solver": {"rtol": 1.5e-7}, "outputs": ["events", "summary"]}
+            "solver": {"method": "rodas", "rtol": 1.5e-7}, "outputs": ["events", "summary"]}
     pulse = {"kind": "tukey", "rho": 1.056e-4, "chi_tilde": 0.58, "start_time": 41.39843004843541,
              "duration": 1.4e-5}
     window = triggering.run(dict(base, vibration=[dict(pulse, taper=0.0)]))
@@ -920,9 +921,11 @@ def test_known_bug_tiny_initial_stress_with_vibration(mu):
     the step shrinks to nothing (for 5e-324, g underflows to 0 and the
     g != 0 guard skips the division).  The products that use it
     (r q^2/rho d ln q, (chi/chi_hat^2) q dchi_hat/dq d ln q) can be
-    written with tau g_mu in place of q g_mu / g, without dividing."""
+    written with tau g_mu in place of q g_mu / g, without dividing.
+    (Rodas4 named: the Jacobian is its.)"""
     r = triggering.run({"pressure": 1000.0, "initial": {"mu": mu, "chi": 0.05},
                         "loading": [{"shear_rate": 1.0, "until_strain": 1.0}],
+                        "solver": {"method": "rodas"},
                         "vibration": [{"kind": "window", "rho": 0.1, "start_time": 0.0, "duration": 4.427e-07}],
                         "outputs": ["events", "summary"]})
     assert r.ok, r.summary["message"]

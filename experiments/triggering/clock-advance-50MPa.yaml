@@ -12,3 +12,6 @@ clock_advance:
   phase: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95]
   rho: [5.0e-4, 2.0e-3]
   events_after: 3
+# Rodas4, as the paper's scenes: at rtol 1e-6 its clock advances are within
+# 2.7e-8 s of Rodas4 at 1e-10, auto's (DOP853 in the slips) within 1.5e-7
+solver: {method: rodas, rtol: 1.0e-6}

@@ -695,7 +695,7 @@ def _vibration(ctx: _Ctx, v: Any) -> tuple:
 def _solver(ctx: _Ctx, v: Any) -> SolverOptions:
     d = _mapping(ctx, v if v is not None else {}, "solver")
     _check_keys(ctx, d, ("method", "rtol", "atol", "max_steps", "max_step", "first_step"), "solver")
-    method = d.get("method", "rodas")
+    method = d.get("method", SolverOptions.method)
     if method not in METHODS:
         near = difflib.get_close_matches(str(method), METHODS, n=1)
         hint = f"; did you mean {near[0]!r}?" if near else ""

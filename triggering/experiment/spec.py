@@ -218,9 +218,8 @@ class StressTable:
 
 @dataclass(frozen=True)
 class SolverOptions:
-    # not yet "auto": DOP853's long steps miss a slip event that crosses the
-    # threshold and back inside one step (docs/choices.md, solver.method: auto)
-    method: str = "rodas"
+    # DOP853 where smooth, Rodas4 where stiff (docs/choices.md, solver.method: auto)
+    method: str = "auto"
     rtol: float = 1e-6
     # absolute tolerance on (mu, chi, gamma_pl); None: 1e-3 rtol, i.e. the
     # state's natural scale (mu, chi ~ 0.1-1) times a thousandth

@@ -220,6 +220,11 @@ def fit_from_dict(data: Any, source: str = "<dict>", lines: dict | None = None,
         raise err("loading", "required key is missing: the test's loading, or a drive column in "
                   f"fit.data ({_drive_key(model)}) to replay it")
     exp = from_dict(spec, source, lines, base, limits)
+    if not (isinstance(spec.get("solver"), dict) and "method" in spec["solver"]):
+        # the forward model reads mu between steps by cubic Hermite interpolation:
+        # Rodas4's steps at the fit's rtol keep it within 1e-7, DOP853's (auto's)
+        # order-8 steps are too long for it (docs/choices.md, fitting)
+        exp = exp.with_solver(method="rodas")
     name = exp.name or default_name
     exp = _fit_experiment(exp, name)
     _check_span(err, exp, record)
