@@ -10,6 +10,9 @@ it would) and Python writing its bytecode caches as it does by default:
 a. the first run of the README's first command, ``triggering run
    experiments/paper/fig3-frictional-60MPa.yaml -o OUTDIR``: compiling the
    integrator included (what it prints on stderr meanwhile is shown);
+   a2. the same scene with no method named (``auto``, the default), and
+   a3. a second law's first run (``experiments/cns/cns-stick-slip.yaml``),
+   each with an empty numba cache of its own (``NUMBA_CACHE_DIR``);
 b. a later run of the same command in a new process (best and median of
    ``--repeat``);
 c. ``triggering sweep experiments/sweeps/small-20.yaml -o OUTDIR -q``: 20
@@ -46,7 +49,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = _checkout.ROOT
 COMMAND = ["run", "experiments/paper/fig3-frictional-60MPa.yaml"]      # the README's first command
 SWEEP = "experiments/sweeps/small-20.yaml"
-TARGETS = {"a": 30.0, "b": 1.5, "c": 3.0}
+TARGETS = {"a": 30.0, "a2": 30.0, "a3": 30.0, "b": 1.5, "c": 3.0}
 
 def clone(commit: str, into: Path) -> Path:
     dest = into / "triggering"
@@ -59,21 +62,26 @@ def clone(commit: str, into: Path) -> Path:
     return dest
 
 
-def env_for(checkout: Path) -> dict:
+def env_for(checkout: Path, cache: Path | None = None) -> dict:
     env = {k: v for k, v in os.environ.items()
            if k not in ("PYTHONDONTWRITEBYTECODE", "NUMBA_CACHE_DIR", "NUMBA_DISABLE_JIT")}
     env["PYTHONPATH"] = str(checkout)
+    if cache is not None:
+        env["NUMBA_CACHE_DIR"] = str(cache)
     return env
 
 
-def timed(argv: list[str], checkout: Path, *, code: str | None = None) -> tuple[float, float, str]:
+def timed(argv: list[str], checkout: Path, *, code: str | None = None,
+          cache: Path | None = None) -> tuple[float, float, str]:
     """Wall time of ``python -m triggering.cli ARGV`` (or ``python -c CODE``)
-    in ``checkout``, the CPU time (user + system) of that process, and what
-    it wrote on stderr."""
+    in ``checkout`` (``cache``: numba's cache folder, default the clone's
+    own), the CPU time (user + system) of that process and the processes it
+    waited for (a kernel compiled ahead, :mod:`triggering.solvers.ahead`),
+    and what it wrote on stderr."""
     cmd = [sys.executable, "-c", code] if code else [sys.executable, "-m", "triggering.cli", *argv]
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    p = subprocess.run(cmd, cwd=checkout, env=env_for(checkout), capture_output=True, text=True)
+    p = subprocess.run(cmd, cwd=checkout, env=env_for(checkout, cache), capture_output=True, text=True)
     wall = time.perf_counter() - t0
     r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if p.returncode != 0:
@@ -133,6 +141,16 @@ def main() -> None:
         t_a, c_a, err_a = timed([*COMMAND, "-o", str(tmp / "out-a")], co)
         rows.append(("a", "first run of the README's first command (cold numba cache)", [t_a], [c_a],
                      load_a))
+        auto_spec = tmp / "fig3-auto.yaml"      # the same scene, no method named: the default
+        auto_spec.write_text((co / COMMAND[1]).read_text().replace("method: rodas, ", ""))
+        for key, what, spec in (("a2", "the same with no method named (`auto`), its own empty cache",
+                                 str(auto_spec)),
+                                ("a3", "a second law's first run (`experiments/cns/cns-stick-slip.yaml`), "
+                                 "its own empty cache", "experiments/cns/cns-stick-slip.yaml")):
+            ld = load()
+            t, c, _ = timed(["run", spec, "-o", str(tmp / f"out-{key}"), "-q"], co,
+                            cache=Path(tempfile.mkdtemp(dir=tmp)))
+            rows.append((key, what, [t], [c], ld))
         load_b = load()
         t_b = repeat(lambda i: [*COMMAND, "-o", str(tmp / f"out-b{i}"), "-q"], co, args.repeat)
         rows.append(("b", "a later run, new process (`-q`)", *t_b, load_b))
@@ -151,9 +169,9 @@ def main() -> None:
         lines.append(f"| {key} | {what} | {', '.join(f'{t:.2f}' for t in times)} | {best:.2f} | "
                      f"{med:.2f} | < {target:g} s | {'PASS' if best < target else 'FAIL'} | "
                      f"{min(cpus):.2f} | {ld} |")
-    lines += ["", "CPU s: user + system time of the command's process (for the sweep, not its "
-              "workers); on a shared machine it is what the wall time would be without the "
-              "others' load, for a command that runs in one process."]
+    lines += ["", "CPU s: user + system time of the command's process and of the child that "
+              "compiles a cold kernel meanwhile on the second core (for the sweep, not its workers); "
+              "on two free cores a first run takes about the larger of the two processes' CPU."]
     notice = [ln for ln in err_a.splitlines() if ln.strip()]
     lines += ["", "What (a) printed on stderr before its result:", "", "```",
               *(notice or ["(nothing)"]), "```", ""]

@@ -225,10 +225,27 @@ def test_a_child_compiling_ahead_finds_a_cached_kernel_and_leaves_it(monkeypatch
     d = KERNELS.dispatcher(m)
     index = glob.glob(os.path.join(d._cache._cache_path, f"*{d.__qualname__}-*.nbi"))
     stamps = {p: os.stat(p).st_mtime_ns for p in index}
-    out = subprocess.run([sys.executable, "-m", "triggering.solvers.ahead", "rodas"], cwd=ROOT,
+    out = subprocess.run([sys.executable, "-m", "triggering.solvers.ahead", "kernel", "rodas"], cwd=ROOT,
                          capture_output=True, text=True)
     assert out.returncode == 0 and not out.stderr, out.stderr
     assert stamps and {p: os.stat(p).st_mtime_ns for p in index} == stamps
-    assert ahead.start(KERNELS, m) is None                  # cached: nothing to do
+    assert ahead.start("kernel", m) is None                # cached: nothing to do
     monkeypatch.setenv(ahead.ENV_SWITCH, "0")
     assert not ahead.wanted()
+
+
+def test_the_population_kernel_compiled_ahead_is_the_one_a_population_calls():
+    """As for a single run's kernel: a population calls its kernel and its
+    catalog pass with the signatures compiled ahead, and no other."""
+    from triggering.analysis.scan import scan_population
+    from triggering.experiment.load import load
+    from triggering.population.kernel import _dispatcher, population_signature
+    from triggering.population.run import compile_catalog_pass, run_population
+    from triggering.solvers.methods import METHODS
+
+    exp = load(ROOT / "experiments" / "population" / "step-magnitudes.yaml")
+    m = METHODS[exp.solver.method]
+    run_population(exp)
+    assert _dispatcher(m).signatures == [population_signature(m)]
+    compile_catalog_pass()
+    assert len(scan_population.signatures) == 1

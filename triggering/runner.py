@@ -20,7 +20,7 @@ from .seismicity.spec import SeismicityExperiment
 from .solvers import radau
 from .solvers.base import (INTERRUPTED, K_IN_EVENT, K_N_ON, L_KIND, ROW_EXT_DOWN, ROW_EXT_UP,
                            ROW_ON, STATUS_NAMES, STATUS_WHY, SUCCESS, T_Y0)
-from .solvers.bound import KERNELS, compile_ahead, warm_up
+from .solvers.bound import compile_ahead, compiling_ahead, warm_up
 from .solvers.calls import FN_OBS, observe
 from .solvers.integration import Integration
 from .solvers.methods import method
@@ -65,7 +65,7 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
     # samples come with a trajectory, chunks only without (the run stops early)
     schedule = build_schedule(exp, extra_times=chunks if samples is None else samples, timeline=tl)
     if m.compiled:
-        if KERNELS.compiling_ahead(m):
+        if compiling_ahead(m):
             compile_catalog_pass()      # what this process needs after the kernel, compiled meanwhile
         warm_up(exp.law, m)
     wall = time.perf_counter()

@@ -31,6 +31,7 @@ import numpy as np
 from numba import njit
 
 from ..solvers import auto, dop853, radau5, rodas
+from ..solvers.ahead import CHILDREN
 from ..solvers.base import (INTERRUPTED, K_MAX_Y0, K_MIN_Y0, K_N_ON, K_N_STOP, ROW_SEGMENT_END, ROW_START,
                             S_STOP, SUCCESS)
 from ..solvers.calls import (FN_JUMP, FN_OBS, FN_OBSW, FN_RATES, FN_SW, compiled_sources,
@@ -132,7 +133,44 @@ _KERNELS: dict = {}
 
 def population_kernel(method):
     """The cached population kernel of ``method`` (a compiled
-    :class:`~triggering.solvers.methods.Method`)."""
+    :class:`~triggering.solvers.methods.Method`), ready to call: if a child
+    is compiling it (:mod:`triggering.solvers.ahead`), once it is done."""
+    CHILDREN.wait("population", method)
+    return _dispatcher(method)
+
+
+def compile_ahead(method) -> None:
+    """Start compiling ``method``'s population kernel in a child process if
+    it is not cached; :func:`population_kernel` waits for it."""
+    CHILDREN.start("population", method)
+
+
+def compiling_ahead(method) -> bool:
+    """Whether a child is compiling ``method``'s population kernel now."""
+    return CHILDREN.running("population", method)
+
+
+def population_signature(method):
+    """The numba signature every population calls ``method``'s kernel with
+    (as :func:`triggering.population.run.integrate` builds its arguments)."""
+    from numba import typeof
+
+    from ..solvers.base import N_STATS
+    from ..solvers.step import new_carry
+
+    v, m = np.zeros(2), np.zeros((1, 2))            # float64 vectors and C-ordered tables
+    i = np.zeros(2, dtype=np.int64)
+    args = (i, method.tableau.as_tuple(), v, m, m, m, v, m, i, m, v, new_carry(), 1e-6, v, np.inf, 1,
+            np.int64(0), np.int64(1), m, i, i, v, m, np.zeros(N_STATS, dtype=np.int64))
+    return tuple(typeof(a) for a in args)
+
+
+def ahead_target(method):
+    """What :mod:`triggering.solvers.ahead` compiles for ``method``."""
+    return _dispatcher(method), population_signature(method)
+
+
+def _dispatcher(method):
     key = method.integrator
     if key not in _KERNELS:
         integrate, new_scratch = _PARTS[key]

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..model import rate_state as rs
 from ..solvers.base import L_T, STATUS_NAMES, SUCCESS, log_width
-from .kernel import population_kernel
+from .kernel import compile_ahead, compiling_ahead, population_kernel
 from .magnitude import first_events, patch_radii, stop_onsets, with_magnitudes
 from .spec import CycleInitial, DieterichInitial, nucleation_h
 
@@ -168,7 +168,8 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
     fn = law.callbacks.addresses
     tab = method.tableau.as_tuple()
     o = exp.solver
-    atol = np.ascontiguousarray(np.broadcast_to(o.atol_value * law.atol_scale(exp), (law.n,)), dtype=float)
+    # a writable copy: broadcast_to's view is read-only, another signature than population_signature's
+    atol = np.array(np.broadcast_to(o.atol_value * law.atol_scale(exp), (law.n,)), dtype=float)
     hmax = math.inf if o.max_step is None else float(o.max_step)
     carry0 = new_carry(0.0 if o.first_step is None else float(o.first_step), law.obs_rate_index)
     carry0[K_T] = tb.t_edges[0]
@@ -202,6 +203,16 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
             sum(p[5] for p in parts))
 
 
+def compile_catalog_pass() -> None:
+    """Compile (or load from numba's cache) the population's catalog pass
+    for the one signature :func:`catalog` calls it with."""
+    from numba import typeof
+
+    from ..analysis.scan import scan_population
+    table, vector, index = np.zeros((1, 2)), np.zeros(1), np.zeros(2, dtype=np.int64)
+    scan_population.compile(tuple(typeof(a) for a in (table, index, vector, vector, 0.0, 0, 0.0)))
+
+
 def build_schedule_for(exp):
     """The shared breakpoint table: the single run's (the stop rule is
     tested at every step, so no law needs rows of its own for it)."""
@@ -210,15 +221,18 @@ def build_schedule_for(exp):
 
 
 def compiled_method(exp):
-    """The population's compiled method, warmed up for its law."""
-    from ..solvers.bound import warm_up
+    """The population's compiled method, with its law's callbacks compiled
+    (the population kernel compiles on its first call; the single-run
+    kernel, which :func:`~triggering.solvers.bound.warm_up` would compile,
+    a population does not use)."""
     from ..solvers.methods import method as method_of
 
     m = method_of(exp.solver.method)
     if not m.compiled:
         raise ValueError(f"solver.method: a population runs a compiled method (auto, rodas, radau5, dop853), "
                          f"not {exp.solver.method}")
-    warm_up(exp.law, m)
+    compile_ahead(m)                # a cold kernel: compiled by a child on the second core ...
+    exp.law.callbacks.addresses     # ... while this process compiles the law's callbacks
     return m
 
 
@@ -228,6 +242,8 @@ def run_population(exp, *, threads: int = 2):
     m = compiled_method(exp)
     schedule = build_schedule_for(exp)
     inp = inputs(exp, schedule)
+    if compiling_ahead(m):
+        compile_catalog_pass()      # what comes after the kernel, compiled while a child compiles it
     wall = time.perf_counter()
     events, n_ev, status, t_reached, Y_end, stats, wall_kernel = faults(exp, schedule, inp, m, threads)
     wall = time.perf_counter() - wall

@@ -20,6 +20,7 @@ import types
 
 from numba import njit
 
+from .ahead import CHILDREN
 from .calls import FN_JUMP, FN_OBS, FN_OBSW, FN_RATES, FN_SW, compiled_sources, sources_digest
 
 
@@ -56,7 +57,6 @@ class KernelCache:
     def __init__(self):
         self._kernels: dict = {}
         self.warm: set = set()          # (law, integrator) already called in this process
-        self._ahead: dict = {}          # integrator -> the child compiling its kernel (.ahead)
 
     def dispatcher(self, method):
         """The kernel of ``method`` (a :class:`.methods.Method` with a
@@ -68,25 +68,10 @@ class KernelCache:
                                               method.table_integrator)
         return self._kernels[key]
 
-    def compile_ahead(self, method) -> None:
-        """Start compiling ``method``'s kernel in a child process if it is
-        not cached (:mod:`.ahead`); :meth:`kernel` waits for it."""
-        from . import ahead
-
-        if method.compiled and method.integrator not in self._ahead:
-            self._ahead[method.integrator] = ahead.start(self, method)
-
-    def compiling_ahead(self, method) -> bool:
-        """Whether a child is compiling ``method``'s kernel now."""
-        return bool(self._ahead.get(method.integrator))
-
     def kernel(self, method):
         """The kernel of ``method``, ready to call: if a child is compiling
-        it, once the child is done (a failed child: compiled here)."""
-        child = self._ahead.get(method.integrator)
-        if child:
-            child.wait()
-            self._ahead[method.integrator] = False      # done: never started again
+        it (:mod:`.ahead`), once the child is done."""
+        CHILDREN.wait("kernel", method)
         return self.dispatcher(method)
 
 
@@ -99,8 +84,19 @@ def kernel(method):
 
 
 def compile_ahead(method) -> None:
-    """:meth:`KernelCache.compile_ahead` of this process's cache."""
-    KERNELS.compile_ahead(method)
+    """Start compiling ``method``'s kernel in a child process if it is not
+    cached (:mod:`.ahead`); :func:`kernel` waits for it."""
+    CHILDREN.start("kernel", method)
+
+
+def compiling_ahead(method) -> bool:
+    """Whether a child is compiling ``method``'s kernel now."""
+    return CHILDREN.running("kernel", method)
+
+
+def ahead_target(method):
+    """What :mod:`.ahead` compiles for ``method``: its kernel and signature."""
+    return KERNELS.dispatcher(method), kernel_signature(method)
 
 
 def kernel_signature(method):
@@ -135,7 +131,7 @@ def warm_up(law=None, method=None) -> None:
     law = law or bound_law("stz")
     method = method or METHODS["rodas"]
     KERNELS.warm.add((law.name, method.integrator))
-    KERNELS.compile_ahead(method)               # the kernel on the second core, if cold ...
+    compile_ahead(method)                       # the kernel on the second core, if cold ...
     law.callbacks.addresses                     # ... while this one compiles the law's callbacks
     if kernel(method).signatures:
         return
