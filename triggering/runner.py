@@ -58,11 +58,15 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
     chunks = ()
     tl = exp.timeline
     samples = _sample_times(exp, tl.t_end)
+    # samples read on the steps' continuous extension (DOP853's order 7), or
+    # each a breakpoint the steps end on (docs/choices.md)
+    dense = samples is not None and m.dense_samples
     if early:
         strains = np.arange(exp.regime.chunk, tl.final_strain, exp.regime.chunk)
         chunks = tl.times_at(strains)
     # samples come with a trajectory, chunks only without (the run stops early)
-    schedule = build_schedule(exp, extra_times=chunks if samples is None else samples, timeline=tl)
+    schedule = build_schedule(exp, extra_times=chunks if samples is None else () if dense else samples,
+                              timeline=tl)
     if m.compiled:
         warm_up(exp.law, m)
     wall = time.perf_counter()
@@ -70,11 +74,11 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
         out = radau.solve(exp.law, schedule.initial_state(exp), schedule.table, **_solver_options(exp))
         regime = None
     else:
-        integ = start(exp, schedule)
+        integ = start(exp, schedule, samples if dense else None)
         regime = _advance(integ, exp, schedule, schedule.rows_at(chunks) if early else [], progress)
         out = integ.output()
     wall = time.perf_counter() - wall
-    if samples is not None:
+    if samples is not None and not dense:
         if out.t_reached < samples[-1]:          # stopped short: the samples it reached
             samples = samples[samples <= out.t_reached]
         out.trajectory = sampled(out.log, samples)
@@ -90,11 +94,12 @@ def _sample_times(exp: Experiment, t_end: float) -> np.ndarray | None:
     return np.minimum(k * dt, t_end)
 
 
-def start(exp: Experiment, schedule) -> Integration:
+def start(exp: Experiment, schedule, samples=None) -> Integration:
     """An integration of ``exp`` on ``schedule`` with its compiled method
-    (Rodas, Radau5), not yet advanced."""
+    (Rodas, Radau5), not yet advanced; ``samples``: the trajectory's sample
+    times, read on the dense output (:class:`Integration`)."""
     return Integration(exp.law, method(exp.solver.method), schedule.initial_state(exp), schedule.table,
-                       **_solver_options(exp))
+                       samples=samples, **_solver_options(exp))
 
 
 def _solver_options(exp: Experiment) -> dict:

@@ -67,7 +67,9 @@ analysis never depends on the method used.
 The trajectory
 --------------
 If stored: every accepted step point and every located crossing,
-:func:`traj_width` ``(n)`` columns: time, ``y[0..n-1]``, obs.
+:func:`traj_width` ``(n)`` columns: time, ``y[0..n-1]``, obs.  Or, with
+``carry[K_SAMPLES]`` set (and ``store`` False), the state at preset sample
+times, each read from the continuous extension of the step that covers it.
 
 Status codes
 ------------
@@ -151,6 +153,13 @@ N_CARRY += 1
 # The law's obs_rate_index (triggering.model.base.Law), -1 for none: where an
 # explicit method reads the observable's rate at its stages.
 K_OBS_RATE = N_CARRY
+N_CARRY += 1
+# Trajectory samples on the dense output (``trajectory: {every: dt}`` under a
+# method whose :attr:`.methods.Method.dense_samples` is set): 1.0 where the
+# rows of ``traj`` are preset with the sample times and :func:`.step.finish_step`
+# fills, in each accepted step, the rows whose time it covers (``ntraj``: the
+# rows filled); 0.0 otherwise.
+K_SAMPLES = N_CARRY
 N_CARRY += 1
 
 

@@ -17,8 +17,9 @@ accuracy; use ``rodas`` or ``radau5``.
 
 The continuous extension is evaluated only on steps that may hold a
 threshold crossing or a branch switch (the obs or sw values at the ends
-straddle one: the only steps on which :func:`.step.finish_step` reads
-it), and is converted once per such step to the form of
+straddle one) or a trajectory sample (``trajectory: {every: dt}``, read
+on it: :func:`.step._samples`) -- the only steps on which
+:func:`.step.finish_step` reads it --, and is converted once per such step to the form of
 :func:`.step.dense_eval`: y(theta) = (1-theta) y0 + theta y1 +
 theta (1-theta) P(theta), P of degree 5.  Everything around the step is
 that of :mod:`.step`, with the contract of :mod:`.base`.
@@ -35,8 +36,8 @@ from .base import (AUTO_OFF, AUTO_STIFF, DOMAIN_ERROR, HAND_OVER, K_H, K_IN_EVEN
                    S_ACCEPTED, S_FUN, S_REJECTED, S_TO_STIFF, SUCCESS)
 from .calls import rates_at, scalar_at
 from .stiffness import stiff_vote
-from .step import _borrow, _initial_step, finish_step, interval_branch, outside, step_guard, \
-    table_integrator
+from .step import _borrow, _initial_step, finish_step, interval_branch, outside, samples_due, \
+    step_guard, table_integrator
 
 # Step-size controller of dop853.f: 1/3 <= h_new/h <= 6, safety 0.9, exponent 1/8.
 FAC_MIN, FAC_MAX, SAFE = 1.0 / 3.0, 6.0, 0.9
@@ -255,10 +256,12 @@ def integrate(fun, obs, sw, obsw, tab, t0, t1, y, P, F, tscale, ws, rtol, atol, 
             # the dense-output stages overwrite u
             to_stiff = carry[K_METHOD] != AUTO_OFF and stiff_vote(h, y, ynew, u, f1, K[s - 1], atol,
                                                                   rtol, carry)
-            # the continuous extension, where finish_step may read it
+            # the continuous extension, where finish_step may read it (a
+            # crossing, a kink, a trajectory sample inside the step)
             if (_straddles(g_prev, g_new, thr_on) or _straddles(g_prev, g_new, thr_off)
                     or (thr_ext > 0.0 and _straddles(g_prev, g_new, thr_ext))
-                    or (s_prev == s_prev and s_new == s_new and (s_prev >= 0.0) != (s_new >= 0.0))):
+                    or (s_prev == s_prev and s_new == s_new and (s_prev >= 0.0) != (s_new >= 0.0))
+                    or samples_due(carry, traj, ntraj, t1 if last else t + h)):
                 for st in range(s + 1, 16):
                     ok = _stage(fun, TA, TC, K, st, t, h, y, u, fk, P, F, ws, J) and ok
                 stats[S_FUN] += 16 - s - 1

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import (K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, K_T, L_OBS, N_STATS, ROW_OFF, ROW_ON, ROW_START,
+from .base import (K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, K_SAMPLES, K_T, L_OBS, T_T, T_Y0, N_STATS, ROW_OFF, ROW_ON, ROW_START,
                    S_ACCEPTED, S_FUN, S_JAC, S_LU, S_REJECTED, S_ROOT, S_STIFF, S_SWITCH, S_TO_EXPLICIT,
                    S_TO_STIFF, SUCCESS, SolverOutput, log_width, traj_width)
 from .bound import kernel
@@ -21,13 +21,18 @@ class Integration:
 
     :meth:`advance` integrates up to a given interval; :meth:`branch`
     copies the whole state.  ``atol`` is a scalar or one value per
-    unknown.  ``compiled=False`` runs the generic (inline) table
+    unknown.  ``samples`` (increasing times, for a method whose
+    :attr:`~.methods.Method.dense_samples` is set; with ``store`` False):
+    the trajectory is the state at those times, each read from the
+    continuous extension of the step that covers it (a sample at a
+    breakpoint: the state that ends the interval before it).
+    ``compiled=False`` runs the generic (inline) table
     integrator instead of the law's cached kernel: compiled anew in each
     process, for checking the kernel against it.
     """
 
     def __init__(self, law, method, y0, table, *, rtol, atol, max_steps, max_step=None,
-                 first_step=None, store=True, workspace=None, compiled=True):
+                 first_step=None, store=True, workspace=None, compiled=True, samples=None):
         if not method.resumable or not method.compiled:
             raise ValueError(f"method {method.name!r} is not a compiled, resumable integrator")
         self.law, self.method = law, method
@@ -43,7 +48,15 @@ class Integration:
         self.hmax = np.inf if max_step is None else float(max_step)
         self.carry = new_carry(0.0 if first_step is None else float(first_step), law.obs_rate_index)
         self.carry[K_T] = float(table.t_edges[0])
-        self.traj = np.empty((4096 if store else 1, traj_width(n)))
+        self.sampled = samples is not None
+        if self.sampled:
+            if store or not method.dense_samples:
+                raise ValueError(f"samples on the dense output: not with store=True, nor with {method.name!r}")
+            self.traj = np.empty((len(samples), traj_width(n)))
+            self.traj[:, T_T] = samples
+            self.carry[K_SAMPLES] = 1.0
+        else:
+            self.traj = np.empty((4096 if store else 1, traj_width(n)))
         self.log = np.empty((64, log_width(n)))
         self.stats = np.zeros(N_STATS, dtype=np.int64)
         self.status = SUCCESS
@@ -55,6 +68,11 @@ class Integration:
                                        self.carry)
         if store:
             self.traj, self.ntraj = _traj_row(self.traj, 0, self.t, self.y, self.log[0, L_OBS])
+        elif self.sampled:                   # the samples at the start (the kernel fills the later ones)
+            while self.ntraj < len(samples) and samples[self.ntraj] <= self.t:
+                self.traj[self.ntraj, T_Y0:T_Y0 + n] = self.y
+                self.traj[self.ntraj, T_Y0 + n] = self.log[0, L_OBS]
+                self.ntraj += 1
 
     @property
     def done(self) -> bool:
@@ -136,7 +154,7 @@ class Integration:
         st = self.stats.tolist()       # Python ints at once, not one numpy scalar each
         return SolverOutput(
             log=self.log[:self.nlog].copy(),
-            trajectory=self.traj[:self.ntraj].copy() if self.store else None,
+            trajectory=self.traj[:self.ntraj].copy() if self.store or self.sampled else None,
             status=self.status, t_reached=float(self.t), y_reached=self.y.copy(),
             stats={"steps_accepted": st[S_ACCEPTED], "steps_rejected": st[S_REJECTED],
                    "rhs_evaluations": st[S_FUN], "jacobian_evaluations": st[S_JAC],

@@ -20,6 +20,9 @@ class Method:
     table_integrator: Any     # the generic table integrator (inline), bound per law in .bound
     resumable: bool           # an Integration that can pause, branch and go on
     reference: str = ""
+    # trajectory: {every: dt} read on the steps' continuous extension (else
+    # each sample time is a breakpoint the steps end on): docs/choices.md
+    dense_samples: bool = False
 
     @property
     def compiled(self) -> bool:
@@ -29,7 +32,8 @@ class Method:
 _RODAS4 = Method("rodas", "rodas", RODAS4, rodas.integrate_table, True, RODAS4.reference)
 METHODS = {
     # DOP853 where the problem is not stiff, Rodas4 where it is (see .auto)
-    "auto": Method("auto", "auto", auto.AUTO, auto.integrate_table, True, auto.AUTO.reference),
+    "auto": Method("auto", "auto", auto.AUTO, auto.integrate_table, True, auto.AUTO.reference,
+                   dense_samples=True),
     "rodas": _RODAS4,
     "rodas4": _RODAS4,
     "rodas5p": Method("rodas5p", "rodas", RODAS5P, rodas.integrate_table, True, RODAS5P.reference),
@@ -37,7 +41,7 @@ METHODS = {
                      radau5.RADAU5.reference),
     # explicit, order 8: for smooth, barely stiff scenes at tight tolerances
     "dop853": Method("dop853", "dop853", dop853.DOP853, dop853.integrate_table, True,
-                     dop853.DOP853.reference),
+                     dop853.DOP853.reference, dense_samples=True),
     # the independent check: scipy's solve_ivp(method="Radau"), see .radau
     "scipy-radau": Method("scipy-radau", "", None, None, False,
                           "scipy.integrate.Radau (Hairer & Wanner 1996, Sec. IV.8)"),

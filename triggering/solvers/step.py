@@ -53,7 +53,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from .base import (AUTO_OFF, DOMAIN_ERROR, INTERRUPTED, K_CALM_N, K_H, K_IN_EVENT, K_MAX_OBS,
-                   K_MAX_Y0, K_METHOD, K_MIN_Y0, K_N_ON, K_N_STOP, K_OBS_RATE, K_STIFF_N, K_T,
+                   K_MAX_Y0, K_METHOD, K_MIN_Y0, K_N_ON, K_N_STOP, K_OBS_RATE, K_SAMPLES, K_STIFF_N, K_T,
                    L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, MAX_STEPS, N_CARRY,
                    ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF, ROW_ON, ROW_SEGMENT_END, S_ACCEPTED, S_FUN, S_JAC,
                    S_REJECTED, S_ROOT, S_STOP, S_SWITCH, STEP_UNDERFLOW, SUCCESS, T_T, T_Y0, WS_BRANCH)
@@ -77,6 +77,7 @@ def new_carry(h0: float = 0.0, obs_rate: int = -1) -> np.ndarray:
     c[K_METHOD] = AUTO_OFF           # auto's integrate sets its own on its first call
     c[K_STIFF_N] = 0.0
     c[K_CALM_N] = 0.0
+    c[K_SAMPLES] = 0.0               # Integration sets it for samples on the dense output
     return c
 
 
@@ -229,6 +230,34 @@ def _traj_row(traj, ntraj, t, y, g):
         traj[ntraj, T_Y0 + i] = y[i]
     traj[ntraj, T_Y0 + n] = g
     return traj, ntraj + 1
+
+
+@njit(cache=True)
+def _samples(obs, P, F, t, h, t_new, th_end, y0, y1, cd, traj, ntraj, ytmp):
+    """The trajectory rows whose preset times (``traj[:, T_T]``, from row
+    ``ntraj`` on) the accepted step from t to t_new (= t + th_end h, the
+    step's end after any cut) covers: the state from its continuous
+    extension (y0, y1, cd of :func:`dense_eval`; at the step's end exactly
+    y1, at a cut the state it ends with) and obs there.  Returns the rows
+    filled so far.  A call, not inline: it runs at most once a step."""
+    n = y0.shape[0]
+    while ntraj < traj.shape[0] and traj[ntraj, T_T] <= t_new:
+        ts = traj[ntraj, T_T]
+        theta = min(max((ts - t) / h, 0.0), th_end)
+        dense_eval(theta, y0, y1, cd, ytmp)
+        for i in range(n):
+            traj[ntraj, T_Y0 + i] = ytmp[i]
+        traj[ntraj, T_Y0 + n] = scalar_at(obs, ts, ytmp, P, F)
+        ntraj += 1
+    return ntraj
+
+
+@njit(inline="always")
+def samples_due(carry, traj, ntraj, t_new):
+    """Whether a step ending at t_new covers a trajectory sample (under
+    ``carry[K_SAMPLES]``): where an explicit method must build its
+    continuous extension."""
+    return carry[K_SAMPLES] != 0.0 and ntraj < traj.shape[0] and traj[ntraj, T_T] <= t_new
 
 
 @njit(inline="always")
@@ -515,7 +544,10 @@ def finish_step(fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new,
 
     if carry[K_N_ON] >= carry[K_N_STOP]:
         stats[S_STOP] = 1    # a population's fault ends with this step (its N-th onset)
+    t_old = t
     t = t1 if last else t + th_end * h
+    if samples_due(carry, traj, ntraj, t):
+        ntraj = _samples(obs, P, F, t_old, h, t, th_end, y, ynew, cd, traj, ntraj, ytmp)
     for i in range(n):
         y[i] = yend[i] if th_end < 1.0 else ynew[i]
     if switched:
