@@ -86,12 +86,19 @@ def run(spec: Experiment | str | Path | dict, *, progress=None) -> RunResult:
 
 
 def _sample_times(exp: Experiment, t_end: float) -> np.ndarray | None:
-    """t = 0, dt, 2 dt, ... up to the end, for ``trajectory: {every: dt}``."""
+    """t = 0, dt, 2 dt, ... up to the end, for ``trajectory: {every: dt}``
+    (read-only: shared by the runs of one (dt, t_end))."""
     if exp.trajectory_every is None or not exp.wants("trajectory"):
         return None
-    dt = exp.trajectory_every
+    return _samples_of(float(exp.trajectory_every), float(t_end))
+
+
+@functools.lru_cache(maxsize=64)
+def _samples_of(dt: float, t_end: float) -> np.ndarray:
     k = np.arange(0, math.floor(t_end / dt * (1 + 1e-12)) + 1)
-    return np.minimum(k * dt, t_end)
+    s = np.minimum(k * dt, t_end)
+    s.flags.writeable = False
+    return s
 
 
 def start(exp: Experiment, schedule, samples=None) -> Integration:

@@ -31,6 +31,8 @@ accepted steps of each method are counted (``stats[S_STIFF]``: Rodas's).
 """
 from __future__ import annotations
 
+import functools
+
 from numba import njit
 
 from . import dop853
@@ -51,8 +53,13 @@ class AutoTableau:
                  "Rodas4 (Hairer & Wanner, Solving ODEs II, 1996, Sec. IV.7), switched by dop853.f's "
                  "stiffness test (Sec. IV.2) and LSODA's way back (Petzold 1983)")
 
-    def as_tuple(self):
+    @functools.cached_property
+    def _tab(self):
         return (dop853.DOP853.as_tuple(), RODAS4.as_tuple())
+
+    def as_tuple(self):
+        """Built once (the tuples hold the same arrays at every call)."""
+        return self._tab
 
 
 AUTO = AutoTableau()

@@ -9,6 +9,7 @@ import numpy as np
 from .base import (K_IN_EVENT, K_MAX_Y0, K_MIN_Y0, K_SAMPLES, K_T, L_OBS, T_T, T_Y0, N_STATS, ROW_OFF, ROW_ON, ROW_START,
                    S_ACCEPTED, S_FUN, S_JAC, S_LU, S_REJECTED, S_ROOT, S_STIFF, S_SWITCH, S_TO_EXPLICIT,
                    S_TO_STIFF, SUCCESS, SolverOutput, log_width, traj_width)
+from .auto import EXPLICIT, STIFF
 from .bound import kernel
 from .calls import FN_JUMP, FN_OBS, FN_OBSW, FN_RATES, FN_SW, jump_state, observe
 from .step import _log_row, _traj_row, new_carry
@@ -69,10 +70,10 @@ class Integration:
         if store:
             self.traj, self.ntraj = _traj_row(self.traj, 0, self.t, self.y, self.log[0, L_OBS])
         elif self.sampled:                   # the samples at the start (the kernel fills the later ones)
-            while self.ntraj < len(samples) and samples[self.ntraj] <= self.t:
-                self.traj[self.ntraj, T_Y0:T_Y0 + n] = self.y
-                self.traj[self.ntraj, T_Y0 + n] = self.log[0, L_OBS]
-                self.ntraj += 1
+            k = int(np.searchsorted(samples, self.t, side="right"))
+            self.traj[:k, T_Y0:T_Y0 + n] = self.y
+            self.traj[:k, T_Y0 + n] = self.log[0, L_OBS]
+            self.ntraj = k
 
     @property
     def done(self) -> bool:
@@ -166,7 +167,6 @@ class Integration:
         """The accepted steps of each method that ran (under ``auto``, both)."""
         if self.method.integrator != "auto":
             return {self.method.name: st[S_ACCEPTED]}
-        from .auto import EXPLICIT, STIFF
         return {EXPLICIT: st[S_ACCEPTED] - st[S_STIFF], STIFF: st[S_STIFF]}
 
 
