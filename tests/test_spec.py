@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 import re
 import textwrap
 
@@ -238,3 +239,22 @@ def test_import_is_light():
             " & set(sys.modules); print(sorted(heavy))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def test_sections_read_once_per_content_still_tell_values_apart():
+    """The loader remembers a section per distinct content
+    (``load._by_content``): ``max_steps: true`` after ``max_steps: 1``
+    (equal in Python, a bool refused where an integer is asked), -0.0
+    after 0.0 and a changed number are read anew, and a bad section is
+    refused at every read."""
+    from triggering.experiment.load import from_dict, read_yaml
+    base = read_yaml((ROOT / "experiments" / "rate-and-state" / "rsf-velocity-step.yaml").read_text())[0]
+    assert from_dict({**base, "solver": {"max_steps": 1}}).solver.max_steps == 1
+    for _ in range(2):
+        with pytest.raises(SpecError, match=r"solver\.max_steps"):
+            from_dict({**base, "solver": {"max_steps": True}})
+    assert from_dict({**base, "solver": {"max_steps": 2}}).solver.max_steps == 2
+    signs = [math.copysign(1.0, from_dict({**base, "loading": [{**base["loading"][0], "velocity_end": v},
+                                                                base["loading"][1]]}).loading[0].rate_end)
+             for v in (0.0, -0.0)]
+    assert signs == [1.0, -1.0]

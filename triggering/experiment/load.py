@@ -277,6 +277,51 @@ def _describe(v: Any) -> str:
     return f"{v!r}" if not isinstance(v, (dict, list)) else type(v).__name__
 
 
+_SCALARS = (str, int, float, bool, type(None))
+
+
+def _content_key(v: Any):
+    """A spec value as a hashable key that tells its types apart (True is
+    not 1, 1 is not 1.0: they validate differently); TypeError for what a
+    spec read from YAML does not hold."""
+    t = type(v)
+    if t in _SCALARS:
+        # -0.0 == 0.0, yet a sign is read as given
+        return (t, v) if t is not float or v != 0.0 else (t, v, math.copysign(1.0, v))
+    if t is dict:
+        return dict, tuple((k, _content_key(x)) for k, x in v.items())
+    if t is list or t is tuple:
+        return t, tuple(_content_key(x) for x in v)
+    raise TypeError(t)
+
+
+def _by_content(read):
+    """``read(ctx, v, *args)`` of a spec section, remembered per distinct
+    content of ``v`` and ``args``: a pure function of them (it reads no
+    file, no cap of ``ctx.limits``, and warns of nothing), whose result is
+    frozen.  A user looping over dicts changes a number or two: the
+    sections left alone (solver, events, regime, loading, ...) are read
+    once.  A bad section raises, and nothing is remembered."""
+    memo: dict = {}
+
+    @functools.wraps(read)
+    def cached(ctx, v, *args):
+        try:
+            key = (_content_key(v), args)
+            hit = memo.get(key)
+        except TypeError:                   # something a YAML reader does not make: read it each time
+            return read(ctx, v, *args)
+        if hit is None:
+            hit = read(ctx, v, *args)
+            if len(memo) >= 512:
+                memo.clear()
+            memo[key] = hit
+        return hit
+
+    cached.uncached = read
+    return cached
+
+
 def _mapping(ctx: _Ctx, v: Any, key: str) -> dict:
     if not isinstance(v, dict):
         raise ctx.error(key, f"expected a mapping of keys to values, got {_describe(v)}")
@@ -395,6 +440,7 @@ def _section_keys(model: str, section: str) -> tuple[str, ...]:
     return spec.sections.get(section, ())
 
 
+@_by_content
 def _loading(ctx: _Ctx, v: Any, model: str = DEFAULT_MODEL) -> tuple[LoadingSegment, ...]:
     spec = law_spec(model)
     rate, rate_end, until = spec.loading_keys
@@ -692,6 +738,7 @@ def _vibration(ctx: _Ctx, v: Any) -> tuple:
     return tuple(out)
 
 
+@_by_content
 def _solver(ctx: _Ctx, v: Any) -> SolverOptions:
     d = _mapping(ctx, v if v is not None else {}, "solver")
     _check_keys(ctx, d, ("method", "rtol", "atol", "max_steps", "max_step", "first_step"), "solver")
@@ -720,6 +767,7 @@ def _default_atol(rtol: float) -> float:
     return float(f"{1e-3 * rtol:.15g}")
 
 
+@_by_content
 def _events(ctx: _Ctx, v: Any, model: str = DEFAULT_MODEL) -> EventOptions:
     if v is None:
         return EventOptions()
@@ -736,6 +784,7 @@ def _events(ctx: _Ctx, v: Any, model: str = DEFAULT_MODEL) -> EventOptions:
 REGIME_KEYS = ("cycles", "spread", "settle")
 
 
+@_by_content
 def _regime(ctx: _Ctx, v: Any, model: str, chunk_default: float) -> RegimeOptions:
     """``chunk_default``: the drive between regime checks (the law's
     :attr:`~triggering.model.base.SpecSchema.chunk_default`)."""
@@ -753,9 +802,11 @@ def _regime(ctx: _Ctx, v: Any, model: str, chunk_default: float) -> RegimeOption
                       default=chunk_default))
 
 
+@_by_content
 def _trajectory_every(ctx: _Ctx, v: Any) -> float | None:
     """``trajectory: {every: dt}``: the trajectory at t = 0, dt, 2 dt, ...
-    (each a breakpoint the integrator steps to), not at every step."""
+    (on the steps' continuous extension, or each a breakpoint the
+    integrator steps to: per method, docs/choices.md), not at every step."""
     if v is None:
         return None
     d = _mapping(ctx, v, "trajectory")
@@ -764,13 +815,15 @@ def _trajectory_every(ctx: _Ctx, v: Any) -> float | None:
 
 
 def _check_samples(ctx: _Ctx, exp: Experiment, t_end: float) -> None:
-    """Each trajectory sample is a breakpoint: within ``limits.breakpoints``."""
+    """Trajectory samples (breakpoints, or rows of the kernel's trajectory
+    under a method that samples its dense output) within ``limits.breakpoints``."""
     if exp.trajectory_every is not None and t_end / exp.trajectory_every > ctx.limits.breakpoints:
         raise ctx.error("trajectory.every", ctx.limits.exceeded(
             "breakpoints", f"trajectory samples over the run's {t_end:.6g} s",
             math.ceil(t_end / exp.trajectory_every)))
 
 
+@_by_content
 def _outputs(ctx: _Ctx, v: Any) -> tuple[str, ...]:
     if v is None:
         return DEFAULT_OUTPUTS

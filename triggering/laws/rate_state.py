@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from ..experiment.load import _check_keys, _describe, _foreign_key, _mapping, _number
+from ..experiment.load import _by_content, _check_keys, _describe, _foreign_key, _mapping, _number
 from ..model.base import Law, Names, SpecSchema
 
 MODEL = "rate-and-state"
@@ -60,6 +60,7 @@ SPRING_KEYS = ("stiffness", "radiation_damping")
 CHUNK_DC = 20.0
 
 
+@_by_content      # pure functions of their section: read once per distinct content
 def _material(ctx, v: Any):
     rs = _equations()
     if v is None:
@@ -98,6 +99,7 @@ def _alpha(ctx, d: dict) -> float:
     return alpha
 
 
+@_by_content
 def read_spring(ctx, v: Any):
     """The ``spring`` section of a spring-slider spec (this law's and any
     other slider's): a :class:`triggering.model.rate_state.Spring`,
@@ -115,6 +117,7 @@ def read_spring(ctx, v: Any):
                                   default=0.0))
 
 
+@_by_content
 def _initial(ctx, v: Any, loading) -> RateStateInitial:
     d = _mapping(ctx, v if v is not None else {}, "initial")
     _foreign_key(ctx, d, "initial", MODEL, INITIAL_KEYS)

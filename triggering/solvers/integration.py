@@ -70,9 +70,10 @@ class Integration:
         if store:
             self.traj, self.ntraj = _traj_row(self.traj, 0, self.t, self.y, self.log[0, L_OBS])
         elif self.sampled:                   # the samples at the start (the kernel fills the later ones)
-            k = int(np.searchsorted(samples, self.t, side="right"))
-            self.traj[:k, T_Y0:T_Y0 + n] = self.y
-            self.traj[:k, T_Y0 + n] = self.log[0, L_OBS]
+            k = int(self.traj[:, T_T].searchsorted(self.t, side="right"))
+            if k:
+                self.traj[:k, T_Y0:T_Y0 + n] = self.y
+                self.traj[:k, T_Y0 + n] = self.log[0, L_OBS]
             self.ntraj = k
 
     @property
