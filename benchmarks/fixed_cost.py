@@ -13,9 +13,10 @@ interference):
   help;
 * ``run(loaded)``: ``triggering.run`` of the already loaded Experiment;
 * ``load only``: ``from_dict(spec_dict)``, the spec checked into an Experiment;
-* ``unit parsing``: the ``units.to_canonical`` calls one load makes, replayed
-  (past a cache of whole texts, if there is one: as for new numbers); its
-  share of ``run(dict)`` is printed beside it;
+* ``unit parsing``: the ``units.to_canonical`` calls a first load makes
+  (a later load of the same sections asks for none), replayed past a cache
+  of whole texts, if there is one (as for new numbers); its share of
+  ``run(dict)`` is printed beside it;
 * ``integration``: the kernel's own wall time (``summary.solver.wall_time_s``).
 
 With ``--against REV`` the same is measured on the package as it is at git
@@ -57,13 +58,12 @@ def measure(repeat: int, profile: bool, stages: bool = False) -> dict:
 
     spec = read_yaml(SPEC.read_text(), str(SPEC))[0]
     spec["solver"] = {**spec["solver"], "method": "dop853"}
-    loaded = from_dict(spec)
 
-    calls = []                               # the unit conversions one load asks for
+    calls = []                               # the unit conversions a first load asks for
     real = units.to_canonical
     units.to_canonical = lambda text, unit: calls.append((text, unit)) or real(text, unit)
     try:
-        from_dict(spec)
+        loaded = from_dict(spec)
     finally:
         units.to_canonical = real
 
