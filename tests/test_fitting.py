@@ -35,8 +35,9 @@ START = {"a": 0.007, "b": 0.02, "dc": "40 um"}
 
 
 def synthetic(spec: dict, dt: float, sigma: float, seed: int) -> pd.DataFrame:
-    """The project's own run of ``spec``, sampled every dt (breakpoints: exact
-    at the samples), with Gaussian noise of standard deviation sigma."""
+    """The project's own run of ``spec``, sampled every dt (on the steps'
+    dense output under the default ``auto``: within the tolerance, far below
+    sigma), with Gaussian noise of standard deviation sigma."""
     import triggering
     r = triggering.run({**spec, "trajectory": {"every": dt}, "outputs": ["trajectory"]})
     tr = r.trajectory.iloc[1:]          # from the first sample after t = 0
