@@ -225,9 +225,14 @@ def test_a_child_compiling_ahead_finds_a_cached_kernel_and_leaves_it(monkeypatch
     d = KERNELS.dispatcher(m)
     index = glob.glob(os.path.join(d._cache._cache_path, f"*{d.__qualname__}-*.nbi"))
     stamps = {p: os.stat(p).st_mtime_ns for p in index}
-    out = subprocess.run([sys.executable, "-m", "triggering.solvers.ahead", "kernel", "rodas"], cwd=ROOT,
-                         capture_output=True, text=True)
-    assert out.returncode == 0 and not out.stderr, out.stderr
+    # its stdin a pipe held open, as its parent holds it (at EOF the child ends: orphaned)
+    child = subprocess.Popen([sys.executable, "-P", "-m", "triggering.solvers.ahead", "kernel", "rodas"],
+                             cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    rc = child.wait(timeout=120)
+    child.stdin.close()
+    err = child.stderr.read()
+    assert rc == 0 and not err, err
     assert stamps and {p: os.stat(p).st_mtime_ns for p in index} == stamps
     assert ahead.start("kernel", m) is None                # cached: nothing to do
     monkeypatch.setenv(ahead.ENV_SWITCH, "0")

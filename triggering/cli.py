@@ -157,10 +157,23 @@ def _limits(args):
 SCHEDULER_TIMEOUT_S = 5
 
 
+def _peek_method(path) -> str | None:
+    """``solver.method`` of a spec file as written, before it is validated
+    (None if it names none or cannot be read: the loader will say why)."""
+    try:
+        from .experiment.load import read_yaml
+        data, _ = read_yaml(Path(path).read_text(), str(path))
+        method = data.get("solver", {}).get("method")
+        return method if isinstance(method, str) else None
+    except Exception:        # the loader reports a bad spec, with its key
+        return None
+
+
 def _sweep(args) -> int:
     if not (args.scheduler or args.dask_local):
         from .sweeps import workers
-        workers.start()          # warms up on the other core while this process reads the spec
+        # warms up on the other core (the points' kernel) while this process reads the spec
+        workers.start(_peek_method(args.spec))
     from .outdir import check_writable
     from .sweeps import load_sweep, run_sweep
 

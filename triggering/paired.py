@@ -171,7 +171,7 @@ def clock_advance(spec, ca: ClockAdvance | None = None, *, branch: bool = True) 
     ``spec``: a path to a YAML spec, a spec mapping or an :class:`Experiment`."""
     from .experiment.given import experiment
     from .runner import start
-    from .solvers.bound import warm_up
+    from .solvers.bound import compile_ahead, warm_up
     from .solvers.methods import method
 
     exp = experiment(spec)
@@ -180,12 +180,13 @@ def clock_advance(spec, ca: ClockAdvance | None = None, *, branch: bool = True) 
         raise ValueError(f"{exp.source or exp.name}: no clock_advance: block (the pulse, its phases "
                          "and amplitudes) to run; `triggering.run` runs the experiment alone")
     base = dataclasses.replace(exp, outputs=("events", "summary"), clock_advance=None)
-    warm_up(exp.law, method(exp.solver.method))
-    wall = time.perf_counter()
-    steps = 0
-
+    m = method(exp.solver.method)
+    compile_ahead(m)            # a cold kernel: compiled by a child while the schedule is built
     # the baseline: where the cycles are
     sched0 = build_schedule(base)
+    warm_up(exp.law, m)
+    wall = time.perf_counter()
+    steps = 0
     run0 = start(base, sched0)
     run0.advance()
     steps += run0.stats[0]

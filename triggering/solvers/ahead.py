@@ -13,13 +13,17 @@ for it before the first call, which then loads the kernel from the cache.
 A population's kernel (:mod:`triggering.population.kernel`) is compiled
 ahead the same way.
 
-The child holds a lock beside the kernel's cache files while it compiles,
-so that processes started together (a test suite's workers) compile a
-kernel once: the second finds it cached.  Anything that goes wrong in the
-child (no second core, numba's internals moved, the child killed) leaves
-the parent to compile the kernel itself, as it did before: this module
-changes when a kernel is compiled, never what is computed.  Set
-``TRIGGERING_COMPILE_AHEAD=0`` to keep compiling in one process.
+The children hold one lock (beside the kernels' cache files) while they
+compile, so that processes started together (a test suite's workers)
+compile a kernel once, the second finding it cached, and no two children
+write numba's cache index of a shared callee at once.  A child ends when
+its parent does (its stdin closes), ignores no Ctrl-C, and gives up after
+:data:`LOCK_WAIT_S` behind another's lock.  Anything that goes wrong in
+the child (no second core, no ``fcntl``, numba's internals moved, the child
+killed) leaves the parent to compile the kernel itself, as it did before:
+this module changes when a kernel is compiled, never what is computed.
+``TRIGGERING_COMPILE_AHEAD=0`` keeps compiling in one process; ``=debug``
+shows the child's stderr.
 """
 from __future__ import annotations
 
@@ -27,18 +31,29 @@ import importlib
 import os
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 ENV_SWITCH = "TRIGGERING_COMPILE_AHEAD"
+LOCK_WAIT_S = 600.0         # behind a stopped holder (Ctrl-Z, a debugger): then the parent compiles
 
 # what can be compiled ahead: the module whose ahead_target(method) gives
 # (numba dispatcher, the one signature runs call it with)
 TARGETS = {"kernel": "triggering.solvers.bound", "population": "triggering.population.kernel"}
+ROOT = Path(__file__).resolve().parents[2]       # the folder holding this triggering package
 
 
 def wanted() -> bool:
-    """Whether to compile ahead at all: a second core, and not switched off."""
-    return os.environ.get(ENV_SWITCH, "1") != "0" and (os.cpu_count() or 1) > 1
+    """Whether to compile ahead at all: a second core for this process, a
+    Python to start, file locks (POSIX), and not switched off."""
+    if os.environ.get(ENV_SWITCH, "1") == "0" or not sys.executable:
+        return False
+    try:
+        import fcntl  # noqa: F401
+    except ImportError:
+        return False
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return (cores or 1) > 1
 
 
 def target(what: str, method):
@@ -56,27 +71,38 @@ def start(what: str, method) -> subprocess.Popen | None:
     dispatcher, _ = target(what, method)
     if dispatcher.signatures or is_cached(dispatcher) is not False:
         return None
-    package_root = str(Path(__file__).resolve().parents[2])      # the same triggering in the child
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([package_root, os.environ.get("PYTHONPATH", "")]))
+    # this package first (-P: not the working folder, which may hold another checkout)
+    path = [str(ROOT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(path))
+    debug = os.environ.get(ENV_SWITCH) == "debug"
     try:
-        return subprocess.Popen([sys.executable, "-m", "triggering.solvers.ahead", what, method.name],
-                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL, env=env, close_fds=True)
-    except OSError:
+        return subprocess.Popen([sys.executable, "-P", "-m", "triggering.solvers.ahead", what, method.name],
+                                stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                stderr=None if debug else subprocess.DEVNULL, env=env, close_fds=True)
+    except (OSError, ValueError):
         return None
 
 
 class Children:
-    """The children of one process compiling ahead, by (what, integrator)."""
+    """The children of one process compiling ahead, by (what, integrator);
+    a forked copy of the process inherits none of them."""
 
     def __init__(self):
         self._running: dict = {}
+        self._lock = threading.Lock()       # threads of one process (Dask workers) start one child
+        if hasattr(os, "register_at_fork"):
+            os.register_at_fork(after_in_child=self._forget)
+
+    def _forget(self) -> None:
+        self._running = {}                  # not this process's children: wait() would not wait
+        self._lock = threading.Lock()
 
     def start(self, what: str, method) -> None:
         """:func:`start`, once per (what, integrator) in a process."""
         key = (what, method.integrator)
-        if method.compiled and key not in self._running:
-            self._running[key] = start(what, method)
+        with self._lock:
+            if method.compiled and key not in self._running:
+                self._running[key] = start(what, method)
 
     def running(self, what: str, method) -> bool:
         return bool(self._running.get((what, method.integrator)))
@@ -86,28 +112,61 @@ class Children:
         done; whatever it did, the caller's dispatcher then loads from the
         cache or compiles."""
         key = (what, method.integrator)
-        child = self._running.get(key)
-        if child:
-            child.wait()
-            self._running[key] = False          # done: never started again
+        with self._lock:
+            child = self._running.get(key)
+            if child:
+                try:
+                    child.wait()
+                finally:
+                    child.stdin.close()
+                self._running[key] = False      # done: never started again
 
 
 CHILDREN = Children()
 
 
+def _orphaned() -> None:
+    """The child's watch: its stdin is its parent's pipe, closed when the
+    parent ends (a failed run, Ctrl-C, a kill): nobody then waits for it."""
+    try:
+        while os.read(0, 4096):         # the fd, not sys.stdin: its buffer's lock would block exit
+            pass
+    except OSError:
+        pass
+    os._exit(1)
+
+
 def _compile(what: str, name: str) -> int:
     """The child: compile ``what`` of method ``name`` into numba's cache,
-    under a lock so that one process compiles it."""
+    under the children's lock, unless another process cached it meanwhile."""
     import fcntl
+    import signal
+    import time
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)     # not the parent's SIG_IGN
+    threading.Thread(target=_orphaned, daemon=True).start()
+    import triggering
+    if not Path(triggering.__file__).resolve().is_relative_to(ROOT):
+        return 1                                # another copy came first: the parent compiles
 
     from ..jitcache import is_cached
+    from .bound import KERNELS
     from .methods import method
 
-    dispatcher, signature = target(what, method(name))
-    lock_dir = Path(dispatcher._cache._cache_path)
+    m = method(name)
+    dispatcher, signature = target(what, m)
+    lock_dir = Path(KERNELS.dispatcher(m)._cache._cache_path)     # one lock for every child
     lock_dir.mkdir(parents=True, exist_ok=True)
-    with open(lock_dir / f".{dispatcher.__qualname__}.ahead.lock", "a") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)            # another child at it: wait, then find it cached
+    with open(lock_dir / ".triggering-ahead.lock", "a") as lock:
+        deadline = time.monotonic() + LOCK_WAIT_S
+        while True:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() > deadline:
+                    return 1
+                time.sleep(0.2)
         if is_cached(dispatcher) is False:
             dispatcher.compile(signature)           # saves to the on-disk cache
     return 0

@@ -130,18 +130,17 @@ def warm_up(law=None, method=None) -> None:
 
     law = law or bound_law("stz")
     method = method or METHODS["rodas"]
-    KERNELS.warm.add((law.name, method.integrator))
     compile_ahead(method)                       # the kernel on the second core, if cold ...
     law.callbacks.addresses                     # ... while this one compiles the law's callbacks
-    if kernel(method).signatures:
-        return
-    from .base import IntervalTable
+    if not kernel(method).signatures:
+        from .base import IntervalTable
 
-    from ..model.forcing import FT_GDOT
+        from ..model.forcing import FT_GDOT
 
-    y0, P, F = law.example()
-    rate = F[FT_GDOT]
-    table = IntervalTable(np.array([0.0, 1e-9]), F[None, :], P[None, :],
-                          np.array([[10.0 * rate, 2.0 * rate, rate]]))
-    for store in (True, False):
-        Integration(law, method, y0, table, rtol=1e-6, atol=1e-9, max_steps=10, store=store).advance()
+        y0, P, F = law.example()
+        rate = F[FT_GDOT]
+        table = IntervalTable(np.array([0.0, 1e-9]), F[None, :], P[None, :],
+                              np.array([[10.0 * rate, 2.0 * rate, rate]]))
+        for store in (True, False):
+            Integration(law, method, y0, table, rtol=1e-6, atol=1e-9, max_steps=10, store=store).advance()
+    KERNELS.warm.add((law.name, method.integrator))     # only once it is (a Ctrl-C may come first)

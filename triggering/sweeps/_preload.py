@@ -21,16 +21,22 @@ def _prepare_worker(data):
 
 try:
     # (importing the package loads numba: inside the try, for a Ctrl-C meanwhile)
-    from .workers import NAME, WITHOUT_MAIN
+    import os
+
+    from .workers import NAME, PRELOAD_METHOD, WITHOUT_MAIN
     _spawn.prepare = _prepare_worker    # in the fork server only: this module is imported nowhere else
 
     from . import execute  # noqa: F401  (the module of run_batch, which each task unpickles)
     from ..runner import run
+    from ..solvers.methods import METHODS
 
-    # the kernel, the schedule's and the event catalog's compiled functions
+    # the kernel of the points' method (if compiled), the schedule's and the
+    # event catalog's compiled functions
+    _method = os.environ.get(PRELOAD_METHOD)
     run({"pressure": 50, "loading": [{"shear_rate": 100, "until_strain": 0.01}],
          "vibration": [{"kind": "window", "rho": 5.0e-4, "start_strain": 0, "end_strain": 0.01}],
-         "outputs": ["regime"]})
+         "outputs": ["regime"],
+         **({"solver": {"method": _method}} if _method in METHODS and METHODS[_method].compiled else {})})
 except BaseException:    # the workers then warm up on their first point, as without it (a
     pass                 # Ctrl-C while the server still compiles is the parent's to report)
 else:

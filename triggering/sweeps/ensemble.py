@@ -325,17 +325,19 @@ def _phase_of(onsets: np.ndarray, t: float) -> float:
 def _run_group(ensemble: Ensemble, key: str, group: list) -> list[dict]:
     from ..experiment.schedule import _start, build_schedule, build_timeline
     from ..runner import _result, start
-    from ..solvers.bound import warm_up
+    from ..solvers.bound import compile_ahead, warm_up
     from ..solvers.methods import method
 
     base = baseline_of(group[0].experiment, "baseline")
-    warm_up(base.law, method(base.solver.method))
-    if not method(base.solver.method).resumable:
+    m = method(base.solver.method)
+    if not m.resumable:
         raise ValueError(f"solver.method {base.solver.method!r}: an ensemble branches runs, which "
                          "needs a compiled method (auto, rodas, rodas5p, radau5, dop853)")
+    compile_ahead(m)            # a cold kernel: compiled by a child while the schedule is built
     tl = build_timeline(base)
     # the baseline's cycles: where the arrival phases are, and how long a point must run
     sched0 = build_schedule(base, timeline=tl)
+    warm_up(base.law, m)
     run0 = start(base, sched0)
     run0.advance()
     onsets0 = _events(run0, sched0, base).onset_time_s.to_numpy()

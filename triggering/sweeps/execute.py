@@ -125,7 +125,8 @@ def run_sweep(sweep: Sweep, outdir: str | Path, *, workers: int | None = None,
         p.experiment.__dict__.pop("law", None)
     n_run = len(todo)
     if todo:
-        backend = _Backend(workers, scheduler, dask_local, client, point_timeout_s)
+        backend = _Backend(workers, scheduler, dask_local, client, point_timeout_s,
+                           method=todo[0].experiment.solver.method)
         with backend as (submit, n_workers, replace):
             fn = run_batch
             if sweep.ensemble is not None:
@@ -270,9 +271,10 @@ class _Backend:
     """(submit, number of workers, replace) for the chosen back end;
     ``drops_in_flight``: whether ``replace`` loses the tasks in flight."""
 
-    def __init__(self, workers, scheduler, dask_local, client, start_timeout_s=None):
+    def __init__(self, workers, scheduler, dask_local, client, start_timeout_s=None, method=None):
         self.args = workers, scheduler, dask_local, client
         self.start_timeout_s = start_timeout_s
+        self.method = method            # the points' method: the one the fork server warms up
         self._close = []
         self.drops_in_flight = True
 
@@ -294,12 +296,12 @@ class _Backend:
             self.drops_in_flight = False      # Dask reschedules a lost worker's tasks itself
             return ex.submit, n, lambda: ex.submit
         n = workers or os.cpu_count() or 1
-        self.pool = _pool(n, self.start_timeout_s)
+        self.pool = _pool(n, self.start_timeout_s, self.method)
 
         def replace():
             _end(self.pool)
             self.pool = None
-            self.pool = _pool(n, self.start_timeout_s)
+            self.pool = _pool(n, self.start_timeout_s, self.method)
             return self.pool.submit
         return self.pool.submit, n, replace
 
@@ -319,13 +321,13 @@ def _end(pool: cf.ProcessPoolExecutor) -> None:
     pool.shutdown(wait=False, cancel_futures=True)
 
 
-def _pool(n: int, start_timeout_s: float | None = None) -> cf.ProcessPoolExecutor:
+def _pool(n: int, start_timeout_s: float | None = None, method: str | None = None) -> cf.ProcessPoolExecutor:
     """A pool of ``n`` warm workers, one of them seen running: a pool that
     cannot start (a worker that dies importing, a fork server that does not
     answer) raises :class:`SweepStartError` before any point is submitted,
     so that it is never recorded as the points' failure."""
     from .workers import context, start      # warm workers, forked from a preloaded fork server
-    start()
+    start(method)
     pool = cf.ProcessPoolExecutor(n, mp_context=context(), initializer=_ignore_sigint)
     try:
         pool.submit(os.getpid).result(timeout=start_timeout_s)

@@ -54,7 +54,10 @@ else:
         Process = Worker
 
 
-def start() -> None:
+PRELOAD_METHOD = "TRIGGERING_PRELOAD_METHOD"     # the method whose kernel the server loads
+
+
+def start(method: str | None = None) -> None:
     """Start the fork server now, so that it warms up while the caller goes
     on (reading the journal, importing pandas) instead of before the first
     point; a no-op without a fork server or when it runs already."""
@@ -73,6 +76,8 @@ def start() -> None:
     root = str(Path(__file__).resolve().parents[2])
     env = os.environ.get("PYTHONPATH")
     os.environ["PYTHONPATH"] = root + (os.pathsep + env if env else "")
+    if method is not None:                  # the points' kernel, not the default method's
+        os.environ[PRELOAD_METHOD] = method
     main = threading.current_thread() is threading.main_thread()
     # started ignoring SIGINT, which it keeps through exec: a Ctrl-C (sent to the
     # whole process group) while it still imports and compiles is the parent's
@@ -83,6 +88,7 @@ def start() -> None:
     finally:
         if main:
             signal.signal(signal.SIGINT, old)
+        os.environ.pop(PRELOAD_METHOD, None)
         if env is None:
             del os.environ["PYTHONPATH"]
         else:
