@@ -34,11 +34,21 @@ fault stopped at its first onset (``events_per_slider: 1``).
 4. 1e5 faults on two threads and on one, once each, Rodas4 and DOP853 at
    rtol 1e-6: wall and CPU time, so the scaling and whether the other core
    was free (CPU/wall) are read together with the load average.
+5. Magnitudes (``patch_radius``), Rodas4 and DOP853 at rtol 1e-6 on one
+   thread, interleaved, best of ``--repeat``: each fault stopped at the
+   stress minimum after its event (now), against the same faults run on
+   to their next onset (before: what a population with magnitudes ran
+   until this change, which ``events_per_slider: 2`` without radii runs
+   step for step, its catalog trimmed to each fault's first event) and
+   against no magnitudes (stopped at the onset); whether the stress drops
+   are the same to the bit.  ``--part magnitudes`` runs only this and
+   rewrites its section of the results file.
 
 Usage::
 
     python benchmarks/bench_population.py                    # ~ 3 min warm
     python benchmarks/bench_population.py --sample 20 --repeat 2 --big 0
+    python benchmarks/bench_population.py --part magnitudes  # ~ 30 s warm
 
 The table is printed and written to ``benchmarks/results/bench_population.md``.
 """
@@ -66,7 +76,7 @@ RTOLS = (1e-4, 1e-6, 1e-8)
 METHODS = ("rodas", "rodas5p", "dop853")
 
 
-def spec(size: int, method: str = "rodas", rtol: float = 1e-6) -> dict:
+def spec(size: int, method: str = "rodas", rtol: float = 1e-6, **population) -> dict:
     return dict(
         name="bench-population", model="rate-and-state",
         material=dict(a=A, b=B, dc=DC, v0=V0, mu0=MU0), pressure=SIGMA,
@@ -74,8 +84,8 @@ def spec(size: int, method: str = "rodas", rtol: float = 1e-6) -> dict:
         loading=[dict(velocity=VLP, until_time=7 * T_A)],
         stress=[dict(kind="step", component="shear", amplitude=X * A * SIGMA, start_time=STEP_T)],
         events=dict(on=ON, off=2), solver=dict(method=method, rtol=rtol),
-        population=dict(size=size, seed=1, events_per_slider=1,
-                        initial=dict(kind="dieterich", time_to_failure={"uniform": [0, 6 * T_A]})))
+        population={"size": size, "seed": 1, "events_per_slider": 1,
+                    "initial": dict(kind="dieterich", time_to_failure={"uniform": [0, 6 * T_A]}), **population})
 
 
 def _velocity(mu, log_theta):
@@ -142,13 +152,76 @@ def timed(f, repeat: int):
     return best
 
 
+MAGNITUDES = "## Magnitudes"
+
+
+def magnitude_rows(n: int, repeat: int) -> str:
+    """Item 5 of the docstring: the section's text."""
+    import triggering
+    from triggering.experiment.load import from_dict
+    from triggering.population.run import run_population
+    radius = {"patch_radius": {"pareto": ["100 m", 2.0]}}
+    drop = ["min_stress_MPa", "stress_drop_MPa", "end_time_s", "slip_m"]
+    load0 = os.getloadavg()[0]
+    lines = [MAGNITUDES, "", "`python benchmarks/bench_population.py --part magnitudes`", "",
+             f"{n:,} faults, rtol 1e-6, one thread, best of {repeat} interleaved (CPU: time.process_time)",
+             "",
+             "| method | stop | steps a fault, accepted + rejected | CPU a fault (us) | CPU before / this | "
+             "stress drops, to the bit |", "| --- | --- | ---: | ---: | ---: | --- |"]
+    for method in ("rodas", "dop853"):
+        triggering.run(from_dict(spec(10, method)))
+        cases = {"the stress minimum after the event (now)": from_dict(spec(n, method, **radius)),
+                 "the next onset (before)": from_dict(spec(n, method, events_per_slider=2)),
+                 "the onset, no magnitudes": from_dict(spec(n, method))}
+        best = {k: (math.inf, None) for k in cases}
+        for _ in range(repeat):
+            for k, exp in cases.items():
+                c = time.process_time()
+                r = run_population(exp, threads=1)
+                c = time.process_time() - c
+                if c < best[k][0]:
+                    best[k] = (c, r)
+        now = best["the stress minimum after the event (now)"][1].events
+        before = best["the next onset (before)"][1].events.groupby("slider", sort=False).head(1)
+        same = all(np.array_equal(now[c].to_numpy(), before[c].to_numpy(), equal_nan=True) for c in drop)
+        c_before = best["the next onset (before)"][0]
+        for k, (c, r) in best.items():
+            s = r.summary
+            lines.append(f"| {method} | {k} | {s['steps_accepted'] / n:.1f} + {s['steps_rejected'] / n:.1f} | "
+                         f"{c / n * 1e6:.1f} | {c_before / c:.2f}x | "
+                         f"{('yes' if same else 'NO') if 'now' in k else '-'} |")
+    lines += ["", f"- stress drops: {', '.join(drop)} of each fault's event, now against before; "
+              f"load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end"]
+    return "\n".join(lines)
+
+
+def write_section(out: Path, head: str, text: str) -> None:
+    """Replace the section ``head`` (to the next "## " or the end) of the
+    results file ``out`` with ``text``, atomically."""
+    old = out.read_text() if out.is_file() else "# bench_population\n"
+    if head in old:
+        a = old.index(head)
+        b = old.find("\n## ", a + len(head))
+        old = old[:a].rstrip("\n") + ("\n" + old[b:] if b >= 0 else "")
+    tmp = out.with_suffix(".md.tmp")
+    tmp.write_text(old.rstrip("\n") + "\n\n" + text + "\n")
+    tmp.replace(out)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--size", type=int, default=10_000)
     p.add_argument("--sample", type=int, default=40, help="faults run by LSODA and the reference")
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--big", type=int, default=100_000, help="faults of the two-thread run (0: skip)")
+    p.add_argument("--part", choices=("all", "magnitudes"), default="all")
     args = p.parse_args()
+    out = ROOT / "benchmarks" / "results" / "bench_population.md"
+    if args.part == "magnitudes":
+        text = magnitude_rows(args.size, args.repeat)
+        print(text)
+        write_section(out, MAGNITUDES, text)
+        return
     import triggering
     from triggering.experiment.load import from_dict
     from triggering.population.run import build_schedule_for, inputs, run_population
@@ -235,9 +308,8 @@ def main() -> None:
               "catalog); CPU: time.process_time of that run, all threads",
               f"- machine: {os.cpu_count()} cores, load average {load0[0]:.1f} at the start, "
               f"{os.getloadavg()[0]:.1f} at the end (shared)"]
-    text = "\n".join(lines)
+    text = "\n".join(lines) + "\n\n" + magnitude_rows(n, args.repeat)
     print(text)
-    out = ROOT / "benchmarks" / "results" / "bench_population.md"
     tmp = out.with_suffix(".md.tmp")
     tmp.write_text("# bench_population\n\n`python benchmarks/bench_population.py`\n\n" + text + "\n")
     tmp.replace(out)

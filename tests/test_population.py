@@ -551,10 +551,15 @@ def test_rate_change_per_perturbation_in_equal_windows():
 def test_magnitudes_follow_the_crack_and_gutenberg_richter(step_population):
     """patch_radius {pareto: [r_min, alpha]}: each event's M0 = (16/7)
     dtau r^3 and Mw = (2/3)(log10 M0 - 9.1); the faults run as without
-    radii (the onsets to the bit), each kept event's stress drop is the
-    single run's (the fault runs on to its next onset), and with nearly
-    equal stress drops Mw = 2 log10 r + const, so P(M > m) ~ 10^(-alpha m / 2):
+    radii (the onsets to the bit); a fault ends at the stress minimum after
+    its event, and each event's columns are, to the bit, those of the same
+    faults run on to their next onset (the lowest stress before it: the
+    catalog without radii and two events a fault, its first events), in
+    fewer steps; a stress drop is the single run's; and with nearly equal
+    stress drops Mw = 2 log10 r + const, so P(M > m) ~ 10^(-alpha m / 2):
     b = alpha/2 = 1."""
+    import pandas as pd
+
     from triggering.analysis.catalog import b_value
     d = _spec(600, (0.0, 6 * T_A), STEP_T + 3 * T_A, patch_radius={"pareto": ["100 m", 2.0]})
     res = triggering.run(d)
@@ -568,6 +573,14 @@ def test_magnitudes_follow_the_crack_and_gutenberg_richter(step_population):
     np.testing.assert_allclose(ev["seismic_moment_N_m"][done], m0[done], rtol=1e-15)
     np.testing.assert_allclose(10 ** (1.5 * ev["magnitude"][done] + 9.1), m0[done], rtol=1e-12)
     assert ev["magnitude"][~done].isna().all()
+    on = _spec(600, (0.0, 6 * T_A), STEP_T + 3 * T_A)
+    on["population"]["events_per_slider"] = 2
+    run_on = triggering.run(on)
+    first = run_on.events.groupby("slider", sort=False).head(1).reset_index(drop=True)
+    first["event"] = np.arange(len(first))
+    pd.testing.assert_frame_equal(ev.drop(columns=["patch_radius_m", "seismic_moment_N_m", "magnitude"]),
+                                  first, check_exact=True)
+    assert res.summary["steps_accepted"] < 0.85 * run_on.summary["steps_accepted"]
     # a fault's stress drop is its single run's (same initial state, to the end of the loading)
     exp = from_dict(d)
     Y0 = inputs(exp, build_schedule_for(exp)).Y0

@@ -12,7 +12,9 @@ a fault ends with the step that logs its N-th onset (``carry[K_N_STOP]``;
 that step sets ``stats[S_STOP]`` and the integrator returns before the
 next), so a population never integrates what its catalog does not use
 (the last event's end is not reached: its end, slip and duration are
-empty).  Its crossing log is appended to one flat log (``offsets`` delimit
+empty); with magnitudes, with the step that logs the stress minimum after
+that event's end (``carry[K_STOP_WAIT]``, :func:`~triggering.solvers.step.stop_reached`),
+where its stress drop is complete.  Its crossing log is appended to one flat log (``offsets`` delimit
 the faults), which :func:`triggering.analysis.scan.scan_population` reads
 fault by fault, compiled too.
 
@@ -31,11 +33,10 @@ import numpy as np
 from numba import njit
 
 from ..solvers import auto, dop853, radau5, rodas
-from ..solvers.base import (INTERRUPTED, K_MAX_Y0, K_MIN_Y0, K_N_ON, K_N_STOP, ROW_SEGMENT_END, ROW_START,
-                            S_STOP, SUCCESS)
+from ..solvers.base import INTERRUPTED, K_MAX_Y0, K_MIN_Y0, ROW_SEGMENT_END, ROW_START, S_STOP, SUCCESS
 from ..solvers.calls import (FN_JUMP, FN_OBS, FN_OBSW, FN_RATES, FN_SW, compiled_sources,
                              jump_at, scalar_at, sources_digest)
-from ..solvers.step import _log_row, jump_crossing
+from ..solvers.step import _log_row, jump_crossing, stop_reached
 
 # the interval integrator and its scratch allocator of each compiled integrator
 _PARTS = {"rodas": (rodas.integrate, rodas._scratch), "radau5": (radau5.integrate, radau5._scratch),
@@ -91,15 +92,16 @@ def _make(digest: str, name: str, integrate, new_scratch):
                     carry[K_MIN_Y0] = y[0]
                     log, nlog, traj, _ = jump_crossing(obs, t, y, P[i], Fs[i], thr[i, 0], thr[i, 1],
                                                        carry, False, traj, 0, log, nlog)
-                    if carry[K_N_ON] >= carry[K_N_STOP]:      # an onset at the jump
+                    if stop_reached(carry):      # an onset (or the end awaited) at the jump
                         break
-                # the integrator's step that logs the N-th onset sets
-                # fstats[S_STOP] (finish_step): it returns at the next step
+                # the integrator's step that reaches the stop (the N-th onset,
+                # or the rows awaited after it) sets fstats[S_STOP] (finish_step):
+                # it returns at the next step
                 st, t, traj, _, log, nlog = INTEGRATE(
                     rates, obs, sw, obsw, tab, t_edges[i], t_edges[i + 1], y, P[i], Fs[i], tscale[i],
                     ws, rtol, atol, hmax, max_steps, thr[i, 0], thr[i, 1], thr[i, 2], carry, False,
                     traj, 0, log, nlog, fstats, scratch)
-                done = carry[K_N_ON] >= carry[K_N_STOP]
+                done = stop_reached(carry)
                 if done:
                     fstats[S_STOP] = 0
                     if st == INTERRUPTED:

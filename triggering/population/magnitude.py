@@ -6,8 +6,14 @@ an event's seismic moment is that of a circular crack of stress drop
 dtau over the patch, and its magnitude the moment magnitude.
 
 The stress drop is the catalog's ``stress_drop_MPa``: the shear stress at
-the event's onset (its peak before the slip) minus the lowest stress before
-the next onset, positive when the stress drops.  An event without one
+the event's onset (its peak before the slip) minus the lowest stress after
+it, positive when the stress drops.  A fault with magnitudes ends at the
+stress minimum after its last kept event (:func:`stop_rule`), so "after
+it" ends there, where a single run's catalog reads on to the next onset:
+the same number wherever the stress rises from that minimum to the next
+onset (constant-rate loading, stress steps up), smaller where a stress
+history lowers the stress later (a pulse's falling side after the slip
+has stopped, which is the pulse's, not the event's).  An event without one
 (cut at its onset, or still slipping at the end of the run) or with
 dtau <= 0 has no moment (NaN).
 
@@ -51,12 +57,16 @@ def patch_radii(pop) -> np.ndarray | None:
     return r.draw(np.random.default_rng([pop.seed, 1]), pop.size)
 
 
-def stop_onsets(pop) -> int:
-    """The onsets after which a fault stops: ``events_per_slider``, one
-    more with magnitudes (the last kept event's stress drop runs to the
-    lowest stress before the next onset: a fault cut at the N-th onset
-    would have none)."""
-    return pop.events_per_slider + (pop.patch_radius is not None)
+def stop_rule(pop) -> tuple[int, int]:
+    """The fault's stop as (onsets, rows awaited after the last), the
+    carry's ``K_N_STOP`` and ``K_STOP_WAIT``: ``events_per_slider``
+    onsets; with magnitudes, then that event's end and the stress minimum
+    after it (2 rows), where its stress drop is complete: the stress falls
+    until the slip rate is back at the drive rate (ROW_EXT_DOWN), after the
+    event's end at ``events.off`` times it.  A fault that meets no such
+    minimum (no stress extrema are located where the loading rate varies)
+    runs on to its next onset, as :func:`first_events` then trims."""
+    return pop.events_per_slider, 2 if pop.patch_radius is not None else 0
 
 
 def first_events(columns: dict, n_events, n_keep: int) -> tuple[dict, np.ndarray]:

@@ -15,7 +15,7 @@ import numpy as np
 from ..model import rate_state as rs
 from ..solvers.base import L_T, STATUS_NAMES, SUCCESS, log_width
 from .kernel import population_kernel
-from .magnitude import first_events, patch_radii, stop_onsets, with_magnitudes
+from .magnitude import first_events, patch_radii, stop_rule, with_magnitudes
 from .spec import CycleInitial, DieterichInitial, nucleation_h
 
 # parameter slots of the rate-and-state row a population varies
@@ -156,11 +156,12 @@ def packed_slots(exp, values: dict, size: int):
 def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
     """All faults through ``schedule.table``: ``threads`` shards run the
     kernel at once (it releases the GIL), each fault ending with the step
-    of its ``events_per_slider``-th onset.  Returns (log, offsets, status,
+    of its ``events_per_slider``-th onset (with magnitudes, of the stress
+    minimum after that event: :func:`~.magnitude.stop_rule`).  Returns (log, offsets, status,
     t_reached, Y_end, stats) with the shards' logs joined."""
     from concurrent.futures import ThreadPoolExecutor
 
-    from ..solvers.base import K_N_STOP, K_T, N_STATS
+    from ..solvers.base import K_N_STOP, K_STOP_WAIT, K_T, N_STATS
     from ..solvers.step import new_carry
     law = exp.law
     kern = population_kernel(method)
@@ -172,7 +173,7 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
     hmax = math.inf if o.max_step is None else float(o.max_step)
     carry0 = new_carry(0.0 if o.first_step is None else float(o.first_step), law.obs_rate_index)
     carry0[K_T] = tb.t_edges[0]
-    carry0[K_N_STOP] = float(stop_onsets(exp.population))   # one more with patch radii (.magnitude)
+    carry0[K_N_STOP], carry0[K_STOP_WAIT] = stop_rule(exp.population)   # and what magnitudes await
     size = inp.Y0.shape[0]
     edges = np.linspace(0, size, max(1, min(threads, size)) + 1).astype(int)
 
@@ -246,8 +247,9 @@ def faults(exp, schedule, inp: PopulationInputs, m, threads: int = 2):
     log, offsets, status, t_reached, Y_end, stats = integrate(exp, schedule, inp, m, threads)
     wall_kernel = time.perf_counter() - wall
     events, n_ev = catalog(log, offsets, exp, schedule)
-    if stop_onsets(exp.population) > exp.population.events_per_slider:     # the onset it stopped at
-        events, n_ev = first_events(events, n_ev, exp.population.events_per_slider)
+    n_keep = exp.population.events_per_slider
+    if len(n_ev) and n_ev.max() > n_keep:     # faults that met no stress minimum: their next onset
+        events, n_ev = first_events(events, n_ev, n_keep)
     return events, n_ev, status, t_reached, Y_end, stats, wall_kernel
 
 

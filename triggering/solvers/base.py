@@ -145,8 +145,16 @@ AUTO_OFF, AUTO_EXPLICIT, AUTO_STIFF = 0.0, 1.0, 2.0
 WS_BRANCH = 1
 # A population's stop rule (:mod:`triggering.population.kernel`): a step that
 # brings the onset count K_N_ON to carry[K_N_STOP] sets stats[S_STOP], so the
-# kernel ends there (inf for a single run: never).  Appended to the layout.
+# kernel ends there (inf for a single run: never; :func:`.step.stop_reached`).
+# Appended to the layout.
 K_N_STOP = N_CARRY
+N_CARRY += 1
+# With magnitudes the stop waits, after the N-th onset, for the rows its event's
+# stress drop needs: K_STOP_WAIT = 2, the event's end (ROW_OFF) and then the
+# stress minimum after it (ROW_EXT_DOWN), each row counting it down; 0 (a
+# single run, or a population without magnitudes): nothing, the onset ends it.
+# A fault that meets no minimum ends at its next onset.
+K_STOP_WAIT = N_CARRY
 N_CARRY += 1
 # The law's obs_rate_index (triggering.model.base.Law), -1 for none: where an
 # explicit method reads the observable's rate at its stages.

@@ -53,7 +53,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from .base import (AUTO_OFF, DOMAIN_ERROR, INTERRUPTED, K_CALM_N, K_H, K_IN_EVENT, K_MAX_OBS,
-                   K_MAX_Y0, K_METHOD, K_MIN_Y0, K_N_ON, K_N_STOP, K_OBS_RATE, K_STIFF_N, K_T,
+                   K_MAX_Y0, K_METHOD, K_MIN_Y0, K_N_ON, K_N_STOP, K_OBS_RATE, K_STIFF_N, K_STOP_WAIT, K_T,
                    L_KIND, L_MAX_OBS, L_MAX_Y0, L_MIN_Y0, L_OBS, L_T, L_Y0, MAX_STEPS, N_CARRY,
                    ROW_EXT_DOWN, ROW_EXT_UP, ROW_OFF, ROW_ON, ROW_SEGMENT_END, S_ACCEPTED, S_FUN, S_JAC,
                    S_REJECTED, S_ROOT, S_STOP, S_SWITCH, STEP_UNDERFLOW, SUCCESS, T_T, T_Y0, WS_BRANCH)
@@ -66,6 +66,7 @@ def new_carry(h0: float = 0.0, obs_rate: int = -1) -> np.ndarray:
     law's :attr:`~triggering.model.base.Law.obs_rate_index`."""
     c = np.empty(N_CARRY)
     c[K_N_STOP] = np.inf
+    c[K_STOP_WAIT] = 0.0
     c[K_OBS_RATE] = float(obs_rate)
     c[K_IN_EVENT] = 0.0
     c[K_MAX_Y0] = -np.inf
@@ -216,7 +217,21 @@ def _log_row(log, nlog, kind, t, y, g, carry):
     carry[K_MAX_OBS] = g
     if kind == ROW_ON:
         carry[K_N_ON] += 1.0
+    elif carry[K_STOP_WAIT] != 0.0 and carry[K_N_ON] >= carry[K_N_STOP]:
+        # after the N-th onset: its event's end, then the stress minimum after it
+        if (kind == ROW_OFF and carry[K_STOP_WAIT] == 2.0) or (kind == ROW_EXT_DOWN
+                                                               and carry[K_STOP_WAIT] == 1.0):
+            carry[K_STOP_WAIT] -= 1.0
     return log, nlog + 1
+
+
+@njit(inline="always")
+def stop_reached(carry):
+    """Whether a population's fault ends here (:data:`.base.K_N_STOP`,
+    :data:`.base.K_STOP_WAIT`): its N-th onset logged and the rows the stop
+    waits for after it, or its next onset."""
+    return carry[K_N_ON] >= carry[K_N_STOP] and (carry[K_STOP_WAIT] == 0.0
+                                                 or carry[K_N_ON] > carry[K_N_STOP])
 
 
 @njit(cache=True)
@@ -513,8 +528,8 @@ def finish_step(fun, obs, sw, P, F, t, h, t1, last, y, ynew, cd, g_prev, gs_new,
         if store:
             traj, ntraj = _traj_row(traj, ntraj, ts, ystar, g_star)
 
-    if carry[K_N_ON] >= carry[K_N_STOP]:
-        stats[S_STOP] = 1    # a population's fault ends with this step (its N-th onset)
+    if stop_reached(carry):
+        stats[S_STOP] = 1    # a population's fault ends with this step
     t = t1 if last else t + th_end * h
     for i in range(n):
         y[i] = yend[i] if th_end < 1.0 else ynew[i]
