@@ -668,11 +668,15 @@ def test_varied_cns_faults_equal_single_runs(tmp_path):
         assert abs(got - one["onset_time_s"].iloc[0]) <= 1e-6 * one["onset_time_s"].iloc[0], (j, got, one)
 
 
-def test_shards_on_a_dask_cluster_equal_one_process_and_resume(tmp_path):
+def test_shards_on_a_dask_cluster_equal_one_process_and_resume(tmp_path, monkeypatch):
     """A population on Dask (two worker processes, one killed, SIGKILL,
     while it holds a shard): the merged catalog is the one-process run's to
     the bit; the shards are in the run folder; a rerun through the command
-    line with two shards gone runs only those two."""
+    line with two shards gone runs only those two.  Merged as a large
+    population is (events.parquet streamed from the shards, row groups of
+    a few shards), the catalog read back and sorted by ``event`` is the
+    in-memory one to the bit, and so are rate.csv and the summary's counts;
+    one process above the size writes the same Parquet catalog."""
     import json
     import os
     import signal
@@ -685,7 +689,7 @@ def test_shards_on_a_dask_cluster_equal_one_process_and_resume(tmp_path):
     from triggering.cli import main
     from triggering.population.shards import SHARD_DIR, run_sharded
     distributed = pytest.importorskip("distributed")
-    d = _spec(40, (0.0, 4 * T_A), STEP_T + 2 * T_A)
+    d = _spec(40, (0.0, 4 * T_A), STEP_T + 2 * T_A, patch_radius={"lognormal": ["50 m", 0.3]})
     one = triggering.run(from_dict(d))
     killed = []
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
@@ -716,6 +720,31 @@ def test_shards_on_a_dask_cluster_equal_one_process_and_resume(tmp_path):
         (tmp_path / "p.yaml").write_text(yaml.safe_dump(d))
         assert main(["run", str(tmp_path / "p.yaml"), "-o", str(tmp_path / "out"), "-q",
                      "--scheduler", cluster.scheduler_address]) == 0
+        from triggering.population import stream
+        monkeypatch.setattr(stream, "ROW_GROUP", 7)
+        big = run_sharded(from_dict(d), tmp_path / "out", client, stream_above=0)
+        assert isinstance(big, stream.StreamedPopulation) and big.timing["shards"]["run_now"] == 0
+        big.write(tmp_path / "big")
+    import pyarrow.parquet as pq
+    f = pq.ParquetFile(tmp_path / "big" / "events.parquet")
+    assert f.metadata.num_row_groups > 1
+    got = pd.read_parquet(tmp_path / "big" / "events.parquet")
+    assert got["slider"].is_monotonic_increasing
+    pd.testing.assert_frame_equal(got.sort_values("event").reset_index(drop=True), one.events, check_exact=True)
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "big" / "rate.csv"), pd.read_csv(tmp_path / "out" / "rate.csv"),
+                                  check_exact=True)
+    s_big = json.loads((tmp_path / "big" / "summary.json").read_text())
+    for k in ("size", "n_events", "faults_with_events", "failed_faults", "steps_accepted", "perturbations"):
+        assert s_big[k] == one.summary[k], k
+    assert not (tmp_path / "big" / "events.csv").exists()
+    from triggering.report import _population_inputs      # what triggering report draws from it
+    drawn = _population_inputs(tmp_path / "big")["events"]
+    assert list(drawn.columns) == ["onset_time_s", "slider", "magnitude"]
+    np.testing.assert_array_equal(np.sort(drawn["onset_time_s"]), one.events["onset_time_s"])
+    monkeypatch.setattr(stream, "STREAM_ABOVE", 39)       # one process above the size: the same file
+    one.write(tmp_path / "one-big")
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "one-big" / "events.parquet"), got, check_exact=True)
+    monkeypatch.undo()
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["shards"]["run_now"] == 2 and s["shards"]["finished_before"] == 6
     one.write(tmp_path / "one")

@@ -448,12 +448,14 @@ def _first_line(exc) -> str:
 
 def _population(exp, outdir: Path, quiet: bool, args=None) -> int:
     """``triggering run`` of a spec with a ``population``: events.csv (the
-    merged catalog), rate.csv, summary.json and spec.yaml; on Dask
+    merged catalog; above 1e6 faults events.parquet, :mod:`.population.stream`),
+    rate.csv, summary.json and spec.yaml; on Dask
     (``--scheduler``, ``--dask-local``) in shards written to OUTDIR/shards
     as they finish, a rerun skipping those it finds."""
     from .outdir import check_writable
     from .population.run import PopulationResult, run_population
-    check_writable(outdir, PopulationResult.OUTPUT_NAMES)
+    from .population.stream import StreamedPopulation
+    check_writable(outdir, {*PopulationResult.OUTPUT_NAMES, *StreamedPopulation.OUTPUT_NAMES})
     dask = args is not None and (args.scheduler or args.dask_local)
     try:
         res = _population_on_dask(exp, outdir, args) if dask else run_population(exp)

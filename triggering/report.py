@@ -280,11 +280,27 @@ def _is_population(outdir: Path) -> bool:
 RATE_COLUMNS = ("bin_start_s", "bin_end_s", "count", "rate_per_s", "rate_ci_low", "rate_ci_high")
 
 
+def _population_parquet(path: Path):
+    """The columns the population's figures draw, of its events.parquet
+    (a catalog without events has none)."""
+    import pandas as pd
+    import pyarrow.parquet as pp
+    names = pp.read_schema(path).names
+    if not names:
+        return pd.DataFrame({"onset_time_s": [], "slider": []})
+    return pd.read_parquet(path, columns=[c for c in ("onset_time_s", "slider", "magnitude") if c in names])
+
+
 def _population_inputs(outdir: Path) -> dict:
     import pandas as pd
     ev = outdir / "events.csv"
-    events = (_read(ev, ("onset_time_s", "slider"), pd.read_csv) if ev.is_file() and ev.stat().st_size > 1
-              else pd.DataFrame({"onset_time_s": [], "slider": []}))
+    pq = outdir / "events.parquet"     # a large population's (population/stream.py)
+    if pq.is_file():
+        events = _read(pq, ("onset_time_s", "slider"), _population_parquet)
+    elif ev.is_file() and ev.stat().st_size > 1:
+        events = _read(ev, ("onset_time_s", "slider"), pd.read_csv)
+    else:
+        events = pd.DataFrame({"onset_time_s": [], "slider": []})
     return {"rate": _read(outdir / "rate.csv", RATE_COLUMNS, pd.read_csv), "events": events,
             "summary": _summary(outdir) or {}}
 

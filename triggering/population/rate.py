@@ -140,14 +140,21 @@ def theory_count(exp, th: RateTheory, times):
 
 
 def rate_with_theory(result):
-    """:func:`rate_bins` of the merged catalog over the run (``rate: {bins,
-    log}``; log bins start at the first onset), with ``rate_theory_per_s``
-    (the theory's expected count in each bin over its width,
-    :func:`theory_count`) where :func:`population_theory` applies."""
-    exp = result.experiment
-    rb = exp.population.rate
+    """:func:`rate_of_onsets` of the merged catalog of ``result`` (a
+    :class:`~.run.PopulationResult`)."""
     t = np.asarray(result.event_columns.get("onset_time_s", np.zeros(0)), dtype=float)
-    t0, t1 = float(result.schedule.timeline.t[0]), float(result.schedule.timeline.t_end)
+    return rate_of_onsets(result.experiment, result.schedule, t)
+
+
+def rate_of_onsets(exp, schedule, t):
+    """:func:`rate_bins` of the onset times ``t`` (any order) over the run
+    (``rate: {bins, log}``; log bins start at the first onset), with
+    ``rate_theory_per_s`` (the theory's expected count in each bin over
+    its width, :func:`theory_count`) where :func:`population_theory`
+    applies.  The onsets are all it reads, so a catalog streamed shard by
+    shard (:mod:`.stream`) gets the same table."""
+    rb = exp.population.rate
+    t0, t1 = float(schedule.timeline.t[0]), float(schedule.timeline.t_end)
     if rb.log:
         lo = float(t[t > t0].min()) if np.any(t > t0) else max(t1 * 1e-6, 1e-9)
         edges = np.geomspace(lo, t1, rb.bins + 1)

@@ -306,7 +306,10 @@ class PopulationResult:
     def write(self, outdir) -> list:
         """events.csv, rate.csv, summary.json and spec.yaml (the spec as
         run, the population's block with it) into ``outdir``, staged and
-        committed whole (:func:`triggering.outdir.publish`)."""
+        committed whole (:func:`triggering.outdir.publish`); above
+        :data:`~.stream.STREAM_ABOVE` faults events.parquet for events.csv,
+        as a sharded run writes it (:func:`~.stream.write_catalog`: fault
+        order, ``event`` the rank by onset)."""
         import json
 
         import yaml
@@ -314,8 +317,15 @@ class PopulationResult:
         from ..experiment.spec import to_dict
         from ..outdir import publish
         from ..results import RUN_CLEARS, RUN_SLOT
+        from .stream import onset_ranks, streams, write_catalog
         with publish(outdir, RUN_SLOT, clears=RUN_CLEARS) as st:
-            self.events.to_csv(st.file("events.csv"), index=False)
+            if streams(len(self.status)):
+                cols = self.event_columns
+                write_catalog(st.file("events.parquet"), [(0, cols)] if cols else [],
+                              onset_ranks(cols.get("onset_time_s", np.zeros(0))),
+                              patch_radii(self.experiment.population))
+            else:
+                self.events.to_csv(st.file("events.csv"), index=False)
             self.rate.to_csv(st.file("rate.csv"), index=False)
             st.file("summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
             st.file("spec.yaml").write_text(yaml.safe_dump(to_dict(self.experiment), sort_keys=False))
@@ -342,14 +352,22 @@ class PopulationResult:
 
     @property
     def summary(self) -> dict:
-        from .mechanism import perturbations
         bad = self.status != SUCCESS
-        tl = self.schedule.timeline
-        return {"name": self.experiment.name, "model": self.experiment.model, "size": len(self.status),
-                "n_events": int(self.n_events.sum()),
-                "faults_with_events": int(np.count_nonzero(self.n_events)),
-                "failed_faults": {STATUS_NAMES[int(s)]: int(np.count_nonzero(self.status == s))
-                                  for s in np.unique(self.status[bad])},
-                "start_time_s": float(tl.t[0]), "end_time_s": float(tl.t_end),
-                "perturbations": perturbations(self.experiment, tl),
-                **self.timing}
+        return population_summary(self.experiment, self.schedule, len(self.status), int(self.n_events.sum()),
+                                  int(np.count_nonzero(self.n_events)),
+                                  {int(s): int(np.count_nonzero(self.status == s))
+                                   for s in np.unique(self.status[bad])}, self.timing)
+
+
+def population_summary(exp, schedule, size: int, n_events: int, faults_with_events: int, failed: dict,
+                       timing: dict) -> dict:
+    """summary.json of a population: its counts (``failed``: status code
+    -> faults, the failures only), its span, its perturbations and
+    ``timing``."""
+    from .mechanism import perturbations
+    tl = schedule.timeline
+    return {"name": exp.name, "model": exp.model, "size": size, "n_events": n_events,
+            "faults_with_events": faults_with_events,
+            "failed_faults": {STATUS_NAMES[s]: n for s, n in sorted(failed.items())},
+            "start_time_s": float(tl.t[0]), "end_time_s": float(tl.t_end),
+            "perturbations": perturbations(exp, tl), **timing}

@@ -18,7 +18,9 @@ data, which a dead worker loses for good).  When every shard is
 there, the merged catalog (the shards in fault order: each fault's outcome
 depends on its own row only) is the one-process run's to the bit, and the
 folder gets events.csv, rate.csv, summary.json and spec.yaml as
-``triggering run`` writes them without a cluster.
+``triggering run`` writes them without a cluster; above
+:data:`~.stream.STREAM_ABOVE` faults events.parquet instead, streamed from
+the shards (:mod:`.stream`).
 """
 from __future__ import annotations
 
@@ -111,20 +113,27 @@ class ShardStore:
         os.replace(tmp, final)
         return final
 
-    def read(self, lo: int, hi: int) -> dict:
+    def read(self, lo: int, hi: int, keys=None, prefix: str | None = None) -> dict:
+        """The shard's arrays: all, or those named in ``keys``, or those
+        whose name starts with ``prefix`` (only these are read)."""
         with np.load(self.path(lo, hi), allow_pickle=False) as z:
-            return {k: z[k] for k in z.files}
+            return {k: z[k] for k in z.files
+                    if (keys is None or k in keys) and (prefix is None or k.startswith(prefix))}
 
 
-def run_sharded(exp, outdir, client, *, shard_size: int | None = None, progress=None):
+def run_sharded(exp, outdir, client, *, shard_size: int | None = None, progress=None,
+                stream_above: int | None = None):
     """Run the population ``exp`` on the Dask ``client`` in shards,
     resuming from the shards already in ``outdir``; returns the merged
     :class:`~.run.PopulationResult` (its ``timing`` says how many shards
-    ran now).  A shard that fails on every worker Dask tries raises; the
+    ran now), or above ``stream_above`` faults (default
+    :data:`~.stream.STREAM_ABOVE`) a :class:`~.stream.StreamedPopulation`,
+    which reads the shards one at a time and writes events.parquet.  A shard that fails on every worker Dask tries raises; the
     shards finished are kept for the rerun."""
     from distributed import as_completed
 
     from .run import build_schedule_for, inputs
+    from .stream import StreamedPopulation, streams
     t0 = time.perf_counter()
     schedule = build_schedule_for(exp)
     inp = inputs(exp, schedule)
@@ -169,8 +178,11 @@ def run_sharded(exp, outdir, client, *, shard_size: int | None = None, progress=
             progress(hi - lo)
         if queue:
             submit()
-    parts = [store.read(*b) for b in bounds]
-    result = merge(exp, schedule, bounds, parts)
+    del inp, exp_f       # the inputs are done with: not held through the merge
+    if streams(size, stream_above):      # events.parquet, shard by shard
+        result = StreamedPopulation(exp, schedule, store, bounds)
+    else:
+        result = merge(exp, schedule, bounds, [store.read(*b) for b in bounds])
     result.timing.update(wall_time_s=time.perf_counter() - t0,
                          shards={"size": shard_size, "count": len(bounds), "run_now": len(todo),
                                  "finished_before": len(done), "workers": n_workers})
