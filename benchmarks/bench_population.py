@@ -43,12 +43,17 @@ fault stopped at its first onset (``events_per_slider: 1``).
    against no magnitudes (stopped at the onset); whether the stress drops
    are the same to the bit.  ``--part magnitudes`` runs only this and
    rewrites its section of the results file.
+6. ``vary`` packed for 20,000 STZ and CNS faults: all at once
+   (``Law.pack_rows``) against fault by fault (the law's ``pack`` of each
+   fault's variant), CPU best of ``--repeat``, the rows compared to the
+   bit; ``--part vary`` runs only this.
 
 Usage::
 
     python benchmarks/bench_population.py                    # ~ 3 min warm
     python benchmarks/bench_population.py --sample 20 --repeat 2 --big 0
     python benchmarks/bench_population.py --part magnitudes  # ~ 30 s warm
+    python benchmarks/bench_population.py --part vary        # ~ 15 s
 
 The table is printed and written to ``benchmarks/results/bench_population.md``.
 """
@@ -195,6 +200,52 @@ def magnitude_rows(n: int, repeat: int) -> str:
     return "\n".join(lines)
 
 
+VARY = "## Packing vary"
+
+
+def vary_rows(n: int, repeat: int) -> str:
+    """Item 6 of the docstring: the section's text."""
+    from triggering.experiment.load import from_dict
+    from triggering.population.run import _pack_one, packed_slots
+    rng = np.random.default_rng(3)
+    scenes = {
+        "stz": (dict(name="s", material="angular-quartz-sand", friction=True, pressure=60,
+                     loading=[dict(shear_rate=100, until_strain=1)]),
+                {"material.grain_size": 350e-6 * np.exp(rng.normal(0, 0.1, n)),
+                 "material.grain_density": rng.uniform(1500, 1700, n),
+                 "material.shear_modulus": rng.normal(109, 10, n), "material.epsZ": rng.uniform(0.4, 0.6, n),
+                 "material.tau_f": rng.uniform(0.01, 0.02, n), "material.chi_hat0": rng.uniform(0.2, 0.3, n)}),
+        "cns": (dict(name="c", model="cns", pressure=5,
+                     material=dict(a_tilde=0.02, mu_star=0.4, thickness="0.1 mm", creep=[{"A": "1e-10 /Pa/s"}]),
+                     spring=dict(stiffness="2e9 Pa/m", radiation_damping="3 MPa*s/m"),
+                     loading=[dict(velocity="1 um/s", until_time=10)]),
+                {"material.a_tilde": rng.uniform(0.018, 0.022, n), "material.phi_c": rng.uniform(0.3, 0.34, n),
+                 "material.thickness": rng.uniform(5e-5, 2e-4, n),
+                 "spring.stiffness": 2e3 * np.exp(rng.normal(0, 0.1, n)),
+                 "spring.radiation_damping": rng.uniform(1, 5, n)})}
+    lines = [VARY, "", "`python benchmarks/bench_population.py --part vary`", "",
+             f"{n:,} faults, CPU (time.process_time) best of {repeat}, interleaved", "",
+             "| law | keys varied | fault by fault (us a fault) | all at once (us a fault) | ratio | rows to the bit |",
+             "| --- | ---: | ---: | ---: | ---: | --- |"]
+    for law, (d, vals) in scenes.items():
+        exp = from_dict(d)
+        t_one = t_all = math.inf
+        for _ in range(repeat):
+            c = time.process_time()
+            rows = np.array([_pack_one(exp, vals, i) for i in range(n)])
+            t_one = min(t_one, time.process_time() - c)
+            c = time.process_time()
+            slots, got = packed_slots(exp, vals, n)
+            t_all = min(t_all, time.process_time() - c)
+        want = np.flatnonzero((rows != exp.law.pack(exp, exp.pressure)).any(axis=0))
+        same = np.array_equal(slots, want) and np.array_equal(got, rows[:, want])
+        lines.append(f"| {law} | {len(vals)} | {t_one / n * 1e6:.1f} | {t_all / n * 1e6:.2f} | {t_one / t_all:.0f}x | "
+                     f"{'yes' if same else 'NO'} |")
+    lines += ["", "- fault by fault: the law's `pack` of each fault's variant (the path before `pack_rows`); "
+              f"load average {os.getloadavg()[0]:.1f}"]
+    return "\n".join(lines)
+
+
 def write_section(out: Path, head: str, text: str) -> None:
     """Replace the section ``head`` (to the next "## " or the end) of the
     results file ``out`` with ``text``, atomically."""
@@ -214,13 +265,14 @@ def main() -> None:
     p.add_argument("--sample", type=int, default=40, help="faults run by LSODA and the reference")
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--big", type=int, default=100_000, help="faults of the two-thread run (0: skip)")
-    p.add_argument("--part", choices=("all", "magnitudes"), default="all")
+    p.add_argument("--part", choices=("all", "magnitudes", "vary"), default="all")
     args = p.parse_args()
     out = ROOT / "benchmarks" / "results" / "bench_population.md"
-    if args.part == "magnitudes":
-        text = magnitude_rows(args.size, args.repeat)
+    if args.part != "all":
+        head, text = ((MAGNITUDES, magnitude_rows(args.size, args.repeat)) if args.part == "magnitudes"
+                      else (VARY, vary_rows(20_000, args.repeat)))
         print(text)
-        write_section(out, MAGNITUDES, text)
+        write_section(out, head, text)
         return
     import triggering
     from triggering.experiment.load import from_dict
@@ -308,7 +360,7 @@ def main() -> None:
               "catalog); CPU: time.process_time of that run, all threads",
               f"- machine: {os.cpu_count()} cores, load average {load0[0]:.1f} at the start, "
               f"{os.getloadavg()[0]:.1f} at the end (shared)"]
-    text = "\n".join(lines) + "\n\n" + magnitude_rows(n, args.repeat)
+    text = "\n".join(lines) + "\n\n" + magnitude_rows(n, args.repeat) + "\n\n" + vary_rows(20_000, args.repeat)
     print(text)
     tmp = out.with_suffix(".md.tmp")
     tmp.write_text("# bench_population\n\n`python benchmarks/bench_population.py`\n\n" + text + "\n")

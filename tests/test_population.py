@@ -626,6 +626,44 @@ def test_varied_stz_faults_equal_single_runs(tmp_path):
         np.testing.assert_allclose(got["stress_drop_MPa"].iloc[0], one["stress_drop_MPa"].iloc[0], rtol=1e-6)
 
 
+@pytest.mark.parametrize("model", ["stz", "cns"])
+def test_vary_packed_at_once_equals_fault_by_fault(model):
+    """pack_rows (numpy over all faults) gives each fault the row the law's
+    pack gives it alone, to the bit, derived and pressure-scaled slots
+    included (STZ: a sqrt(rho/p), G/p, eps0/epsZ; CNS: K/sigma); a draw
+    that breaks a law's check is refused with the first such fault and the
+    law's own reason."""
+    from triggering.population.run import _pack_one, packed_slots
+    rng = np.random.default_rng(11)
+    n = 500
+    if model == "stz":
+        exp = from_dict(dict(name="s", material="angular-quartz-sand", friction=True, pressure=60,
+                             loading=[dict(shear_rate=100, until_strain=1)]))
+        vals = {"material.grain_size": 350e-6 * np.exp(rng.normal(0, 0.1, n)),
+                "material.grain_density": rng.uniform(1500, 1700, n), "material.shear_modulus": rng.normal(109, 10, n),
+                "material.epsZ": rng.uniform(0.4, 0.6, n), "material.tau_f": rng.uniform(0.01, 0.02, n)}
+        bad = {"material.chi_hatA": rng.uniform(0.25, 0.4, n)}
+        first, why = int(np.flatnonzero(bad["material.chi_hatA"] <= 0.3)[0]), "must exceed chi_hat0"
+    else:
+        exp = from_dict(dict(name="c", model="cns", pressure=5,
+                             material=dict(a_tilde=0.02, mu_star=0.4, thickness="0.1 mm", creep=[{"A": "1e-10 /Pa/s"}]),
+                             spring=dict(stiffness="2e9 Pa/m", radiation_damping="3 MPa*s/m"),
+                             loading=[dict(velocity="1 um/s", until_time=10)]))
+        vals = {"material.a_tilde": rng.uniform(0.018, 0.022, n), "material.phi_c": rng.uniform(0.3, 0.34, n),
+                "spring.stiffness": 2e3 * np.exp(rng.normal(0, 0.1, n)), "spring.radiation_damping": rng.uniform(1, 5, n)}
+        bad = {"material.phi_0": rng.uniform(0.0, 0.4, n)}
+        first, why = int(np.flatnonzero(bad["material.phi_0"] >= 0.32)[0]), "porosities must be"
+    assert exp.law.pack_rows is not None
+    slots, got = packed_slots(exp, vals, n)
+    rows = np.array([_pack_one(exp, vals, i) for i in range(n)])
+    want = np.flatnonzero((rows != exp.law.pack(exp, exp.pressure)).any(axis=0))
+    assert len(want) == 4      # STZ: grain size and density both in a sqrt(rho/p)
+    np.testing.assert_array_equal(slots, want)
+    np.testing.assert_array_equal(got, rows[:, want])
+    with pytest.raises(ValueError, match=f"^population.vary: fault {first} drew .*{why}.*narrow"):
+        packed_slots(exp, bad, n)
+
+
 @pytest.mark.parametrize("vary, loading, key, words", [
     ({"material.a": {"normal": [1, 0.1]}}, None, "population.vary.material.a", "material.grain_size"),
     ({"material.preset": {"normal": [1, 0.1]}}, None, "population.vary.material.preset", "no parameter"),

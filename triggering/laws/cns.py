@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from ..model.base import Law, Names, SpecSchema
+from ..model.base import Law, Names, SpecSchema, section_values
 from .rate_state import SPRING_KEYS, read_spring
 
 MODEL = "cns"
@@ -220,6 +220,8 @@ def bind() -> Law:
         stress_slots=(cns.C_TAU_STEPS, cns.C_SIGMA_EXT0, cns.C_SIGMA_EXT_JUMP, cns.C_FORCING_JUMP),
         new_workspace=cns.new_workspace,
         pack=lambda exp, pressure: cns.pack(exp.material, exp.spring, pressure),
+        pack_rows=lambda exp, values, pressure: cns.pack_rows(
+            exp.material, exp.spring, pressure, section_values(values, "material"), section_values(values, "spring")),
         initial_state=_initial_state,
         # mu and phi are of order 0.1-1; slips are measured in layer thicknesses
         atol_scale=lambda exp: np.array([1.0, 1.0, 1e2 * exp.material.thickness, 1e2 * exp.material.thickness]),

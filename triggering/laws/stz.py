@@ -22,10 +22,11 @@ from typing import Any
 import numpy as np
 
 from ..experiment.load import _check_keys, _describe, _foreign_key, _mapping, _number
-from ..model.base import Law, Names, SpecSchema
+from ..model.base import Law, Names, SpecSchema, section_values
 from ..model.parameters import (I_FORCING_JUMP, I_G_OVER_P, I_SIGMA_EXT0, I_SIGMA_EXT_JUMP, I_TAU_STEPS,
                                 PRESETS, Material)
 from ..model.parameters import pack as stz_pack
+from ..model.parameters import pack_rows as stz_pack_rows
 
 DEFAULT_PRESET = "angular-quartz-sand"
 
@@ -161,6 +162,8 @@ def bind() -> Law:
         stress_slots=(I_TAU_STEPS, I_SIGMA_EXT0, I_SIGMA_EXT_JUMP, I_FORCING_JUMP),
         new_workspace=stz.new_workspace,
         pack=lambda exp, pressure: stz_pack(exp.material, pressure),
+        pack_rows=lambda exp, values, pressure: stz_pack_rows(exp.material, pressure,
+                                                              section_values(values, "material")),
         initial_state=lambda exp: np.array([exp.initial.mu, exp.initial.chi, 0.0]),
         # mu and chi are of order 0.1-1, the plastic strain of order 1-10
         atol_scale=lambda exp: np.ones(3),

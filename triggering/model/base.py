@@ -40,6 +40,18 @@ if TYPE_CHECKING:                       # annotations only: no import cycle at r
 # signature is written here once; the Law fields below carry these types.
 #: ``pack(exp, pressure) -> P``: the parameter row at a pressure (MPa).
 Pack = Callable[["Experiment", float], np.ndarray]
+#: ``pack_rows(exp, values, pressure) -> (rows, bad)``: ``pack`` of many
+#: variants of ``exp`` at once (a population's ``vary``: ``values`` maps
+#: ``section.field`` to one number a row): rows (size, len(P)), each
+#: ``pack``'s of that variant to the bit, and ``bad`` (size,) the rows whose
+#: variant breaks one of the law's checks (``pack`` of it raises them).
+PackRows = Callable[["Experiment", dict, float], tuple]
+
+
+def section_values(values: dict, section: str) -> dict:
+    """The fields of ``section`` in ``values`` (``section.field`` -> x), by
+    field name: what a law's ``pack_rows`` hands its model's."""
+    return {k.partition(".")[2]: v for k, v in values.items() if k.partition(".")[0] == section}
 #: ``initial_state(exp) -> y0`` (n,).
 InitialState = Callable[["Experiment"], np.ndarray]
 #: ``atol_scale(exp) -> scale`` (n,): each unknown's natural scale; the
@@ -168,6 +180,7 @@ class Law:
     names: Names
     spec: SpecSchema
     obs_rate_index: int = -1
+    pack_rows: PackRows | None = None       # None: a population packs its faults one by one
 
     @property
     def drive(self) -> str:

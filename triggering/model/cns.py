@@ -126,14 +126,9 @@ class CNSMaterial:
             v = getattr(self, f.name)
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
                 raise ValueError(f"material parameter {f.name!r} must be a finite number, got {v!r}")
-        for name in ("a_tilde", "thickness", "gamma_dot_star", "dilatancy_factor"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"material parameter {name!r} must be > 0, got {getattr(self, name)!r}")
-        if self.mu_star < 0:
-            raise ValueError(f"material parameter 'mu_star' must be >= 0, got {self.mu_star!r}")
-        if not 0 <= self.phi_0 < self.phi_c < 1:
-            raise ValueError(f"porosities must be 0 <= phi_0 < phi_c < 1, got phi_0 = {self.phi_0!r}, "
-                             f"phi_c = {self.phi_c!r}")
+        for bad, why in _range_rules(vars(self)):
+            if bad:
+                raise ValueError(why())
         for i, c in enumerate(self.creep):
             if not (c.A >= 0 and c.n > 0 and c.m >= 0 and all(map(math.isfinite, (c.A, c.n, c.m)))):
                 raise ValueError(f"creep[{i}] must have A >= 0, n > 0, m >= 0, got {c}")
@@ -143,22 +138,62 @@ class CNSMaterial:
         return dataclasses.replace(self, **changes)
 
 
+def _range_rules(m):
+    """CNSMaterial's range rules on its numbers ``m`` (field -> value, or
+    an array of values: one a row of :func:`pack_rows`), in the order
+    checked: (bad, why) pairs, ``bad`` a bool (or a bool array), ``why()``
+    the message of a scalar ``m``."""
+    for name in ("a_tilde", "thickness", "gamma_dot_star", "dilatancy_factor"):
+        yield m[name] <= 0, lambda name=name: f"material parameter {name!r} must be > 0, got {m[name]!r}"
+    yield m["mu_star"] < 0, lambda: f"material parameter 'mu_star' must be >= 0, got {m['mu_star']!r}"
+    yield (np.logical_not((0 <= m["phi_0"]) & (m["phi_0"] < m["phi_c"]) & (m["phi_c"] < 1)),
+           lambda: f"porosities must be 0 <= phi_0 < phi_c < 1, got phi_0 = {m['phi_0']!r}, "
+                   f"phi_c = {m['phi_c']!r}")
+
+
 def pack(material: CNSMaterial, spring, sigma: float) -> np.ndarray:
     """The parameter row at normal stress sigma (MPa); ``spring`` has the
     stiffness K (MPa/m) and radiation damping eta (MPa s/m)."""
+    return _pack(vars(material), material.creep, vars(spring), sigma, ())
+
+
+def pack_rows(material: CNSMaterial, spring, sigma: float, material_values: dict,
+              spring_values: dict) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`pack` with the material's and the spring's fields
+    ``material_values`` and ``spring_values`` (name -> one number a row)
+    set, every row at once: (rows, bad), each row :func:`pack`'s to the
+    bit (the same operations, on arrays), ``bad`` the rows whose material
+    breaks a rule of :class:`CNSMaterial` (its own message: :func:`pack`
+    of that material)."""
+    arr = lambda d: {k: np.asarray(v, dtype=float) for k, v in d.items()}      # noqa: E731
+    m, sp = {**vars(material), **arr(material_values)}, {**vars(spring), **arr(spring_values)}
+    shape = np.broadcast_shapes(*(np.shape(v) for v in (*material_values.values(), *spring_values.values())))
+    bad = np.zeros(shape, dtype=bool)
+    for v in (*material_values.values(), *spring_values.values()):
+        bad |= ~np.isfinite(v)
+    with np.errstate(invalid="ignore"):
+        for b, _ in _range_rules(m):
+            bad |= b
+    return _pack(m, material.creep, sp, sigma, shape), bad
+
+
+def _pack(m, creep, spring, sigma: float, shape: tuple) -> np.ndarray:
+    """:func:`pack` of the numbers ``m`` and ``spring`` (field -> value; or
+    arrays of ``shape``: rows, returned as (rows, len(P))) and the
+    ``creep`` mechanisms."""
     if not sigma > 0:
         raise ValueError(f"normal stress must be > 0 MPa, got {sigma!r}")
-    P = np.zeros(C_CREEP0 + CREEP_STRIDE * len(material.creep))
-    m = material
-    P[C_A_TILDE], P[C_MU_STAR], P[C_GDOT_STAR] = m.a_tilde, m.mu_star, m.gamma_dot_star
-    P[C_H], P[C_PHI_C], P[C_PHI_0], P[C_THICKNESS] = m.dilatancy_factor, m.phi_c, m.phi_0, m.thickness
-    P[C_K_OVER_SIGMA] = spring.stiffness / sigma
-    P[C_ETA] = spring.radiation_damping
+    P = np.zeros((C_CREEP0 + CREEP_STRIDE * len(creep), *shape))
+    P[C_A_TILDE], P[C_MU_STAR], P[C_GDOT_STAR] = m["a_tilde"], m["mu_star"], m["gamma_dot_star"]
+    P[C_H], P[C_PHI_C], P[C_PHI_0], P[C_THICKNESS] = m["dilatancy_factor"], m["phi_c"], m["phi_0"], m["thickness"]
+    P[C_K_OVER_SIGMA] = spring["stiffness"] / sigma
+    P[C_ETA] = spring["radiation_damping"]
     P[C_SIGMA] = sigma
-    P[C_N_CREEP] = len(m.creep)
-    for i, c in enumerate(m.creep):
-        P[C_CREEP0 + CREEP_STRIDE * i: C_CREEP0 + CREEP_STRIDE * (i + 1)] = c.A, c.n, c.m
-    return P
+    P[C_N_CREEP] = len(creep)
+    for i, c in enumerate(creep):
+        for j, x in enumerate((c.A, c.n, c.m)):
+            P[C_CREEP0 + CREEP_STRIDE * i + j] = x
+    return P if shape == () else np.ascontiguousarray(P.T)
 
 
 # --- the gouge ----------------------------------------------------------------

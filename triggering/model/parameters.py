@@ -18,7 +18,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-__all__ = ["Material", "PRESETS", "preset", "pack", "inertial_time"]
+__all__ = ["Material", "PRESETS", "preset", "pack", "pack_rows", "inertial_time"]
 
 
 def _p(symbol: str, unit: str, doc: str, default: float):
@@ -58,18 +58,9 @@ class Material:
             v = getattr(self, f.name)
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
                 raise ValueError(f"material parameter {f.name!r} must be a finite number, got {v!r}")
-        positive = ("grain_size", "grain_density", "shear_modulus", "R0", "eps0", "epsZ",
-                    "eps1", "A", "q0", "chi_hat1")
-        for name in positive:
-            if getattr(self, name) <= 0:
-                raise ValueError(f"material parameter {name!r} must be > 0, got {getattr(self, name)!r}")
-        for name in ("A0", "mu1", "mu2", "xi0", "tau_f", "chi_hat0"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"material parameter {name!r} must be >= 0, got {getattr(self, name)!r}")
-        if self.mu1 + self.mu2 <= 0:
-            raise ValueError("mu_0 = mu1 + mu2 exp(1/chi) must be positive: mu1 and mu2 cannot both be 0")
-        if self.chi_hatA <= self.chi_hat0:
-            raise ValueError(f"chi_hatA ({self.chi_hatA}) must exceed chi_hat0 ({self.chi_hat0}), eq:alphaeff")
+        for bad, why in _range_rules(vars(self)):
+            if bad:
+                raise ValueError(why())
 
     def replace(self, **changes) -> "Material":
         return dataclasses.replace(self, **changes)
@@ -78,6 +69,22 @@ class Material:
     def describe(cls) -> dict[str, dict]:
         """Symbol, unit and meaning of every field (for docs and error messages)."""
         return {f.name: dict(f.metadata) for f in fields(cls)}
+
+
+def _range_rules(m):
+    """Material's range rules on the numbers ``m`` (field -> value, or an
+    array of values: one a row of :func:`pack_rows`), in the order checked:
+    (bad, why) pairs, ``bad`` a bool (or a bool array), ``why()`` the
+    message of a scalar ``m``."""
+    for name in ("grain_size", "grain_density", "shear_modulus", "R0", "eps0", "epsZ", "eps1", "A", "q0",
+                 "chi_hat1"):
+        yield m[name] <= 0, lambda name=name: f"material parameter {name!r} must be > 0, got {m[name]!r}"
+    for name in ("A0", "mu1", "mu2", "xi0", "tau_f", "chi_hat0"):
+        yield m[name] < 0, lambda name=name: f"material parameter {name!r} must be >= 0, got {m[name]!r}"
+    yield (m["mu1"] + m["mu2"] <= 0,
+           lambda: "mu_0 = mu1 + mu2 exp(1/chi) must be positive: mu1 and mu2 cannot both be 0")
+    yield (m["chi_hatA"] <= m["chi_hat0"],
+           lambda: f"chi_hatA ({m['chi_hatA']}) must exceed chi_hat0 ({m['chi_hat0']}), eq:alphaeff")
 
 
 PRESETS: dict[str, Material] = {
@@ -115,28 +122,53 @@ def inertial_time(material: Material, pressure_mpa: float) -> float:
 def pack(material: Material, pressure_mpa: float) -> np.ndarray:
     """Flatten ``material`` at pressure ``p`` into the array the compiled
     right-hand side reads.  Pressure enters only through tau and G/p."""
+    return _pack(vars(material), pressure_mpa, ())
+
+
+def pack_rows(material: Material, pressure_mpa: float, values: dict) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`pack` of ``material`` with the fields ``values`` (name -> one
+    number a row) set, every row at once: (rows, bad), each row
+    :func:`pack`'s of that material to the bit (the same operations, on
+    arrays), ``bad`` the rows whose material breaks a rule of
+    :class:`Material` (its own message: :func:`pack` of that material)."""
+    m = {**vars(material), **{k: np.asarray(v, dtype=float) for k, v in values.items()}}
+    shape = np.broadcast_shapes(*(np.shape(v) for v in values.values()))
+    bad = np.zeros(shape, dtype=bool)
+    for v in values.values():
+        bad |= ~np.isfinite(v)
+    with np.errstate(invalid="ignore"):
+        for b, _ in _range_rules(m):
+            bad |= b
+    return _pack(m, pressure_mpa, shape), bad
+
+
+def _pack(m, pressure_mpa: float, shape: tuple) -> np.ndarray:
+    """:func:`pack` of the numbers ``m`` (field -> value; or arrays of
+    ``shape``: rows, returned as (rows, N_PARAMS))."""
     if not pressure_mpa > 0:
         raise ValueError(f"pressure must be > 0 MPa, got {pressure_mpa!r}")
-    P = np.empty(N_PARAMS)
-    P[I_TAU] = inertial_time(material, pressure_mpa)
-    P[I_G_OVER_P] = material.shear_modulus / pressure_mpa
-    P[I_R0] = material.R0
-    P[I_EPS0] = material.eps0
-    P[I_K_T] = material.eps0 / material.epsZ
-    P[I_EPS1] = material.eps1
-    P[I_A0] = material.A0
-    P[I_MU1] = material.mu1
-    P[I_MU2] = material.mu2
-    P[I_XI0] = material.xi0
-    P[I_TAU_F] = material.tau_f
-    P[I_CHI0] = material.chi_hat0
-    P[I_CHI1] = material.chi_hat1
-    P[I_CHIA] = material.chi_hatA
-    P[I_A] = material.A
-    P[I_Q0] = material.q0
+    P = np.empty((N_PARAMS, *shape))
+    # inertial_time's operations, in its order (both square roots correctly rounded)
+    sqrt = math.sqrt if shape == () else np.sqrt
+    P[I_TAU] = m["grain_size"] * sqrt(m["grain_density"] / (pressure_mpa * 1e6))
+    P[I_G_OVER_P] = m["shear_modulus"] / pressure_mpa
+    P[I_R0] = m["R0"]
+    P[I_EPS0] = m["eps0"]
+    P[I_K_T] = m["eps0"] / m["epsZ"]
+    P[I_EPS1] = m["eps1"]
+    P[I_A0] = m["A0"]
+    P[I_MU1] = m["mu1"]
+    P[I_MU2] = m["mu2"]
+    P[I_XI0] = m["xi0"]
+    P[I_TAU_F] = m["tau_f"]
+    P[I_CHI0] = m["chi_hat0"]
+    P[I_CHI1] = m["chi_hat1"]
+    P[I_CHIA] = m["chi_hatA"]
+    P[I_A] = m["A"]
+    P[I_Q0] = m["q0"]
     P[I_PRESSURE] = pressure_mpa
     P[I_TAU_STEPS] = 0.0
     P[I_SIGMA_EXT0] = 0.0
     P[I_SIGMA_EXT_JUMP] = 0.0
     P[I_FORCING_JUMP] = 0.0
-    return P
+    return P if shape == () else np.ascontiguousarray(P.T)

@@ -133,24 +133,41 @@ def packed_slots(exp, values: dict, size: int):
     """(slots, values) of the law's parameter row that the varied
     parameters ``values`` (key -> one value per fault) set, each fault's
     row packed by the law itself (its own checks, its derived slots: STZ's
-    eps0/epsZ, a sqrt(rho/p)); the slots are those any fault changes."""
-    from .spec import with_values
+    eps0/epsZ, a sqrt(rho/p)): all faults at once where the law has
+    ``pack_rows`` (numpy over the faults, each row ``pack``'s to the bit),
+    else fault by fault; the slots are those any fault changes."""
     if not values:
         return np.zeros(0, dtype=np.int64), np.zeros((size, 0))
     law, p = exp.law, exp.pressure
     base = law.pack(exp, p)
-    rows = np.empty((size, len(base)))
-    keys = list(values)
-    for i in range(size):
-        one = {k: values[k][i] for k in keys}
-        try:
-            rows[i] = law.pack(with_values(exp, one), p)
-        except ValueError as exc:
-            drew = ", ".join(f"{k} = {v:.6g}" for k, v in one.items())
-            raise ValueError(f"population.vary: fault {i} drew {drew}: {exc}; narrow the "
-                             "distribution") from None
+    if law.pack_rows is not None:
+        rows, bad = law.pack_rows(exp, values, p)
+        if bad.any():      # the first fault that breaks a check: the law's own message
+            i = int(np.flatnonzero(bad)[0])
+            _pack_one(exp, values, i)
+            raise ValueError(f"population.vary: fault {i} drew {_drew(values, i)}, outside the law's range; "
+                             "narrow the distribution")
+    else:
+        rows = np.empty((size, len(base)))
+        for i in range(size):
+            rows[i] = _pack_one(exp, values, i)
     slots = np.flatnonzero((rows != base).any(axis=0))
     return slots.astype(np.int64), np.ascontiguousarray(rows[:, slots])
+
+
+def _drew(values: dict, i: int) -> str:
+    return ", ".join(f"{k} = {v[i]:.6g}" for k, v in values.items())
+
+
+def _pack_one(exp, values: dict, i: int) -> np.ndarray:
+    """Fault i's row by the law's ``pack``; a check it breaks is one line
+    naming the fault and its draw."""
+    from .spec import with_values
+    try:
+        return exp.law.pack(with_values(exp, {k: v[i] for k, v in values.items()}), exp.pressure)
+    except ValueError as exc:
+        raise ValueError(f"population.vary: fault {i} drew {_drew(values, i)}: {exc}; narrow the "
+                         "distribution") from None
 
 
 def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
