@@ -174,7 +174,8 @@ def main() -> None:
     lines += ["", f"- in memory / streamed, merge and write, tracemalloc + pyarrow peaks: {ratio:.1f}x "
               f"({traced[False]['tracemalloc_peak'] / n_ev:.0f} B against "
               f"{(traced[True]['tracemalloc_peak'] + best(True, 'arrow_peak')) / n_ev:.0f} B an event); "
-              "the inputs' peak (drawn by the driver before the shards run) is the same in both; the catalogs equal "
+              "before the merge: the inputs the driver draws (and, in memory, every shard read back: "
+              "run_sharded reads them before it calls merge); the catalogs equal "
               f"(Parquet sorted by event against the CSV read back, to the bit), rate.csv equal",
               f"- load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end (2 cores, shared)"]
     text = "\n".join(lines)

@@ -18,6 +18,8 @@ from .kernel import population_kernel
 from .magnitude import first_events, patch_radii, stop_rule, with_magnitudes
 from .spec import CycleInitial, DieterichInitial, nucleation_h
 
+# faults whose initial states are computed at once (temporaries of ~100 B a fault)
+_BLOCK = 65_536
 # parameter slots of the rate-and-state row a population varies
 _RS_SLOTS = {"material.a": rs.R_A, "material.b": rs.R_B, "material.dc": rs.R_DC,
              "material.v0": rs.R_V0, "material.mu0": rs.R_MU0, "spring.stiffness": rs.R_K_OVER_SIGMA,
@@ -83,40 +85,47 @@ def inputs(exp, schedule) -> PopulationInputs:
                 keys.append(k) if k not in keys else None
     sigma = exp.pressure
 
-    def param(key):     # per fault, in the spec's units
+    def param(key, rows=slice(None)):
+        """Per fault (the rows of a varied one), in the spec's units; an
+        unvaried one as its number, which broadcasts to the same values."""
         if key in values:
-            return values[key]
+            return values[key][rows]
         sec, name = key.split(".")
-        return np.full(pop.size, getattr(exp.material if sec == "material" else exp.spring, name))
+        return getattr(exp.material if sec == "material" else exp.spring, name)
 
-    a, b, dc, v0, mu0 = (param(f"material.{k}") for k in ("a", "b", "dc", "v0", "mu0"))
-    k_spring, eta = param("spring.stiffness"), param("spring.radiation_damping")
-    for name, v, lo in (("material.a", a, 0), ("material.dc", dc, 0), ("material.v0", v0, 0),
-                        ("spring.stiffness", k_spring, 0)):
-        if not (v > lo).all():
-            raise ValueError(f"population.vary.{name}: drew {v.min():.4g} <= 0 (a {name} must be > 0): "
+    for name in ("material.a", "material.dc", "material.v0", "spring.stiffness"):
+        v = param(name)
+        if not np.all(v > 0):
+            raise ValueError(f"population.vary.{name}: drew {np.min(v):.4g} <= 0 (a {name} must be > 0): "
                              "narrow the distribution")
+    blocks = [slice(lo, min(lo + _BLOCK, pop.size)) for lo in range(0, pop.size, _BLOCK)]
     if isinstance(ini, DieterichInitial):
-        v_lp = exp.loading[0].rate
-        tau_dot = k_spring * v_lp
-        h = nucleation_h(b, dc, k_spring, sigma)
-        if not (h > 0).all():
-            raise ValueError("population.vary: some faults drew H = b/Dc - K/sigma <= 0 (they never "
-                             "nucleate); narrow the distributions of b, dc or the stiffness")
+        for r in blocks:
+            h = nucleation_h(param("material.b", r), param("material.dc", r), param("spring.stiffness", r), sigma)
+            if not np.all(h > 0):
+                raise ValueError("population.vary: some faults drew H = b/Dc - K/sigma <= 0 (they never "
+                                 "nucleate); narrow the distributions of b, dc or the stiffness")
         t_f = ini.time_to_failure.draw(rng, pop.size, regular=ini.spacing == "regular")
-        vel = dieterich_velocity(t_f, a, h, sigma, tau_dot)
-        theta = ini.omega * dc / vel
-    else:
-        vel, theta = ini.columns["velocity_m_s"], ini.columns["theta_s"]
-    # rsf:friction (or rsf:regularized) and rsf:balance give mu
-    psi = np.log(v0 * theta / dc)
-    if exp.material.regularized:
-        f = a * np.arcsinh(vel / (2 * v0) * np.exp((mu0 + b * psi) / a))
-    else:
-        f = mu0 + a * np.log(vel / v0) + b * psi
     Y0 = np.zeros((pop.size, 4))
-    Y0[:, 0] = f + eta / sigma * vel
-    Y0[:, 1] = psi
+    # block by block (elementwise: the same values), so that the temporaries
+    # are a block's, not 100 B a fault of a 1e7-fault population's driver
+    for r in blocks:
+        a, b, dc, v0, mu0 = (param(f"material.{k}", r) for k in ("a", "b", "dc", "v0", "mu0"))
+        k_spring, eta = param("spring.stiffness", r), param("spring.radiation_damping", r)
+        if isinstance(ini, DieterichInitial):
+            tau_dot = k_spring * exp.loading[0].rate
+            vel = dieterich_velocity(t_f[r], a, nucleation_h(b, dc, k_spring, sigma), sigma, tau_dot)
+            theta = ini.omega * dc / vel
+        else:
+            vel, theta = ini.columns["velocity_m_s"][r], ini.columns["theta_s"][r]
+        # rsf:friction (or rsf:regularized) and rsf:balance give mu
+        psi = np.log(v0 * theta / dc)
+        if exp.material.regularized:
+            f = a * np.arcsinh(vel / (2 * v0) * np.exp((mu0 + b * psi) / a))
+        else:
+            f = mu0 + a * np.log(vel / v0) + b * psi
+        Y0[r, 0] = f + eta / sigma * vel
+        Y0[r, 1] = psi
     slot_vals = []
     slots = []
     for k in keys:
