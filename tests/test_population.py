@@ -551,10 +551,15 @@ def test_rate_change_per_perturbation_in_equal_windows():
 def test_magnitudes_follow_the_crack_and_gutenberg_richter(step_population):
     """patch_radius {pareto: [r_min, alpha]}: each event's M0 = (16/7)
     dtau r^3 and Mw = (2/3)(log10 M0 - 9.1); the faults run as without
-    radii (the onsets to the bit), each kept event's stress drop is the
-    single run's (the fault runs on to its next onset), and with nearly
-    equal stress drops Mw = 2 log10 r + const, so P(M > m) ~ 10^(-alpha m / 2):
+    radii (the onsets to the bit); a fault ends at the stress minimum after
+    its event, and each event's columns are, to the bit, those of the same
+    faults run on to their next onset (the lowest stress before it: the
+    catalog without radii and two events a fault, its first events), in
+    fewer steps; a stress drop is the single run's; and with nearly equal
+    stress drops Mw = 2 log10 r + const, so P(M > m) ~ 10^(-alpha m / 2):
     b = alpha/2 = 1."""
+    import pandas as pd
+
     from triggering.analysis.catalog import b_value
     d = _spec(600, (0.0, 6 * T_A), STEP_T + 3 * T_A, patch_radius={"pareto": ["100 m", 2.0]})
     res = triggering.run(d)
@@ -568,6 +573,14 @@ def test_magnitudes_follow_the_crack_and_gutenberg_richter(step_population):
     np.testing.assert_allclose(ev["seismic_moment_N_m"][done], m0[done], rtol=1e-15)
     np.testing.assert_allclose(10 ** (1.5 * ev["magnitude"][done] + 9.1), m0[done], rtol=1e-12)
     assert ev["magnitude"][~done].isna().all()
+    on = _spec(600, (0.0, 6 * T_A), STEP_T + 3 * T_A)
+    on["population"]["events_per_slider"] = 2
+    run_on = triggering.run(on)
+    first = run_on.events.groupby("slider", sort=False).head(1).reset_index(drop=True)
+    first["event"] = np.arange(len(first))
+    pd.testing.assert_frame_equal(ev.drop(columns=["patch_radius_m", "seismic_moment_N_m", "magnitude"]),
+                                  first, check_exact=True)
+    assert res.summary["steps_accepted"] < 0.85 * run_on.summary["steps_accepted"]
     # a fault's stress drop is its single run's (same initial state, to the end of the loading)
     exp = from_dict(d)
     Y0 = inputs(exp, build_schedule_for(exp)).Y0
@@ -613,6 +626,44 @@ def test_varied_stz_faults_equal_single_runs(tmp_path):
         np.testing.assert_allclose(got["stress_drop_MPa"].iloc[0], one["stress_drop_MPa"].iloc[0], rtol=1e-6)
 
 
+@pytest.mark.parametrize("model", ["stz", "cns"])
+def test_vary_packed_at_once_equals_fault_by_fault(model):
+    """pack_rows (numpy over all faults) gives each fault the row the law's
+    pack gives it alone, to the bit, derived and pressure-scaled slots
+    included (STZ: a sqrt(rho/p), G/p, eps0/epsZ; CNS: K/sigma); a draw
+    that breaks a law's check is refused with the first such fault and the
+    law's own reason."""
+    from triggering.population.run import _pack_one, packed_slots
+    rng = np.random.default_rng(11)
+    n = 500
+    if model == "stz":
+        exp = from_dict(dict(name="s", material="angular-quartz-sand", friction=True, pressure=60,
+                             loading=[dict(shear_rate=100, until_strain=1)]))
+        vals = {"material.grain_size": 350e-6 * np.exp(rng.normal(0, 0.1, n)),
+                "material.grain_density": rng.uniform(1500, 1700, n), "material.shear_modulus": rng.normal(109, 10, n),
+                "material.epsZ": rng.uniform(0.4, 0.6, n), "material.tau_f": rng.uniform(0.01, 0.02, n)}
+        bad = {"material.chi_hatA": rng.uniform(0.25, 0.4, n)}
+        first, why = int(np.flatnonzero(bad["material.chi_hatA"] <= 0.3)[0]), "must exceed chi_hat0"
+    else:
+        exp = from_dict(dict(name="c", model="cns", pressure=5,
+                             material=dict(a_tilde=0.02, mu_star=0.4, thickness="0.1 mm", creep=[{"A": "1e-10 /Pa/s"}]),
+                             spring=dict(stiffness="2e9 Pa/m", radiation_damping="3 MPa*s/m"),
+                             loading=[dict(velocity="1 um/s", until_time=10)]))
+        vals = {"material.a_tilde": rng.uniform(0.018, 0.022, n), "material.phi_c": rng.uniform(0.3, 0.34, n),
+                "spring.stiffness": 2e3 * np.exp(rng.normal(0, 0.1, n)), "spring.radiation_damping": rng.uniform(1, 5, n)}
+        bad = {"material.phi_0": rng.uniform(0.0, 0.4, n)}
+        first, why = int(np.flatnonzero(bad["material.phi_0"] >= 0.32)[0]), "porosities must be"
+    assert exp.law.pack_rows is not None
+    slots, got = packed_slots(exp, vals, n)
+    rows = np.array([_pack_one(exp, vals, i) for i in range(n)])
+    want = np.flatnonzero((rows != exp.law.pack(exp, exp.pressure)).any(axis=0))
+    assert len(want) == 4      # STZ: grain size and density both in a sqrt(rho/p)
+    np.testing.assert_array_equal(slots, want)
+    np.testing.assert_array_equal(got, rows[:, want])
+    with pytest.raises(ValueError, match=f"^population.vary: fault {first} drew .*{why}.*narrow"):
+        packed_slots(exp, bad, n)
+
+
 @pytest.mark.parametrize("vary, loading, key, words", [
     ({"material.a": {"normal": [1, 0.1]}}, None, "population.vary.material.a", "material.grain_size"),
     ({"material.preset": {"normal": [1, 0.1]}}, None, "population.vary.material.preset", "no parameter"),
@@ -655,11 +706,15 @@ def test_varied_cns_faults_equal_single_runs(tmp_path):
         assert abs(got - one["onset_time_s"].iloc[0]) <= 1e-6 * one["onset_time_s"].iloc[0], (j, got, one)
 
 
-def test_shards_on_a_dask_cluster_equal_one_process_and_resume(tmp_path):
+def test_shards_on_a_dask_cluster_equal_one_process_and_resume(tmp_path, monkeypatch):
     """A population on Dask (two worker processes, one killed, SIGKILL,
     while it holds a shard): the merged catalog is the one-process run's to
     the bit; the shards are in the run folder; a rerun through the command
-    line with two shards gone runs only those two."""
+    line with two shards gone runs only those two.  Merged as a large
+    population is (events.parquet streamed from the shards, row groups of
+    a few shards), the catalog read back and sorted by ``event`` is the
+    in-memory one to the bit, and so are rate.csv and the summary's counts;
+    one process above the size writes the same Parquet catalog."""
     import json
     import os
     import signal
@@ -672,7 +727,7 @@ def test_shards_on_a_dask_cluster_equal_one_process_and_resume(tmp_path):
     from triggering.cli import main
     from triggering.population.shards import SHARD_DIR, run_sharded
     distributed = pytest.importorskip("distributed")
-    d = _spec(40, (0.0, 4 * T_A), STEP_T + 2 * T_A)
+    d = _spec(40, (0.0, 4 * T_A), STEP_T + 2 * T_A, patch_radius={"lognormal": ["50 m", 0.3]})
     one = triggering.run(from_dict(d))
     killed = []
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
@@ -703,6 +758,31 @@ def test_shards_on_a_dask_cluster_equal_one_process_and_resume(tmp_path):
         (tmp_path / "p.yaml").write_text(yaml.safe_dump(d))
         assert main(["run", str(tmp_path / "p.yaml"), "-o", str(tmp_path / "out"), "-q",
                      "--scheduler", cluster.scheduler_address]) == 0
+        from triggering.population import stream
+        monkeypatch.setattr(stream, "ROW_GROUP", 7)
+        big = run_sharded(from_dict(d), tmp_path / "out", client, stream_above=0)
+        assert isinstance(big, stream.StreamedPopulation) and big.timing["shards"]["run_now"] == 0
+        big.write(tmp_path / "big")
+    import pyarrow.parquet as pq
+    f = pq.ParquetFile(tmp_path / "big" / "events.parquet")
+    assert f.metadata.num_row_groups > 1
+    got = pd.read_parquet(tmp_path / "big" / "events.parquet")
+    assert got["slider"].is_monotonic_increasing
+    pd.testing.assert_frame_equal(got.sort_values("event").reset_index(drop=True), one.events, check_exact=True)
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "big" / "rate.csv"), pd.read_csv(tmp_path / "out" / "rate.csv"),
+                                  check_exact=True)
+    s_big = json.loads((tmp_path / "big" / "summary.json").read_text())
+    for k in ("size", "n_events", "faults_with_events", "failed_faults", "steps_accepted", "perturbations"):
+        assert s_big[k] == one.summary[k], k
+    assert not (tmp_path / "big" / "events.csv").exists()
+    from triggering.report import _population_inputs      # what triggering report draws from it
+    drawn = _population_inputs(tmp_path / "big")["events"]
+    assert list(drawn.columns) == ["onset_time_s", "slider", "magnitude"]
+    np.testing.assert_array_equal(np.sort(drawn["onset_time_s"]), one.events["onset_time_s"])
+    monkeypatch.setattr(stream, "STREAM_ABOVE", 39)       # one process above the size: the same file
+    one.write(tmp_path / "one-big")
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "one-big" / "events.parquet"), got, check_exact=True)
+    monkeypatch.undo()
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["shards"]["run_now"] == 2 and s["shards"]["finished_before"] == 6
     one.write(tmp_path / "one")

@@ -15,9 +15,11 @@ import numpy as np
 from ..model import rate_state as rs
 from ..solvers.base import L_T, STATUS_NAMES, SUCCESS, log_width
 from .kernel import compile_ahead, compiling_ahead, population_kernel
-from .magnitude import first_events, patch_radii, stop_onsets, with_magnitudes
+from .magnitude import first_events, patch_radii, stop_rule, with_magnitudes
 from .spec import CycleInitial, DieterichInitial, nucleation_h
 
+# faults whose initial states are computed at once (temporaries of ~100 B a fault)
+_BLOCK = 65_536
 # parameter slots of the rate-and-state row a population varies
 _RS_SLOTS = {"material.a": rs.R_A, "material.b": rs.R_B, "material.dc": rs.R_DC,
              "material.v0": rs.R_V0, "material.mu0": rs.R_MU0, "spring.stiffness": rs.R_K_OVER_SIGMA,
@@ -83,40 +85,47 @@ def inputs(exp, schedule) -> PopulationInputs:
                 keys.append(k) if k not in keys else None
     sigma = exp.pressure
 
-    def param(key):     # per fault, in the spec's units
+    def param(key, rows=slice(None)):
+        """Per fault (the rows of a varied one), in the spec's units; an
+        unvaried one as its number, which broadcasts to the same values."""
         if key in values:
-            return values[key]
+            return values[key][rows]
         sec, name = key.split(".")
-        return np.full(pop.size, getattr(exp.material if sec == "material" else exp.spring, name))
+        return getattr(exp.material if sec == "material" else exp.spring, name)
 
-    a, b, dc, v0, mu0 = (param(f"material.{k}") for k in ("a", "b", "dc", "v0", "mu0"))
-    k_spring, eta = param("spring.stiffness"), param("spring.radiation_damping")
-    for name, v, lo in (("material.a", a, 0), ("material.dc", dc, 0), ("material.v0", v0, 0),
-                        ("spring.stiffness", k_spring, 0)):
-        if not (v > lo).all():
-            raise ValueError(f"population.vary.{name}: drew {v.min():.4g} <= 0 (a {name} must be > 0): "
+    for name in ("material.a", "material.dc", "material.v0", "spring.stiffness"):
+        v = param(name)
+        if not np.all(v > 0):
+            raise ValueError(f"population.vary.{name}: drew {np.min(v):.4g} <= 0 (a {name} must be > 0): "
                              "narrow the distribution")
+    blocks = [slice(lo, min(lo + _BLOCK, pop.size)) for lo in range(0, pop.size, _BLOCK)]
     if isinstance(ini, DieterichInitial):
-        v_lp = exp.loading[0].rate
-        tau_dot = k_spring * v_lp
-        h = nucleation_h(b, dc, k_spring, sigma)
-        if not (h > 0).all():
-            raise ValueError("population.vary: some faults drew H = b/Dc - K/sigma <= 0 (they never "
-                             "nucleate); narrow the distributions of b, dc or the stiffness")
+        for r in blocks:
+            h = nucleation_h(param("material.b", r), param("material.dc", r), param("spring.stiffness", r), sigma)
+            if not np.all(h > 0):
+                raise ValueError("population.vary: some faults drew H = b/Dc - K/sigma <= 0 (they never "
+                                 "nucleate); narrow the distributions of b, dc or the stiffness")
         t_f = ini.time_to_failure.draw(rng, pop.size, regular=ini.spacing == "regular")
-        vel = dieterich_velocity(t_f, a, h, sigma, tau_dot)
-        theta = ini.omega * dc / vel
-    else:
-        vel, theta = ini.columns["velocity_m_s"], ini.columns["theta_s"]
-    # rsf:friction (or rsf:regularized) and rsf:balance give mu
-    psi = np.log(v0 * theta / dc)
-    if exp.material.regularized:
-        f = a * np.arcsinh(vel / (2 * v0) * np.exp((mu0 + b * psi) / a))
-    else:
-        f = mu0 + a * np.log(vel / v0) + b * psi
     Y0 = np.zeros((pop.size, 4))
-    Y0[:, 0] = f + eta / sigma * vel
-    Y0[:, 1] = psi
+    # block by block (elementwise: the same values), so that the temporaries
+    # are a block's, not 100 B a fault of a 1e7-fault population's driver
+    for r in blocks:
+        a, b, dc, v0, mu0 = (param(f"material.{k}", r) for k in ("a", "b", "dc", "v0", "mu0"))
+        k_spring, eta = param("spring.stiffness", r), param("spring.radiation_damping", r)
+        if isinstance(ini, DieterichInitial):
+            tau_dot = k_spring * exp.loading[0].rate
+            vel = dieterich_velocity(t_f[r], a, nucleation_h(b, dc, k_spring, sigma), sigma, tau_dot)
+            theta = ini.omega * dc / vel
+        else:
+            vel, theta = ini.columns["velocity_m_s"][r], ini.columns["theta_s"][r]
+        # rsf:friction (or rsf:regularized) and rsf:balance give mu
+        psi = np.log(v0 * theta / dc)
+        if exp.material.regularized:
+            f = a * np.arcsinh(vel / (2 * v0) * np.exp((mu0 + b * psi) / a))
+        else:
+            f = mu0 + a * np.log(vel / v0) + b * psi
+        Y0[r, 0] = f + eta / sigma * vel
+        Y0[r, 1] = psi
     slot_vals = []
     slots = []
     for k in keys:
@@ -133,34 +142,52 @@ def packed_slots(exp, values: dict, size: int):
     """(slots, values) of the law's parameter row that the varied
     parameters ``values`` (key -> one value per fault) set, each fault's
     row packed by the law itself (its own checks, its derived slots: STZ's
-    eps0/epsZ, a sqrt(rho/p)); the slots are those any fault changes."""
-    from .spec import with_values
+    eps0/epsZ, a sqrt(rho/p)): all faults at once where the law has
+    ``pack_rows`` (numpy over the faults, each row ``pack``'s to the bit),
+    else fault by fault; the slots are those any fault changes."""
     if not values:
         return np.zeros(0, dtype=np.int64), np.zeros((size, 0))
     law, p = exp.law, exp.pressure
     base = law.pack(exp, p)
-    rows = np.empty((size, len(base)))
-    keys = list(values)
-    for i in range(size):
-        one = {k: values[k][i] for k in keys}
-        try:
-            rows[i] = law.pack(with_values(exp, one), p)
-        except ValueError as exc:
-            drew = ", ".join(f"{k} = {v:.6g}" for k, v in one.items())
-            raise ValueError(f"population.vary: fault {i} drew {drew}: {exc}; narrow the "
-                             "distribution") from None
+    if law.pack_rows is not None:
+        rows, bad = law.pack_rows(exp, values, p)
+        if bad.any():      # the first fault that breaks a check: the law's own message
+            i = int(np.flatnonzero(bad)[0])
+            _pack_one(exp, values, i)
+            raise ValueError(f"population.vary: fault {i} drew {_drew(values, i)}, outside the law's range; "
+                             "narrow the distribution")
+    else:
+        rows = np.empty((size, len(base)))
+        for i in range(size):
+            rows[i] = _pack_one(exp, values, i)
     slots = np.flatnonzero((rows != base).any(axis=0))
     return slots.astype(np.int64), np.ascontiguousarray(rows[:, slots])
+
+
+def _drew(values: dict, i: int) -> str:
+    return ", ".join(f"{k} = {v[i]:.6g}" for k, v in values.items())
+
+
+def _pack_one(exp, values: dict, i: int) -> np.ndarray:
+    """Fault i's row by the law's ``pack``; a check it breaks is one line
+    naming the fault and its draw."""
+    from .spec import with_values
+    try:
+        return exp.law.pack(with_values(exp, {k: v[i] for k, v in values.items()}), exp.pressure)
+    except ValueError as exc:
+        raise ValueError(f"population.vary: fault {i} drew {_drew(values, i)}: {exc}; narrow the "
+                         "distribution") from None
 
 
 def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
     """All faults through ``schedule.table``: ``threads`` shards run the
     kernel at once (it releases the GIL), each fault ending with the step
-    of its ``events_per_slider``-th onset.  Returns (log, offsets, status,
+    of its ``events_per_slider``-th onset (with magnitudes, of the stress
+    minimum after that event: :func:`~.magnitude.stop_rule`).  Returns (log, offsets, status,
     t_reached, Y_end, stats) with the shards' logs joined."""
     from concurrent.futures import ThreadPoolExecutor
 
-    from ..solvers.base import K_N_STOP, K_T, N_STATS
+    from ..solvers.base import K_N_STOP, K_STOP_WAIT, K_T, N_STATS
     from ..solvers.step import new_carry
     law = exp.law
     kern = population_kernel(method)
@@ -173,7 +200,7 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
     hmax = math.inf if o.max_step is None else float(o.max_step)
     carry0 = new_carry(0.0 if o.first_step is None else float(o.first_step), law.obs_rate_index)
     carry0[K_T] = tb.t_edges[0]
-    carry0[K_N_STOP] = float(stop_onsets(exp.population))   # one more with patch radii (.magnitude)
+    carry0[K_N_STOP], carry0[K_STOP_WAIT] = stop_rule(exp.population)   # and what magnitudes await
     size = inp.Y0.shape[0]
     edges = np.linspace(0, size, max(1, min(threads, size)) + 1).astype(int)
 
@@ -262,8 +289,9 @@ def faults(exp, schedule, inp: PopulationInputs, m, threads: int = 2):
     log, offsets, status, t_reached, Y_end, stats = integrate(exp, schedule, inp, m, threads)
     wall_kernel = time.perf_counter() - wall
     events, n_ev = catalog(log, offsets, exp, schedule)
-    if stop_onsets(exp.population) > exp.population.events_per_slider:     # the onset it stopped at
-        events, n_ev = first_events(events, n_ev, exp.population.events_per_slider)
+    n_keep = exp.population.events_per_slider
+    if len(n_ev) and n_ev.max() > n_keep:     # faults that met no stress minimum: their next onset
+        events, n_ev = first_events(events, n_ev, n_keep)
     return events, n_ev, status, t_reached, Y_end, stats, wall_kernel
 
 
@@ -320,7 +348,10 @@ class PopulationResult:
     def write(self, outdir) -> list:
         """events.csv, rate.csv, summary.json and spec.yaml (the spec as
         run, the population's block with it) into ``outdir``, staged and
-        committed whole (:func:`triggering.outdir.publish`)."""
+        committed whole (:func:`triggering.outdir.publish`); above
+        :data:`~.stream.STREAM_ABOVE` faults events.parquet for events.csv,
+        as a sharded run writes it (:func:`~.stream.write_catalog`: fault
+        order, ``event`` the rank by onset)."""
         import json
 
         import yaml
@@ -328,8 +359,15 @@ class PopulationResult:
         from ..experiment.spec import to_dict
         from ..outdir import publish
         from ..results import RUN_CLEARS, RUN_SLOT
+        from .stream import onset_ranks, streams, write_catalog
         with publish(outdir, RUN_SLOT, clears=RUN_CLEARS) as st:
-            self.events.to_csv(st.file("events.csv"), index=False)
+            if streams(len(self.status)):
+                cols = self.event_columns
+                write_catalog(st.file("events.parquet"), [(0, cols)] if cols else [],
+                              onset_ranks(cols.get("onset_time_s", np.zeros(0))),
+                              patch_radii(self.experiment.population))
+            else:
+                self.events.to_csv(st.file("events.csv"), index=False)
             self.rate.to_csv(st.file("rate.csv"), index=False)
             st.file("summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
             st.file("spec.yaml").write_text(yaml.safe_dump(to_dict(self.experiment), sort_keys=False))
@@ -356,14 +394,22 @@ class PopulationResult:
 
     @property
     def summary(self) -> dict:
-        from .mechanism import perturbations
         bad = self.status != SUCCESS
-        tl = self.schedule.timeline
-        return {"name": self.experiment.name, "model": self.experiment.model, "size": len(self.status),
-                "n_events": int(self.n_events.sum()),
-                "faults_with_events": int(np.count_nonzero(self.n_events)),
-                "failed_faults": {STATUS_NAMES[int(s)]: int(np.count_nonzero(self.status == s))
-                                  for s in np.unique(self.status[bad])},
-                "start_time_s": float(tl.t[0]), "end_time_s": float(tl.t_end),
-                "perturbations": perturbations(self.experiment, tl),
-                **self.timing}
+        return population_summary(self.experiment, self.schedule, len(self.status), int(self.n_events.sum()),
+                                  int(np.count_nonzero(self.n_events)),
+                                  {int(s): int(np.count_nonzero(self.status == s))
+                                   for s in np.unique(self.status[bad])}, self.timing)
+
+
+def population_summary(exp, schedule, size: int, n_events: int, faults_with_events: int, failed: dict,
+                       timing: dict) -> dict:
+    """summary.json of a population: its counts (``failed``: status code
+    -> faults, the failures only), its span, its perturbations and
+    ``timing``."""
+    from .mechanism import perturbations
+    tl = schedule.timeline
+    return {"name": exp.name, "model": exp.model, "size": size, "n_events": n_events,
+            "faults_with_events": faults_with_events,
+            "failed_faults": {STATUS_NAMES[s]: n for s, n in sorted(failed.items())},
+            "start_time_s": float(tl.t[0]), "end_time_s": float(tl.t_end),
+            "perturbations": perturbations(exp, tl), **timing}
