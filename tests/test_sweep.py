@@ -12,7 +12,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from triggering.experiment.load import SpecError
+from triggering.experiment.load import SpecError, read_yaml
+from triggering.experiment.spec import SolverOptions
 from triggering.sweeps import load_sweep, parse_sweep, run_sweep
 from triggering.sweeps.execute import run_point
 
@@ -92,6 +93,25 @@ def test_the_fig8_sweep_is_the_issue_grid():
     assert rates[0] == pytest.approx(10) and rates[-1] == pytest.approx(1e4)
     assert sorted({p.experiment.vibration[0].chi_tilde for p in sw.points if p.experiment.vibration}) \
         == [0.16, 0.18]
+
+
+def test_the_held_out_grid_lies_between_the_fig8_nodes():
+    """benchmarks/bench_grid.py's grid: 3 x 11 x 13 = 429 points of the
+    Fig. 8 plane at the default solver options, every rate a quarter and
+    every pressure half a cell of fig8.yaml's log grid away from its nodes."""
+    sw = load_sweep(ROOT / "experiments" / "benchmarks" / "stz-grid-429.yaml")
+    assert len(sw.points) == 429
+    fig8 = read_yaml((ROOT / "experiments" / "paper" / "fig8.yaml").read_text())[0]["sweep"]
+    for key, n, offset in (("loading.0.shear_rate", 11, 0.25), ("pressure", 13, 0.5)):
+        held_out = np.log10(sorted({p.values[key] for p in sw.points}))
+        nodes = np.linspace(*np.log10(fig8[key]["log"]), fig8[key]["n"])
+        assert len(held_out) == n
+        gap = np.abs(held_out[:, None] - nodes[None, :]).min(axis=1) / (nodes[1] - nodes[0])
+        np.testing.assert_allclose(gap, offset, atol=1e-9)
+    assert sorted({p.values["vibration.0.rho"] for p in sw.points}) == fig8["vibration.0.rho"]
+    default = SolverOptions()
+    assert {(p.experiment.solver.method, p.experiment.solver.rtol) for p in sw.points} \
+        == {(default.method, default.rtol)}
 
 
 @pytest.fixture(scope="module")
