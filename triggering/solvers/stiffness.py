@@ -11,12 +11,18 @@ step's end, the 12th stage's argument Y12 and the new solution y1 (both at
 t + h), give h |lambda| ~ h ||f(y1) - f(Y12)|| / ||y1 - Y12||: their
 difference is the step's error, which along a stiff direction is what
 stability amplifies.  A step with h |lambda| > 6.1 (DOP853's stability
-region reaches about -6.1 on the real axis) is a stiff vote; 15 votes,
+region reaches about -6.1 on the real axis) is a stiff vote; 5 votes,
 counted until 15 non-stiff steps in a row reset them, make the problem
-stiff (the counters IASTI and NONSTI of dop853.f, which resets after 6: a
-stability-limited DOP853 run has runs of 6 calm steps after each
-rejection, and on the paper's Fig. 3 the reset after 6 kept DOP853 in
-stick for thousands of steps).  Unlike dop853.f the
+stiff (the counters IASTI and NONSTI of dop853.f, which asks 15 votes and
+resets after 6: a stability-limited DOP853 run has runs of 6 calm steps
+after each rejection, and on the paper's Fig. 3 the reset after 6 kept
+DOP853 in stick for thousands of steps).  dop853.f only warns, so it can
+wait for 15; here each vote is a stability-bounded step of 12 stages where
+Rodas would take a longer one, and a wrong hand-over costs at most the 15
+calm Rodas steps of the way back: with 5 the STZ grid of
+benchmarks/bench_grid.py takes 12 % fewer right-hand-side evaluations
+(Fig. 3: 16 %), and a smooth scene (rsfmodel's velocity step) still never
+switches (with 3 it does).  Unlike dop853.f the
 norms are weighted by the error tolerances (atol + rtol |y|), as the
 error estimate is: the state's components here differ by many orders of
 magnitude (a stress ratio, a slip in metres, a state variable in
@@ -47,8 +53,9 @@ from .base import K_CALM_N, K_STIFF_N
 
 STIFF_HLAMBDA = 6.1        # dop853.f: h |lambda| beyond DOP853's stability on the real axis
 CALM_HRHO = 3.0            # h rho(J) under which the explicit method would do better
-N_VOTES = 15               # dop853.f's IASTI limit; the same count for the way back
-N_RESET = 15                # non-stiff steps in a row that clear the stiff votes (dop853.f: 6)
+N_STIFF_VOTES = 5          # stiff votes that hand over (dop853.f's IASTI limit: 15; see above)
+N_CALM_VOTES = 15          # calm steps in a row that hand back
+N_RESET = 15               # non-stiff steps in a row that clear the stiff votes (dop853.f: 6)
 N_POWER = 4                # power iterations for rho(J)
 
 
@@ -68,7 +75,7 @@ def stiff_vote(h, y, y1, y12, f1, f12, atol, rtol, carry):
     if hlamb > STIFF_HLAMBDA:
         carry[K_CALM_N] = 0.0
         carry[K_STIFF_N] += 1.0
-        if carry[K_STIFF_N] >= N_VOTES:
+        if carry[K_STIFF_N] >= N_STIFF_VOTES:
             carry[K_STIFF_N] = 0.0       # K_CALM_N is 0: the stiff method's count starts there
             return True
     else:
@@ -108,7 +115,7 @@ def calm_vote(h, y, J, atol, rtol, v, w, carry):
         vnorm = 1.0
     if h * rho <= CALM_HRHO:     # NaN (a non-finite J) is not calm
         carry[K_CALM_N] += 1.0
-        if carry[K_CALM_N] >= N_VOTES:
+        if carry[K_CALM_N] >= N_CALM_VOTES:
             carry[K_CALM_N] = 0.0
             return True
     else:
