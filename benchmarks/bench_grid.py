@@ -422,7 +422,7 @@ def main(argv=None) -> int:
     print(text)
     if every == 1:
         _write(RESULTS_MD, text)
-        _write(RESULTS_CSV, df.to_csv(index=False))
+        _write(RESULTS_CSV, df.to_csv(index=False, float_format="%.4g"))
         progress(f"written to {RESULTS_MD.relative_to(REPO)} and {RESULTS_CSV.relative_to(REPO)}")
     return 0
 
