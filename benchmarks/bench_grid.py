@@ -30,7 +30,9 @@ this one process:
   and events (model/, laws/, analysis/, experiment/, runner.py,
   solvers/base.py and radau.py: not the compiled integrators, which this
   benchmark is about).  The first run computes them: 25 min of wall time
-  at a load average of 3-6.
+  at a load average of 3-6.  Against scipy-radau at 1e-12 (points 111,
+  200 and 60: steady, decaying, 26 slips) their errors are 8e-13, 1e-13
+  and 1.8e-10 by the measure below.
 
 Errors: a point is scored by its regime in the reference run.  Where it
 slips more than once (stick-slip), the max relative error over the slip
@@ -56,7 +58,7 @@ total ratio (sum of LSODA's times / sum of ours); where ``auto``'s steps go
 Usage::
 
     python benchmarks/bench_grid.py                 # all 429 points, ~5 min (+ ~10 min once: references)
-    python benchmarks/bench_grid.py --quick         # every 7th point (62), ~1 min
+    python benchmarks/bench_grid.py --quick         # every 7th point (62), ~35 s
     python benchmarks/bench_grid.py --references    # only compute the missing references
 
 Tables: printed and written to ``benchmarks/results/bench_grid.md``, one
