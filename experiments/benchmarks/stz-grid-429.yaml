@@ -5,8 +5,9 @@
 # Fig. 8 cell off its nodes, the pressures half a cell), so that no point
 # is one the solvers were tuned or checked on.  Frictional angular quartz
 # sand of Sec. V.C from the paper's initial state, vibrated throughout,
-# every point to strain 5 (a few slip events where there is stick-slip),
-# events only; no solver named: the default method at the default rtol.
+# every point to strain 5 (5 to 26 slip events where there is stick-slip),
+# the whole window (outputs [summary]: no early stop; the benchmark asks
+# for the event catalog too); no solver named: the default method and rtol.
 #   triggering sweep experiments/benchmarks/stz-grid-429.yaml -o results/stz-grid
 #   python benchmarks/bench_grid.py          (against scipy's LSODA)
 name: stz-grid-429
