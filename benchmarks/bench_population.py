@@ -31,7 +31,7 @@ fault stopped at its first onset (``events_per_slider: 1``).
    median over the sample; and over all faults, how many are off by more
    than 1e-3 from Rodas4 at rtol 1e-10 (a wrong onset LSODA's sample
    would miss).
-4. 1e5 faults on two threads and on one, once each, Rodas4 and DOP853 at
+4. 1e5 faults on two threads and on one, once each, auto, Rodas4 and DOP853 at
    rtol 1e-6: wall and CPU time, so the scaling and whether the other core
    was free (CPU/wall) are read together with the load average.
 5. Magnitudes (``patch_radius``), Rodas4 and DOP853 at rtol 1e-6 on one
@@ -78,7 +78,7 @@ SIGMA, K, ETA, VLP = 10.0, 1e3, 5.0, 1e-6
 T_A = A * SIGMA / (K * VLP)
 STEP_T, X, ON = 1.0, 2.0, 100.0
 RTOLS = (1e-4, 1e-6, 1e-8)
-METHODS = ("rodas", "rodas5p", "dop853")
+METHODS = ("auto", "rodas", "rodas5p", "dop853")      # auto: the default
 
 
 def spec(size: int, method: str = "rodas", rtol: float = 1e-6, **population) -> dict:
@@ -329,7 +329,7 @@ def main() -> None:
                              err, str(bad), base_w / (w / n), base_c / (c / n)))
     big = []
     if args.big:
-        for method in ("rodas", "dop853"):
+        for method in ("auto", "rodas", "dop853"):
             exp = from_dict(spec(args.big, method), limits=None)
             la = os.getloadavg()[0]
             w2, c2, r = timed(lambda: run_population(exp, threads=2), 1)
