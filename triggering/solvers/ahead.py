@@ -13,10 +13,14 @@ for it before the first call, which then loads the kernel from the cache.
 A population's kernel (:mod:`triggering.population.kernel`) is compiled
 ahead the same way.
 
-The children hold one lock (beside the kernels' cache files) while they
-compile, so that processes started together (a test suite's workers)
-compile a kernel once, the second finding it cached, and no two children
-write numba's cache index of a shared callee at once.  A child ends when
+A child holds a lock beside its kernel's cache files while it compiles,
+so that processes started together (a test suite's workers) compile a
+kernel once, the second finding it cached.  (numba rewrites a function's
+cache index whole at each save, so two processes saving different
+signatures of one function at the same moment can lose an entry or pair it
+with the other's data file; that holds for any two processes sharing a
+cache, and the kernels' shared callees in :mod:`.step` are compiled for the
+same signatures by every kernel.)  A child ends when
 its parent does (its stdin closes), ignores no Ctrl-C, and gives up after
 :data:`LOCK_WAIT_S` behind another's lock.  Anything that goes wrong in
 the child (no second core, no ``fcntl``, numba's internals moved, the child
@@ -150,14 +154,15 @@ def _compile(what: str, name: str) -> int:
         return 1                                # another copy came first: the parent compiles
 
     from ..jitcache import is_cached
-    from .bound import KERNELS
     from .methods import method
 
     m = method(name)
     dispatcher, signature = target(what, m)
-    lock_dir = Path(KERNELS.dispatcher(m)._cache._cache_path)     # one lock for every child
+    lock_dir = Path(dispatcher._cache._cache_path)
     lock_dir.mkdir(parents=True, exist_ok=True)
-    with open(lock_dir / ".triggering-ahead.lock", "a") as lock:
+    # one lock per kernel: children of different kernels compile at once (a test
+    # suite's workers would otherwise wait for each other's)
+    with open(lock_dir / f".{dispatcher.__qualname__}.ahead.lock", "a") as lock:
         deadline = time.monotonic() + LOCK_WAIT_S
         while True:
             try:
