@@ -15,12 +15,13 @@ ahead the same way.
 
 A child holds a lock beside its kernel's cache files while it compiles,
 so that processes started together (a test suite's workers) compile a
-kernel once, the second finding it cached.  (numba rewrites a function's
+kernel once, the second finding it cached.  numba rewrites a function's
 cache index whole at each save, so two processes saving different
-signatures of one function at the same moment can lose an entry or pair it
-with the other's data file; that holds for any two processes sharing a
-cache, and the kernels' shared callees in :mod:`.step` are compiled for the
-same signatures by every kernel.)  A child ends when
+signatures of one function at the same moment can lose an entry or pair
+it with the other's data file: the single-run kernels compile the callees
+they share (:mod:`.step`) for the same signatures and may compile at once,
+a population's kernel adds signatures of them and compiles alone (a common
+lock, shared by the former, exclusive for the latter).  A child ends when
 its parent does (its stdin closes), ignores no Ctrl-C, and gives up after
 :data:`LOCK_WAIT_S` behind another's lock.  Anything that goes wrong in
 the child (no second core, no ``fcntl``, numba's internals moved, the child
@@ -140,9 +141,27 @@ def _orphaned() -> None:
     os._exit(1)
 
 
+def _lock(path: Path, mode: int, deadline: float):
+    """``path`` opened and flock-ed in ``mode`` (LOCK_SH, LOCK_EX), or None
+    at ``deadline``."""
+    import fcntl
+    import time
+
+    f = open(path, "a")
+    while True:
+        try:
+            fcntl.flock(f, mode | fcntl.LOCK_NB)
+            return f
+        except BlockingIOError:
+            if time.monotonic() > deadline:
+                f.close()
+                return None
+            time.sleep(0.2)
+
+
 def _compile(what: str, name: str) -> int:
     """The child: compile ``what`` of method ``name`` into numba's cache,
-    under the children's lock, unless another process cached it meanwhile."""
+    under its locks, unless another process cached it meanwhile."""
     import fcntl
     import signal
     import time
@@ -154,26 +173,30 @@ def _compile(what: str, name: str) -> int:
         return 1                                # another copy came first: the parent compiles
 
     from ..jitcache import is_cached
+    from .bound import KERNELS
     from .methods import method
 
     m = method(name)
     dispatcher, signature = target(what, m)
-    lock_dir = Path(dispatcher._cache._cache_path)
-    lock_dir.mkdir(parents=True, exist_ok=True)
-    # one lock per kernel: children of different kernels compile at once (a test
-    # suite's workers would otherwise wait for each other's)
-    with open(lock_dir / f".{dispatcher.__qualname__}.ahead.lock", "a") as lock:
-        deadline = time.monotonic() + LOCK_WAIT_S
-        while True:
-            try:
-                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                break
-            except BlockingIOError:
-                if time.monotonic() > deadline:
-                    return 1
-                time.sleep(0.2)
-        if is_cached(dispatcher) is False:
-            dispatcher.compile(signature)           # saves to the on-disk cache
+    deadline = time.monotonic() + LOCK_WAIT_S
+    shared = Path(KERNELS.dispatcher(m)._cache._cache_path)
+    shared.mkdir(parents=True, exist_ok=True)
+    # single-run kernels compile .step's callees for the same signatures, so two
+    # at once are safe and take the common lock shared; a population kernel adds
+    # signatures of them (numba's index race above), so it takes it alone
+    common = _lock(shared / ".triggering-ahead.lock",
+                   fcntl.LOCK_SH if what == "kernel" else fcntl.LOCK_EX, deadline)
+    if common is None:
+        return 1
+    with common:
+        own_dir = Path(dispatcher._cache._cache_path)
+        own_dir.mkdir(parents=True, exist_ok=True)
+        own = _lock(own_dir / f".{dispatcher.__qualname__}.ahead.lock", fcntl.LOCK_EX, deadline)
+        if own is None:
+            return 1
+        with own:                                   # one process compiles this kernel
+            if is_cached(dispatcher) is False:
+                dispatcher.compile(signature)       # saves to the on-disk cache
     return 0
 
 
