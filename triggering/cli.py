@@ -689,8 +689,9 @@ def _span(seconds: float) -> str:
 
 
 # measured by benchmarks/first_run.py (benchmarks/results/first_run.md): the
-# first run's compilation, the Rodas kernel and the law's callbacks included
-COMPILE_TIME = "about half a minute"
+# first run's compilation, the kernel compiled ahead on the second core (20 s
+# for Rodas4, 32 s for auto) and the law's callbacks included
+COMPILE_TIME = "20-30 s"
 
 
 def compile_notice(what: str) -> None:
