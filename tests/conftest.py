@@ -95,6 +95,12 @@ def pytest_collection_modifyitems(config, items):
 
 
 def pytest_configure(config):
+    import os
+    if hasattr(config, "workerinput"):
+        # the two workers keep both cores busy: a child compiling a kernel ahead
+        # (triggering.solvers.ahead) would only make a worker wait for it (the
+        # suite from an empty cache: 344 s with it, 301 s without)
+        os.environ.setdefault("TRIGGERING_COMPILE_AHEAD", "0")
     # xdist registers the mark itself; without the plugin it is an unknown mark
     config.addinivalue_line("markers", "xdist_group(name): tests run by one xdist worker, in order")
 
