@@ -587,3 +587,39 @@ def test_real_sigint_during_a_sweep_ends_it_at_once_and_it_resumes(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("error: interrupted"), p.stderr
     assert took < 3.0
     assert main(["sweep", str(spec), "-o", str(tmp_path / "o"), "-j", "2", "-q"]) == 0
+
+
+def test_a_worker_started_as_its_pool_shuts_down_ends_without_a_traceback(capsys):
+    """The race behind a traceback after Ctrl-C in a sweep: the fork server
+    forks a worker as the pool shuts down, and the worker finds the pool's
+    semaphore unlinked when it unpickles it.  Here the same failure for
+    real (a lock's state, naming a semaphore that no longer exists,
+    rebuilt): the workers' excepthook says nothing of it, and reports any
+    other error as usual."""
+    import multiprocessing as mp
+    import multiprocessing.synchronize as synchronize
+    from multiprocessing import context
+
+    from triggering.sweeps.workers import quiet_if_pool_gone
+
+    if "forkserver" not in mp.get_all_start_methods():
+        pytest.skip("no fork server on this platform")
+    lock = mp.get_context("forkserver").Lock()
+    context.set_spawning_popen(object())        # as while a worker's task is pickled
+    try:
+        state = lock.__getstate__()
+    finally:
+        context.set_spawning_popen(None)
+    gone_state = (*state[:3], f"/mp-triggering-gone-{os.getpid()}")    # the pool's, unlinked
+    try:
+        synchronize.Lock.__new__(synchronize.Lock).__setstate__(gone_state)
+    except FileNotFoundError as exc:
+        gone = exc
+    quiet_if_pool_gone(type(gone), gone, gone.__traceback__)
+    assert capsys.readouterr().err == ""
+    try:
+        open("/nonexistent/triggering-test")
+    except FileNotFoundError as exc:
+        other = exc
+    quiet_if_pool_gone(type(other), other, other.__traceback__)
+    assert "FileNotFoundError" in capsys.readouterr().err

@@ -16,6 +16,8 @@ def _prepare_worker(data):
     # what multiprocessing does in a new process before unpickling its task
     if str(data.get("name", "")).startswith(NAME):
         data = {k: v for k, v in data.items() if k not in WITHOUT_MAIN}
+        import sys
+        sys.excepthook = quiet_if_pool_gone     # the fork server reports a start's failure so
     return _prepare(data)
 
 
@@ -23,7 +25,7 @@ try:
     # (importing the package loads numba: inside the try, for a Ctrl-C meanwhile)
     import os
 
-    from .workers import NAME, PRELOAD_METHOD, WITHOUT_MAIN
+    from .workers import NAME, PRELOAD_METHOD, WITHOUT_MAIN, quiet_if_pool_gone
     _spawn.prepare = _prepare_worker    # in the fork server only: this module is imported nowhere else
 
     from . import execute  # noqa: F401  (the module of run_batch, which each task unpickles)

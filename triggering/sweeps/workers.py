@@ -57,6 +57,23 @@ else:
 PRELOAD_METHOD = "TRIGGERING_PRELOAD_METHOD"     # the method whose kernel the server loads
 
 
+def quiet_if_pool_gone(kind, exc, tb) -> None:
+    """``sys.excepthook`` of a worker the fork server is starting: a worker
+    forked while its pool shuts down (Ctrl-C as it starts) finds the pool's
+    semaphores unlinked when it unpickles them (FileNotFoundError in
+    multiprocessing's SemLock ``__setstate__``); nobody waits for it, and
+    the sweep has said "interrupted" already, so it ends without a
+    traceback.  Anything else is reported as usual."""
+    import sys
+    import traceback
+
+    if isinstance(exc, FileNotFoundError) and any(
+            f.f_code.co_name == "__setstate__" and f.f_code.co_filename.endswith("synchronize.py")
+            for f, _ in traceback.walk_tb(tb)):
+        return
+    sys.__excepthook__(kind, exc, tb)
+
+
 def start(method: str | None = None) -> None:
     """Start the fork server now, so that it warms up while the caller goes
     on (reading the journal, importing pandas) instead of before the first
