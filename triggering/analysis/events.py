@@ -113,10 +113,10 @@ def compile_catalog_pass() -> None:
     signature :func:`_tally` calls it with, before a run needs it: a
     first run does it while another process compiles the kernel
     (:mod:`triggering.solvers.ahead`)."""
-    from numba import typeof
+    from ..solvers.ahead import signature
 
     table, vector = np.zeros((1, 2)), np.zeros(1)
-    scan.compile(tuple(typeof(a) for a in (table, *(vector,) * 7, 0.0, 0, 0.0)))
+    scan.compile(signature(table, *(vector,) * 7, 0.0, 0, 0.0))
 
 
 def _tally(log, law, p, drive, segments, min_duration, criteria):

@@ -155,16 +155,14 @@ def compiling_ahead(method) -> bool:
 def population_signature(method):
     """The numba signature every population calls ``method``'s kernel with
     (as :func:`triggering.population.run.integrate` builds its arguments)."""
-    from numba import typeof
-
+    from ..solvers.ahead import signature
     from ..solvers.base import N_STATS
     from ..solvers.step import new_carry
 
     v, m = np.zeros(2), np.zeros((1, 2))            # float64 vectors and C-ordered tables
     i = np.zeros(2, dtype=np.int64)
-    args = (i, method.tableau.as_tuple(), v, m, m, m, v, m, i, m, v, new_carry(), 1e-6, v, np.inf, 1,
-            np.int64(0), np.int64(1), m, i, i, v, m, np.zeros(N_STATS, dtype=np.int64))
-    return tuple(typeof(a) for a in args)
+    return signature(i, method.tableau.as_tuple(), v, m, m, m, v, m, i, m, v, new_carry(), 1e-6, v, np.inf,
+                     1, np.int64(0), np.int64(1), m, i, i, v, m, np.zeros(N_STATS, dtype=np.int64))
 
 
 def ahead_target(method):

@@ -233,11 +233,11 @@ def integrate(exp, schedule, inp: PopulationInputs, method, threads: int = 2):
 def compile_catalog_pass() -> None:
     """Compile (or load from numba's cache) the population's catalog pass
     for the one signature :func:`catalog` calls it with."""
-    from numba import typeof
-
     from ..analysis.scan import scan_population
+    from ..solvers.ahead import signature
+
     table, vector, index = np.zeros((1, 2)), np.zeros(1), np.zeros(2, dtype=np.int64)
-    scan_population.compile(tuple(typeof(a) for a in (table, index, vector, vector, 0.0, 0, 0.0)))
+    scan_population.compile(signature(table, index, vector, vector, 0.0, 0, 0.0))
 
 
 def build_schedule_for(exp):

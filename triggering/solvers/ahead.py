@@ -61,6 +61,13 @@ def wanted() -> bool:
     return (cores or 1) > 1
 
 
+def signature(*args) -> tuple:
+    """numba's signature of a call with ``args`` (arrays stand for their
+    dtype, dimensions and layout): what a child compiles without a run."""
+    from numba import typeof
+    return tuple(typeof(a) for a in args)
+
+
 def target(what: str, method):
     """(dispatcher, signature) of ``what`` (a key of :data:`TARGETS`) for ``method``."""
     return importlib.import_module(TARGETS[what]).ahead_target(method)

@@ -20,7 +20,7 @@ import types
 
 from numba import njit
 
-from .ahead import CHILDREN
+from .ahead import CHILDREN, signature
 from .calls import FN_JUMP, FN_OBS, FN_OBSW, FN_RATES, FN_SW, compiled_sources, sources_digest
 
 
@@ -104,7 +104,6 @@ def kernel_signature(method):
     :class:`.integration.Integration` builds its arguments): what
     :mod:`.ahead` compiles without a law or a run at hand."""
     import numpy as np
-    from numba import typeof
 
     from .base import N_STATS
     from .step import new_carry
@@ -112,7 +111,7 @@ def kernel_signature(method):
     v, m = np.zeros(2), np.zeros((1, 2))            # float64 vectors and C-ordered tables
     args = (np.zeros(5, dtype=np.int64), method.tableau.as_tuple(), v, m, m, m, v, v, v, 1e-6, v, np.inf,
             1, new_carry(), True, m, 1, m, 1, np.zeros(N_STATS, dtype=np.int64))
-    return tuple(typeof(a) for a in args)
+    return signature(*args)
 
 
 def warm_up(law=None, method=None) -> None:
