@@ -124,6 +124,8 @@ class Children:
         done; whatever it did, the caller's dispatcher then loads from the
         cache or compiles."""
         key = (what, method.integrator)
+        if not self._running.get(key):          # every run asks: no lock when nothing is compiling
+            return
         with self._lock:
             child = self._running.get(key)
             if child:
